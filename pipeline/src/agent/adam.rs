@@ -1,0 +1,110 @@
+//! Adam whose state lives in plain tensors, so a checkpoint can save and restore it exactly.
+//!
+//! Written by hand because tch's optimiser wraps libtorch's C++ optimiser without exposing its
+//! state (moments, step count) for saving: a resumed run would restart Adam from zero and no
+//! longer equal an uninterrupted one. The update is PyTorch's `Adam` (no weight decay,
+//! no amsgrad), operation for operation.
+use std::collections::BTreeMap;
+
+use tch::{Kind, Tensor};
+
+/// Adam over a fixed list of parameters.
+#[derive(Debug)]
+pub struct Adam {
+    params: Vec<Tensor>,
+    exp_avg: Vec<Tensor>,
+    exp_avg_sq: Vec<Tensor>,
+    step: u64,
+    /// Learning rate.
+    pub lr: f64,
+    /// First-moment decay.
+    pub beta1: f64,
+    /// Second-moment decay.
+    pub beta2: f64,
+    /// Denominator guard.
+    pub eps: f64,
+}
+
+impl Adam {
+    /// Adam over `params` (typically `VarStore::trainable_variables()`), PyTorch's defaults
+    /// for the betas and ε.
+    pub fn new(params: Vec<Tensor>, lr: f64) -> Self {
+        let zeros = |p: &Tensor| p.zeros_like().set_requires_grad(false);
+        let exp_avg = params.iter().map(zeros).collect();
+        let exp_avg_sq = params.iter().map(zeros).collect();
+        Adam { params, exp_avg, exp_avg_sq, step: 0, lr, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+    }
+
+    /// Clear the gradients of every parameter.
+    pub fn zero_grad(&mut self) {
+        for p in &mut self.params {
+            p.zero_grad();
+        }
+    }
+
+    /// Backpropagate `loss` and take one step.
+    pub fn backward_step(&mut self, loss: &Tensor) {
+        self.zero_grad();
+        loss.backward();
+        self.step();
+    }
+
+    /// One Adam step from the gradients in place.
+    pub fn step(&mut self) {
+        self.step += 1;
+        let t = self.step as i32;
+        let bias1 = 1.0 - self.beta1.powi(t);
+        let bias2_sqrt = (1.0 - self.beta2.powi(t)).sqrt();
+        let step_size = self.lr / bias1;
+        tch::no_grad(|| {
+            for ((p, m), v) in self.params.iter_mut().zip(&mut self.exp_avg).zip(&mut self.exp_avg_sq) {
+                let g = p.grad();
+                if !g.defined() {
+                    continue;
+                }
+                let _ = m.lerp_(&g, 1.0 - self.beta1);
+                let _ = v.lerp_(&(&g * &g), 1.0 - self.beta2);
+                let denom = v.sqrt() / bias2_sqrt + self.eps;
+                let _ = p.f_sub_(&(&*m / denom * step_size)).expect("adam parameter update");
+            }
+        });
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// The state as named tensors (`m.<i>`, `v.<i>`, `step`), for a checkpoint.
+    pub fn state(&self) -> BTreeMap<String, Tensor> {
+        let mut out = BTreeMap::new();
+        for (i, (m, v)) in self.exp_avg.iter().zip(&self.exp_avg_sq).enumerate() {
+            out.insert(format!("m.{i}"), m.shallow_clone());
+            out.insert(format!("v.{i}"), v.shallow_clone());
+        }
+        out.insert("step".into(), Tensor::from_slice(&[self.step as i64]));
+        out
+    }
+
+    /// Restore a state saved by [`Adam::state`]; `None` names what is missing or misshapen.
+    pub fn load_state(&mut self, state: &BTreeMap<String, Tensor>) -> Result<(), String> {
+        let fetch = |key: &str, like: &Tensor| -> Result<Tensor, String> {
+            let t = state.get(key).ok_or_else(|| format!("optimiser state lacks `{key}`"))?;
+            if t.size() != like.size() {
+                return Err(format!("optimiser state `{key}` has shape {:?}, expected {:?}", t.size(), like.size()));
+            }
+            Ok(t.to_kind(Kind::Float).to_device(like.device()))
+        };
+        for i in 0..self.params.len() {
+            let m = fetch(&format!("m.{i}"), &self.exp_avg[i])?;
+            let v = fetch(&format!("v.{i}"), &self.exp_avg_sq[i])?;
+            tch::no_grad(|| {
+                self.exp_avg[i].copy_(&m);
+                self.exp_avg_sq[i].copy_(&v);
+            });
+        }
+        let step = state.get("step").ok_or("optimiser state lacks `step`")?;
+        self.step = step.int64_value(&[0]).max(0) as u64;
+        Ok(())
+    }
+}

@@ -1,0 +1,56 @@
+//! `collect`: roll out a uniform random policy in an env's train mode and write replay shards.
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use landmark::collect::{CollectOptions, collect};
+
+/// Collect random-policy episodes into RUN/replay/part-*.parquet.
+#[derive(Parser)]
+#[command(version, about)]
+struct Args {
+    /// Env name (fourroom, reach2d, push2d).
+    #[arg(long)]
+    env: String,
+    /// Number of episodes to collect.
+    #[arg(long)]
+    episodes: u64,
+    /// Base random seed.
+    #[arg(long)]
+    seed: u64,
+    /// Run folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Add to a replay already in the run folder.
+    #[arg(long)]
+    append: bool,
+    /// Episodes per shard.
+    #[arg(long, default_value_t = 100)]
+    shard_episodes: u64,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    landmark::cli::run(|| {
+        let opts = CollectOptions {
+            env: args.env,
+            episodes: args.episodes,
+            seed: args.seed,
+            out: args.out,
+            append: args.append,
+            shard_episodes: args.shard_episodes,
+        };
+        let bar = landmark::cli::progress(opts.episodes, "episodes");
+        let s = collect(&opts, &bar)?;
+        tracing::info!(
+            "collected episodes {}..{} ({} transitions, {} successful) into {} shard(s) under {}",
+            s.first_episode,
+            s.first_episode + s.episodes,
+            s.transitions,
+            s.successes,
+            s.shards.len(),
+            opts.out.join("replay").display()
+        );
+        Ok(())
+    })
+}

@@ -1,0 +1,245 @@
+//! Goal-conditioned environments: the [`GoalEnv`] trait, its spaces, and the registry of envs.
+//!
+//! Every env exposes an observation, an achieved goal and a desired goal (the gym `GoalEnv`
+//! convention), a sparse or dense reward computed from goals alone (so hindsight relabeling can
+//! recompute it), a train mode and a test mode with their own start/goal distributions and
+//! horizons, and optionally a ground-truth [`DistanceOracle`].
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::rng::Rng;
+
+pub mod fourroom;
+pub mod geometry;
+pub mod plane;
+
+/// Which start/goal distribution and horizon an episode uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Training distribution (usually random starts and goals).
+    Train,
+    /// The evaluation setting of the paper (usually a fixed, hard start/goal pair).
+    Test,
+}
+
+/// The reward signal: sparse `0 / −1`, or dense `−‖achieved − desired‖`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardKind {
+    /// `0` when the goal is reached (distance ≤ δ), else `−1`.
+    #[default]
+    Sparse,
+    /// `−distance(achieved, desired)`.
+    Dense,
+}
+
+/// A box in ℝⁿ: per-dimension lower and upper bounds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoxSpace {
+    /// Lower bound of each dimension.
+    pub low: Vec<f32>,
+    /// Upper bound of each dimension.
+    pub high: Vec<f32>,
+}
+
+impl BoxSpace {
+    /// A box with the same bounds on each of `dim` dimensions.
+    pub fn uniform(dim: usize, low: f32, high: f32) -> Self {
+        BoxSpace { low: vec![low; dim], high: vec![high; dim] }
+    }
+
+    /// Number of dimensions.
+    pub fn dim(&self) -> usize {
+        self.low.len()
+    }
+
+    /// Clamp `x` into the box, in place.
+    pub fn clamp(&self, x: &mut [f32]) {
+        for ((v, lo), hi) in x.iter_mut().zip(&self.low).zip(&self.high) {
+            *v = v.clamp(*lo, *hi);
+        }
+    }
+}
+
+/// The action space: a number of discrete actions, or a continuous box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ActionSpace {
+    /// Actions `0..n`.
+    Discrete(usize),
+    /// Real vectors inside the box.
+    Continuous(BoxSpace),
+}
+
+impl ActionSpace {
+    /// Width of the action column: the number of actions (discrete) or the vector length.
+    pub fn dim(&self) -> usize {
+        match self {
+            ActionSpace::Discrete(n) => *n,
+            ActionSpace::Continuous(b) => b.dim(),
+        }
+    }
+
+    /// Whether the actions are discrete.
+    pub fn is_discrete(&self) -> bool {
+        matches!(self, ActionSpace::Discrete(_))
+    }
+}
+
+/// One action, borrowed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action<'a> {
+    /// Index of a discrete action.
+    Discrete(usize),
+    /// A continuous action vector (clipped to the action box by the env).
+    Continuous(&'a [f32]),
+}
+
+/// Static facts about an env, fixed at construction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvSpec {
+    /// Registry name (`fourroom`, `reach2d`, ...).
+    pub name: String,
+    /// Observation bounds (its dimension is the observation length).
+    pub observation: BoxSpace,
+    /// Goal-space bounds (achieved and desired goals share it).
+    pub goal: BoxSpace,
+    /// The action space.
+    pub action: ActionSpace,
+    /// Episode length in train mode.
+    pub train_horizon: u32,
+    /// Episode length in test mode.
+    pub test_horizon: u32,
+    /// Success threshold δ on the goal distance.
+    pub delta: f32,
+    /// The reward signal.
+    pub reward: RewardKind,
+}
+
+impl EnvSpec {
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.observation.dim()
+    }
+
+    /// Goal length.
+    pub fn goal_dim(&self) -> usize {
+        self.goal.dim()
+    }
+
+    /// Episode length in `mode`.
+    pub fn horizon(&self, mode: Mode) -> u32 {
+        match mode {
+            Mode::Train => self.train_horizon,
+            Mode::Test => self.test_horizon,
+        }
+    }
+}
+
+/// What the agent sees: observation, achieved goal, desired goal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    /// The observation vector.
+    pub obs: Vec<f32>,
+    /// The goal-space point the current state achieves.
+    pub achieved_goal: Vec<f32>,
+    /// The goal of the episode.
+    pub desired_goal: Vec<f32>,
+}
+
+/// The outcome of one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// The observation after the step.
+    pub observation: Observation,
+    /// Reward of the transition, as [`GoalEnv::compute_reward`] gives it.
+    pub reward: f32,
+    /// Whether the new achieved goal is within δ of the desired goal.
+    pub is_success: bool,
+    /// Whether the episode reached its horizon with this step.
+    pub truncated: bool,
+}
+
+/// Ground-truth distances in goal space, for evaluation (MDE, difficulty levels) and tests.
+pub trait DistanceOracle: Send + Sync {
+    /// Shortest feasible distance from goal-space point `from` to `to` (`f32::INFINITY` when
+    /// unreachable). The unit is the env's own (documented per env).
+    fn distance(&self, from: &[f32], to: &[f32]) -> f32;
+}
+
+/// A goal-conditioned environment.
+pub trait GoalEnv: Send {
+    /// Static facts: spaces, horizons, δ, reward kind.
+    fn spec(&self) -> &EnvSpec;
+
+    /// Start a new episode in `mode`, drawing the start and goal from `rng`.
+    fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation;
+
+    /// Apply `action` (continuous actions are clipped to the action box).
+    ///
+    /// Panics if `action` does not match the action space or no episode was started: both are
+    /// programming errors, not input errors.
+    fn step(&mut self, action: Action<'_>) -> Step;
+
+    /// Distance between two goal-space points, used for success and dense rewards.
+    /// Euclidean unless the env says otherwise.
+    fn goal_distance(&self, a: &[f32], b: &[f32]) -> f32 {
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+    }
+
+    /// Whether `achieved` is within δ of `desired`.
+    fn is_success(&self, achieved: &[f32], desired: &[f32]) -> bool {
+        self.goal_distance(achieved, desired) <= self.spec().delta
+    }
+
+    /// Reward for reaching `achieved` when the goal is `desired`.
+    fn compute_reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
+        match self.spec().reward {
+            RewardKind::Sparse => {
+                if self.is_success(achieved, desired) {
+                    0.0
+                } else {
+                    -1.0
+                }
+            }
+            RewardKind::Dense => -self.goal_distance(achieved, desired),
+        }
+    }
+
+    /// Vectorised [`GoalEnv::compute_reward`]: `achieved` and `desired` hold `out.len()` goals
+    /// each, row after row.
+    fn compute_rewards(&self, achieved: &[f32], desired: &[f32], out: &mut [f32]) {
+        let g = self.spec().goal_dim();
+        assert_eq!(achieved.len(), out.len() * g, "achieved goals do not match the output length");
+        assert_eq!(desired.len(), out.len() * g, "desired goals do not match the output length");
+        for ((r, a), d) in out.iter_mut().zip(achieved.chunks_exact(g)).zip(desired.chunks_exact(g)) {
+            *r = self.compute_reward(a, d);
+        }
+    }
+
+    /// The ground-truth distance oracle, where the env has one.
+    fn oracle(&self) -> Option<&dyn DistanceOracle> {
+        None
+    }
+}
+
+/// Options shared by every env, from the `[env]` table of a config.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    /// Sparse (default) or dense reward.
+    pub reward: RewardKind,
+}
+
+/// Names accepted by [`make`].
+pub const NAMES: &[&str] = &["fourroom", "reach2d", "push2d"];
+
+/// Build the env registered under `name`.
+pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
+    match name {
+        "fourroom" => Ok(Box::new(fourroom::FourRoom::new(config))),
+        "reach2d" => Ok(Box::new(plane::Reach2d::new(config))),
+        "push2d" => Ok(Box::new(plane::Push2d::new(config))),
+        _ => Err(Error::input(format!("unknown env `{name}`; known envs: {}", NAMES.join(", ")))),
+    }
+}

@@ -1,0 +1,61 @@
+//! The crate's error type. Every error knows the exit code a stage binary reports for it:
+//! 2 for bad input (config, flags, tables, data), 1 for anything else.
+use std::path::{Path, PathBuf};
+
+/// Errors raised by the library. Binaries print the message and exit with [`Error::exit_code`].
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad input from the user: an unknown name, an out-of-range value, an unusable path.
+    #[error("{0}")]
+    Input(String),
+    /// A table that is missing, corrupt, or does not match the schema it claims.
+    #[error("{path}: {message}")]
+    Table {
+        /// The file that was rejected.
+        path: PathBuf,
+        /// What was wrong with it.
+        message: String,
+    },
+    /// Non-finite numbers where finite ones are required (data or losses).
+    #[error("non-finite value: {0}")]
+    NonFinite(String),
+    /// An operating-system error on a file that should have been usable.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder involved.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Anything else: a failure of ours or of a dependency.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl Error {
+    /// The process exit code a stage binary uses for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Input(_) | Error::Table { .. } | Error::NonFinite(_) => 2,
+            Error::Io { .. } | Error::Other(_) => 1,
+        }
+    }
+
+    /// A bad-input error with the given message.
+    pub fn input(message: impl Into<String>) -> Self {
+        Error::Input(message.into())
+    }
+
+    /// A rejected-table error for `path`.
+    pub fn table(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::Table { path: path.as_ref().to_path_buf(), message: message.into() }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl AsRef<Path>, source: std::io::Error) -> Self {
+        Error::Io { path: path.as_ref().to_path_buf(), source }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
