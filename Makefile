@@ -3,7 +3,7 @@
 PROFILE ?= quick
 CARGO ?= cargo
 
-.PHONY: setup build test reproduce lint fmt clean
+.PHONY: setup build test reproduce lint fmt clean bench bench-python
 
 setup:
 	@bash scripts/setup.sh
@@ -16,6 +16,15 @@ test: setup
 
 reproduce: build
 	@bash scripts/reproduce.sh $(PROFILE)
+
+# Benchmarks (see BENCHMARKS.md). bench-python installs a full torch (2.7 GB) in .venv-bench:
+# the lean libtorch of .venv cannot be imported from Python.
+bench: setup
+	$(CARGO) bench --bench ddpg_update -- 2
+
+bench-python:
+	@test -x .venv-bench/bin/python || (python3 -m venv .venv-bench && .venv-bench/bin/pip install -q torch==2.11.0)
+	.venv-bench/bin/python bench/ddpg_update.py 2
 
 lint: setup
 	$(CARGO) fmt --all --check

@@ -52,3 +52,9 @@ pub fn not_yet(stage: &str, issue: u32) -> ExitCode {
     eprintln!("error: `{stage}` is not built yet (tracked in issue {issue}); see README.md, \"Status\"");
     ExitCode::from(1)
 }
+
+/// Size rayon's global pool to `threads` (libtorch's own pool is set by the trainer). Only the
+/// first call in a process takes effect, which is what a binary wants.
+pub fn set_threads(threads: u32) {
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1) as usize).build_global();
+}

@@ -79,7 +79,7 @@ pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectS
         let mut r = rng(opts.seed, id);
         let action_space = env.spec().action.clone();
         let episode =
-            run_episode(env.as_mut(), Mode::Train, id, &mut r, |_, r| random_action(&action_space, r));
+            run_episode(env.as_mut(), Mode::Train, id, &mut r, |_, r| Ok(random_action(&action_space, r)))?;
         summary.episodes += 1;
         summary.transitions += episode.len() as u64;
         summary.successes += episode.is_success.iter().filter(|s| **s).count() as u64;

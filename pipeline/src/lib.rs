@@ -8,13 +8,18 @@
 //! `src/bin/` is a thin shell over these modules, and stages talk only through Parquet tables.
 #![warn(missing_docs)]
 
+pub mod agent;
 pub mod cli;
 pub mod collect;
+pub mod config;
 pub mod env;
 pub mod error;
+pub mod eval;
+pub mod metrics;
 pub mod replay;
 pub mod rng;
 pub mod rollout;
 pub mod table;
+pub mod train;
 
 pub use error::{Error, Result};

@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use arrow::array::{
     Array, ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, LargeListArray, ListArray,
-    OffsetSizeTrait, PrimitiveArray,
+    OffsetSizeTrait, PrimitiveArray, StringArray,
 };
 use arrow::datatypes::{ArrowPrimitiveType, DataType, Field, FieldRef, SchemaRef};
 use arrow::record_batch::{RecordBatch, RecordBatchReader};
@@ -173,6 +173,32 @@ pub fn write_table_with(
     let mut writer = TableWriter::create(path, batch.schema(), meta, mode)?;
     writer.write(batch)?;
     writer.finish()
+}
+
+/// Write `bytes` as the whole file at `path` the way tables are written: to `<path>.tmp`, fsynced,
+/// then renamed over any old file (parent folders are created). For small non-Parquet files of a
+/// run, such as its resolved `config.toml`.
+pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write as _;
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    }
+    let tmp = tmp_path(path);
+    let written = (|| {
+        let mut file = File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = fs::remove_file(&tmp);
+        return Err(Error::io(&tmp, e));
+    }
+    if let Err(e) = fs::rename(&tmp, path) {
+        let _ = fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    sync_parent(path);
+    Ok(())
 }
 
 /// The temporary name a table is written under before the rename: `<path>.tmp`.
@@ -473,6 +499,19 @@ impl Table {
         })?;
         self.no_nulls(name, array)?;
         Ok(array.values().iter().collect())
+    }
+
+    /// A `Utf8` column without nulls, as owned strings.
+    pub fn strings(&self, name: &str) -> Result<Vec<String>> {
+        let column = self.column(name)?;
+        let array = column.as_any().downcast_ref::<StringArray>().ok_or_else(|| {
+            Error::table(
+                &self.path,
+                format!("column `{name}` has type {}, expected Utf8", column.data_type()),
+            )
+        })?;
+        self.no_nulls(name, array)?;
+        Ok(array.iter().map(|s| s.unwrap_or_default().to_string()).collect())
     }
 
     /// A `Float32` column without nulls whose values must all be finite.

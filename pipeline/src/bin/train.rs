@@ -1,10 +1,12 @@
-//! `train`: fit a goal-conditioned learner from a TOML experiment config (issue 3).
+//! `train`: fit a goal-conditioned learner (HER-DQN or HER-DDPG) from a TOML experiment config.
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use landmark::config::ExperimentConfig;
+use landmark::train::Trainer;
 
-/// Train a HER learner (DQN or DDPG) with the landmark planner driving exploration.
+/// Train a HER learner; checkpoints and metrics go to the run folder.
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
@@ -14,7 +16,7 @@ struct Args {
     /// Budget profile from the config.
     #[arg(long, default_value = "quick", value_parser = ["quick", "paper"])]
     profile: String,
-    /// Override one config key, e.g. `--set agent.lr=1e-3` (repeatable).
+    /// Override one config key, e.g. `--set train.seed=2` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
     /// Run folder.
@@ -26,6 +28,22 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let _ = Args::parse();
-    landmark::cli::not_yet("train", 3)
+    let args = Args::parse();
+    landmark::cli::run(|| {
+        let config = ExperimentConfig::load(&args.config, &args.profile, &args.overrides)?;
+        landmark::cli::set_threads(config.train.threads);
+        let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
+        let bar = landmark::cli::progress(config.train.episodes, "episodes");
+        let s = trainer.run(None, &bar)?;
+        tracing::info!(
+            "trained {} episodes ({} env steps, {} updates, {:.0} s): test success {:.2}, train-mode success {:.2}",
+            s.progress.episode,
+            s.progress.env_steps,
+            s.progress.updates,
+            s.progress.wall_s,
+            s.success_rate,
+            s.success_rate_train_mode
+        );
+        Ok(())
+    })
 }

@@ -1,18 +1,17 @@
-//! FourRoom: the classic four-rooms grid world (13×13 including walls, 104 free cells).
+//! FourRoom: the classic four-rooms grid world (13×13 including walls, 104 free cells), a
+//! [`GridWorld`] on [`LAYOUT`].
 //!
 //! Observations and goals are one-hot vectors over all 169 cells (index `row·13 + col`, row 0
 //! at the top). Four actions move one cell (0 up, 1 down, 2 left, 3 right); a move into a wall
 //! leaves the agent in place. Success means being on the goal cell (δ = 0). The goal distance
 //! is the Euclidean distance between the decoded cells, so dense rewards are informative; the
-//! oracle gives BFS step counts.
-use std::collections::VecDeque;
+//! oracle gives BFS step counts. See [`grid`](super::grid) for the shared machinery.
+use std::ops::{Deref, DerefMut};
+use std::sync::LazyLock;
 
-use rand::Rng as _;
-
-use super::{
-    Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
-};
-use crate::error::{Error, Result};
+pub use super::grid::Cell;
+use super::grid::{GridLayout, GridOracle, GridWorld};
+use super::{Action, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step};
 use crate::rng::Rng;
 
 /// Grid height (rows), walls included.
@@ -41,19 +40,16 @@ pub const LAYOUT: [&str; ROWS] = [
     "#############",
 ];
 
-/// A grid cell `(row, col)`.
-pub type Cell = (usize, usize);
-
-/// Ground truth for FourRoom: the number of steps between two cells (BFS over free cells),
-/// with goals given as one-hot vectors. All pairs are tabulated at construction.
-#[derive(Clone, Debug)]
-pub struct FourRoomOracle {
-    free: Vec<Cell>,
-    /// `index[row·13 + col]`: position of the cell in `free`, if it is free.
-    index: Vec<Option<usize>>,
-    /// `steps[i·n + j]`: BFS distance from `free[i]` to `free[j]` (`u32::MAX` if unreachable).
-    steps: Vec<u32>,
+/// The parsed [`LAYOUT`], for the layout-level helpers of [`FourRoom`].
+fn layout() -> &'static GridLayout {
+    static FOUR_ROOMS: LazyLock<GridLayout> = LazyLock::new(|| GridLayout::parse(&LAYOUT));
+    &FOUR_ROOMS
 }
+
+/// Ground truth for FourRoom: a [`GridOracle`] on [`LAYOUT`] (BFS steps between cells, with
+/// goals given as one-hot vectors). Derefs to the [`GridOracle`] for its queries.
+#[derive(Clone, Debug)]
+pub struct FourRoomOracle(GridOracle);
 
 impl Default for FourRoomOracle {
     fn default() -> Self {
@@ -64,232 +60,100 @@ impl Default for FourRoomOracle {
 impl FourRoomOracle {
     /// Tabulate the all-pairs BFS distances of the layout.
     pub fn new() -> Self {
-        let free: Vec<Cell> = (0..ROWS)
-            .flat_map(|r| (0..COLS).map(move |c| (r, c)))
-            .filter(|&(r, c)| FourRoom::is_free(r, c))
-            .collect();
-        let mut index = vec![None; CELLS];
-        for (i, &(r, c)) in free.iter().enumerate() {
-            index[r * COLS + c] = Some(i);
-        }
-        let n = free.len();
-        let mut steps = vec![u32::MAX; n * n];
-        let mut queue = VecDeque::new();
-        for src in 0..n {
-            let row = &mut steps[src * n..(src + 1) * n];
-            row[src] = 0;
-            queue.push_back(free[src]);
-            while let Some(cell) = queue.pop_front() {
-                let d = row[index[cell.0 * COLS + cell.1].expect("queued cells are free")];
-                for action in 0..4 {
-                    let next = FourRoom::next_cell(cell, action);
-                    let j = index[next.0 * COLS + next.1].expect("moves stay on free cells");
-                    if row[j] == u32::MAX {
-                        row[j] = d + 1;
-                        queue.push_back(next);
-                    }
-                }
-            }
-        }
-        FourRoomOracle { free, index, steps }
+        FourRoomOracle(GridOracle::new(layout().clone()))
     }
+}
 
-    /// The free cells, in row-major order.
-    pub fn free_cells(&self) -> &[Cell] {
-        &self.free
-    }
+impl Deref for FourRoomOracle {
+    type Target = GridOracle;
 
-    /// Fewest steps from `from` to `to`; `None` if either is not a free cell (or, in general,
-    /// if `to` is unreachable).
-    pub fn steps(&self, from: Cell, to: Cell) -> Option<u32> {
-        let at = |(r, c): Cell| {
-            if r < ROWS && c < COLS { self.index[r * COLS + c] } else { None }
-        };
-        let (i, j) = (at(from)?, at(to)?);
-        let d = self.steps[i * self.free.len() + j];
-        (d != u32::MAX).then_some(d)
+    fn deref(&self) -> &GridOracle {
+        &self.0
     }
 }
 
 impl DistanceOracle for FourRoomOracle {
-    /// BFS steps between the cells the one-hot vectors encode; `f32::INFINITY` for vectors
-    /// that do not decode or cells that are walls.
     fn distance(&self, from: &[f32], to: &[f32]) -> f32 {
-        match (FourRoom::cell_of(from), FourRoom::cell_of(to)) {
-            (Some(a), Some(b)) => self.steps(a, b).map_or(f32::INFINITY, |d| d as f32),
-            _ => f32::INFINITY,
-        }
+        self.0.distance(from, to)
     }
 }
 
-/// The four-rooms env. Train and test modes both draw the start and the goal uniformly over
-/// free cells, with goal ≠ start; horizon 200.
+/// The four-rooms env: a [`GridWorld`] named `fourroom` on [`LAYOUT`] with horizon
+/// [`HORIZON`]. Train and test modes both draw the start and the goal uniformly over free
+/// cells, with goal ≠ start. Derefs to the [`GridWorld`] for its inherent methods
+/// ([`GridWorld::reset_to`], [`GridWorld::position`], ...).
 #[derive(Clone, Debug)]
-pub struct FourRoom {
-    spec: EnvSpec,
-    oracle: FourRoomOracle,
-    pos: Cell,
-    goal: Cell,
-    mode: Option<Mode>,
-    steps: u32,
-}
+pub struct FourRoom(GridWorld);
 
 impl FourRoom {
     /// The env with `config`'s reward kind.
     pub fn new(config: &EnvConfig) -> Self {
-        let spec = EnvSpec {
-            name: "fourroom".to_string(),
-            observation: BoxSpace::uniform(CELLS, 0.0, 1.0),
-            goal: BoxSpace::uniform(CELLS, 0.0, 1.0),
-            action: ActionSpace::Discrete(4),
-            train_horizon: HORIZON,
-            test_horizon: HORIZON,
-            delta: 0.0,
-            reward: config.reward,
-        };
-        FourRoom { spec, oracle: FourRoomOracle::new(), pos: (1, 1), goal: (1, 1), mode: None, steps: 0 }
+        FourRoom(GridWorld::new("fourroom", &LAYOUT, HORIZON, config))
     }
 
-    /// Whether `(row, col)` is a free cell (false outside the grid).
+    /// Whether `(row, col)` is a free cell of [`LAYOUT`] (false outside the grid).
     pub fn is_free(row: usize, col: usize) -> bool {
-        row < ROWS && col < COLS && LAYOUT[row].as_bytes()[col] == b'.'
-    }
-
-    /// The 104 free cells, in row-major order.
-    pub fn free_cells(&self) -> &[Cell] {
-        self.oracle.free_cells()
+        layout().is_free((row, col))
     }
 
     /// The one-hot vector of cell `(row, col)`. Panics outside the grid.
     pub fn one_hot(row: usize, col: usize) -> Vec<f32> {
-        assert!(row < ROWS && col < COLS, "cell ({row}, {col}) is outside the {ROWS}×{COLS} grid");
-        let mut v = vec![0.0; CELLS];
-        v[row * COLS + col] = 1.0;
-        v
+        layout().one_hot((row, col))
     }
 
     /// The cell a one-hot vector encodes: `Some` when `v` has 169 entries of which exactly one
     /// is ≥ 0.5 (tolerating small noise around 0 and 1). Wall cells decode too.
     pub fn cell_of(v: &[f32]) -> Option<Cell> {
-        if v.len() != CELLS {
-            return None;
-        }
-        let mut hot = v.iter().enumerate().filter(|(_, x)| **x >= 0.5);
-        match (hot.next(), hot.next()) {
-            (Some((i, _)), None) => Some((i / COLS, i % COLS)),
-            _ => None,
-        }
+        layout().cell_of(v)
     }
 
     /// The dynamics: the cell reached from `cell` with `action` (0 up, 1 down, 2 left,
     /// 3 right); the same cell when the move hits a wall. Panics on an action ≥ 4.
     pub fn next_cell(cell: Cell, action: usize) -> Cell {
-        let (r, c) = cell;
-        // Walls surround the grid, so a free cell never moves off it; saturating keeps
-        // out-of-grid inputs from underflowing.
-        let next = match action {
-            0 => (r.saturating_sub(1), c),
-            1 => (r + 1, c),
-            2 => (r, c.saturating_sub(1)),
-            3 => (r, c + 1),
-            _ => panic!("fourroom has 4 actions, got action {action}"),
-        };
-        if Self::is_free(next.0, next.1) { next } else { cell }
+        layout().next_cell(cell, action)
     }
+}
 
-    /// The agent's cell.
-    pub fn position(&self) -> Cell {
-        self.pos
+impl Deref for FourRoom {
+    type Target = GridWorld;
+
+    fn deref(&self) -> &GridWorld {
+        &self.0
     }
+}
 
-    /// The episode's goal cell.
-    pub fn goal(&self) -> Cell {
-        self.goal
-    }
-
-    /// Start an episode in `mode` from `start` towards `goal` (both free cells; they may be
-    /// equal).
-    pub fn reset_to(&mut self, mode: Mode, start: Cell, goal: Cell) -> Result<Observation> {
-        for (what, (r, c)) in [("start", start), ("goal", goal)] {
-            if !Self::is_free(r, c) {
-                return Err(Error::input(format!("fourroom {what} ({r}, {c}) is not a free cell")));
-            }
-        }
-        self.pos = start;
-        self.goal = goal;
-        self.mode = Some(mode);
-        self.steps = 0;
-        Ok(self.observe())
-    }
-
-    fn observe(&self) -> Observation {
-        let pos = Self::one_hot(self.pos.0, self.pos.1);
-        Observation {
-            obs: pos.clone(),
-            achieved_goal: pos,
-            desired_goal: Self::one_hot(self.goal.0, self.goal.1),
-        }
+impl DerefMut for FourRoom {
+    fn deref_mut(&mut self) -> &mut GridWorld {
+        &mut self.0
     }
 }
 
 impl GoalEnv for FourRoom {
     fn spec(&self) -> &EnvSpec {
-        &self.spec
+        self.0.spec()
     }
 
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
-        // Both modes use the same distribution: uniform start, uniform goal among the others.
-        let n = self.free_cells().len();
-        let s = rng.random_range(0..n);
-        let mut g = rng.random_range(0..n - 1);
-        if g >= s {
-            g += 1;
-        }
-        self.pos = self.free_cells()[s];
-        self.goal = self.free_cells()[g];
-        self.mode = Some(mode);
-        self.steps = 0;
-        self.observe()
+        self.0.reset(mode, rng)
     }
 
     fn step(&mut self, action: Action<'_>) -> Step {
-        let Action::Discrete(a) = action else {
-            panic!("fourroom takes discrete actions, got {action:?}");
-        };
-        let mode = self.mode.expect("step called before reset");
-        self.pos = Self::next_cell(self.pos, a);
-        self.steps += 1;
-        let observation = self.observe();
-        Step {
-            reward: self.compute_reward(&observation.achieved_goal, &observation.desired_goal),
-            is_success: self.is_success(&observation.achieved_goal, &observation.desired_goal),
-            truncated: self.steps >= self.spec.horizon(mode),
-            observation,
-        }
+        self.0.step(action)
     }
 
-    /// Euclidean distance between the decoded cells (in cells); vectors that do not decode
-    /// fall back to the Euclidean distance between the raw vectors.
     fn goal_distance(&self, a: &[f32], b: &[f32]) -> f32 {
-        match (Self::cell_of(a), Self::cell_of(b)) {
-            (Some((ra, ca)), Some((rb, cb))) => {
-                let dr = ra as f32 - rb as f32;
-                let dc = ca as f32 - cb as f32;
-                dr.hypot(dc)
-            }
-            _ => a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt(),
-        }
+        self.0.goal_distance(a, b)
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {
-        Some(&self.oracle)
+        self.0.oracle()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::{RewardKind, make};
+    use crate::env::{ActionSpace, RewardKind, make};
     use crate::rng::rng;
 
     const UP: usize = 0;

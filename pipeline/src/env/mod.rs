@@ -9,9 +9,14 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 
+pub mod acrobot;
 pub mod fourroom;
 pub mod geometry;
+pub mod grid;
+pub mod maze;
+pub mod maze_env;
 pub mod plane;
+pub mod sim;
 
 /// Which start/goal distribution and horizon an episode uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -232,7 +237,18 @@ pub struct EnvConfig {
 }
 
 /// Names accepted by [`make`].
-pub const NAMES: &[&str] = &["fourroom", "reach2d", "push2d"];
+pub const NAMES: &[&str] = &[
+    "fourroom",
+    "reach2d",
+    "push2d",
+    "grid-open",
+    "plane-open",
+    "pointmaze",
+    "antmaze",
+    "antmaze-large",
+    "antmaze-complex",
+    "acrobot",
+];
 
 /// Build the env registered under `name`.
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
@@ -240,6 +256,18 @@ pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
         "fourroom" => Ok(Box::new(fourroom::FourRoom::new(config))),
         "reach2d" => Ok(Box::new(plane::Reach2d::new(config))),
         "push2d" => Ok(Box::new(plane::Push2d::new(config))),
+        "pointmaze" => Ok(Box::new(maze_env::PointMaze::pointmaze(config)?)),
+        "antmaze" => ant(maze_env::MazeTask::antmaze(), config),
+        "antmaze-large" => ant(maze_env::MazeTask::antmaze_large(), config),
+        "antmaze-complex" => ant(maze_env::MazeTask::antmaze_complex(), config),
+        "acrobot" => Ok(Box::new(acrobot::Acrobot::new(config))),
+        "grid-open" => Ok(Box::new(grid::GridWorld::open(config))),
+        "plane-open" => Ok(Box::new(plane::Reach2d::open(config))),
         _ => Err(Error::input(format!("unknown env `{name}`; known envs: {}", NAMES.join(", ")))),
     }
+}
+
+/// An AntMaze env with the ant from the default assets folder.
+fn ant(task: maze_env::MazeTask, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
+    Ok(Box::new(maze_env::AntMaze::with_assets(task, &sim::Assets::from_env()?, config)?))
 }

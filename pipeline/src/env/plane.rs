@@ -1,11 +1,13 @@
-//! The paper's 2-D plane envs, 2DReach ([`Reach2d`]) and 2DPush ([`Push2d`]).
+//! The paper's 2-D plane envs, 2DReach ([`Reach2d`]) and 2DPush ([`Push2d`]), and the
+//! obstacle-free sanity instance `plane-open` ([`Reach2d::open`]).
 //!
-//! Both live on the plane `[0, 15]²` with one obstacle, the rectangle `x ∈ [0, 10]`,
-//! `y ∈ [5, 10]` attached to the left border, so free space is a U from the lower-left arm
-//! around `x = 10..15` to the upper-left arm. Actions are displacements `Δ ∈ [−1, 1]²`
-//! (clipped to the box first). A move stops at its first contact with the obstacle or the
-//! border, without sliding; faces and the border are free (see [`geometry`](super::geometry)).
-//! Distances are Euclidean in plane units; δ = 1.
+//! The paper's envs live on the plane `[0, 15]²` with one obstacle, the rectangle
+//! `x ∈ [0, 10]`, `y ∈ [5, 10]` attached to the left border, so free space is a U from the
+//! lower-left arm around `x = 10..15` to the upper-left arm; δ = 1. `plane-open` is the empty
+//! square `[0, 5]²` with δ = 0.5. Actions are displacements `Δ ∈ [−1, 1]²` (clipped to the box
+//! first). A move stops at its first contact with an obstacle or the border, without sliding;
+//! faces and the border are free (see [`geometry`](super::geometry)). Distances are Euclidean
+//! in plane units.
 use super::geometry::{Arena, Point, Rect};
 use super::{
     Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
@@ -13,7 +15,7 @@ use super::{
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 
-/// Side of the square plane.
+/// Side of the square plane of reach2d and push2d.
 pub const SIZE: f32 = 15.0;
 /// The agent's start in both modes (centre of the lower-left arm).
 pub const START: Point = [2.5, 2.5];
@@ -23,12 +25,28 @@ pub const TEST_GOAL: Point = [2.5, 12.5];
 pub const PUSH_TEST_BLOCK: Point = [7.5, 2.5];
 /// Push2d: B moves with A once they are at most this far apart at the start of a step.
 pub const ATTACH_RADIUS: f32 = 0.5;
-/// Success threshold δ of both envs.
+/// Success threshold δ of reach2d and push2d.
 pub const DELTA: f32 = 1.0;
+
+/// Side of the square plane of `plane-open`.
+pub const OPEN_SIZE: f32 = 5.0;
+/// `plane-open`'s test start (near the lower-left corner).
+pub const OPEN_TEST_START: Point = [0.5, 0.5];
+/// `plane-open`'s test goal (near the upper-right corner).
+pub const OPEN_TEST_GOAL: Point = [4.5, 4.5];
+/// `plane-open`'s success threshold δ.
+pub const OPEN_DELTA: f32 = 0.5;
+/// `plane-open`'s episode length in both modes.
+pub const OPEN_HORIZON: u32 = 20;
 
 /// The U-shaped arena of both envs.
 pub fn u_arena() -> Arena {
     Arena::new(Rect::new([0.0, 0.0], [SIZE, SIZE]), vec![Rect::new([0.0, 5.0], [10.0, 10.0])])
+}
+
+/// The arena of `plane-open`: the square `[0, 5]²` without obstacles.
+pub fn open_arena() -> Arena {
+    Arena::new(Rect::new([0.0, 0.0], [OPEN_SIZE, OPEN_SIZE]), Vec::new())
 }
 
 /// Ground truth for a plane env: the exact length of the shortest obstacle-avoiding path
@@ -80,15 +98,25 @@ impl Clock {
     }
 }
 
-fn plane_spec(name: &str, obs_dim: usize, horizon: u32, config: &EnvConfig) -> EnvSpec {
+/// The spec of an env whose observation is the positions of `bodies` points in `arena` and
+/// whose goal is one point of it.
+fn plane_spec(
+    name: &str,
+    arena: &Arena,
+    bodies: usize,
+    [train_horizon, test_horizon]: [u32; 2],
+    delta: f32,
+    config: &EnvConfig,
+) -> EnvSpec {
+    let (lo, hi) = (arena.bounds().min, arena.bounds().max);
     EnvSpec {
         name: name.to_string(),
-        observation: BoxSpace::uniform(obs_dim, 0.0, SIZE),
-        goal: BoxSpace::uniform(2, 0.0, SIZE),
+        observation: BoxSpace { low: lo.repeat(bodies), high: hi.repeat(bodies) },
+        goal: BoxSpace { low: lo.to_vec(), high: hi.to_vec() },
         action: ActionSpace::Continuous(BoxSpace::uniform(2, -1.0, 1.0)),
-        train_horizon: horizon,
-        test_horizon: horizon,
-        delta: DELTA,
+        train_horizon,
+        test_horizon,
+        delta,
         reward: config.reward,
     }
 }
@@ -112,28 +140,135 @@ fn check_free(arena: &Arena, what: &str, p: Point) -> Result<()> {
     if arena.is_free(p) { Ok(()) } else { Err(Error::input(format!("{what} {p:?} is not in free space"))) }
 }
 
-/// 2DReach: a point agent on the U plane must reach a goal point.
+/// Where an episode's start or goal comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Placement {
+    /// Always this point.
+    At(Point),
+    /// Uniform over the arena's free space.
+    Uniform,
+}
+
+impl Placement {
+    fn draw(self, arena: &Arena, rng: &mut Rng) -> Point {
+        match self {
+            Placement::At(p) => p,
+            Placement::Uniform => arena.sample_free(rng),
+        }
+    }
+}
+
+/// The start and goal distribution of one mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartGoal {
+    /// Where the agent starts.
+    pub start: Placement,
+    /// Where the goal is (drawn after the start).
+    pub goal: Placement,
+}
+
+/// Everything that tells one reach env from another: name, arena, horizons, δ and the
+/// start/goal distribution of each mode.
+#[derive(Clone, Debug)]
+pub struct ReachSetting {
+    /// Registry name.
+    pub name: String,
+    /// Border and obstacles.
+    pub arena: Arena,
+    /// Episode length in train mode.
+    pub train_horizon: u32,
+    /// Episode length in test mode.
+    pub test_horizon: u32,
+    /// Success threshold δ.
+    pub delta: f32,
+    /// Train-mode starts and goals.
+    pub train: StartGoal,
+    /// Test-mode starts and goals.
+    pub test: StartGoal,
+}
+
+impl ReachSetting {
+    /// `reach2d`, the paper's 2DReach: the U arena, horizon 50, δ = 1; train from [`START`] to
+    /// a uniform goal, test from [`START`] to [`TEST_GOAL`] (the far end of the U).
+    pub fn reach2d() -> Self {
+        ReachSetting {
+            name: "reach2d".to_string(),
+            arena: u_arena(),
+            train_horizon: 50,
+            test_horizon: 50,
+            delta: DELTA,
+            train: StartGoal { start: Placement::At(START), goal: Placement::Uniform },
+            test: StartGoal { start: Placement::At(START), goal: Placement::At(TEST_GOAL) },
+        }
+    }
+
+    /// `plane-open`, a sanity instance: the empty square [`open_arena`], horizon
+    /// [`OPEN_HORIZON`], δ = [`OPEN_DELTA`]; train from a uniform start to a uniform goal, test
+    /// from [`OPEN_TEST_START`] to [`OPEN_TEST_GOAL`] (corner to corner).
+    pub fn open() -> Self {
+        ReachSetting {
+            name: "plane-open".to_string(),
+            arena: open_arena(),
+            train_horizon: OPEN_HORIZON,
+            test_horizon: OPEN_HORIZON,
+            delta: OPEN_DELTA,
+            train: StartGoal { start: Placement::Uniform, goal: Placement::Uniform },
+            test: StartGoal { start: Placement::At(OPEN_TEST_START), goal: Placement::At(OPEN_TEST_GOAL) },
+        }
+    }
+}
+
+/// 2DReach: a point agent on a plane arena must reach a goal point.
 ///
-/// Observation and achieved goal are the position `(x, y)`. Horizon 50 in both modes.
-/// Train: start [`START`], goal uniform over free space. Test: start [`START`], goal
-/// [`TEST_GOAL`] (the far end of the U).
+/// Observation and achieved goal are the position `(x, y)`. The arena, horizons, δ and the
+/// start/goal distributions come from a [`ReachSetting`]: [`Reach2d::new`] is the paper's
+/// `reach2d` ([`ReachSetting::reach2d`]), [`Reach2d::open`] the sanity instance `plane-open`.
 #[derive(Clone, Debug)]
 pub struct Reach2d {
     spec: EnvSpec,
     oracle: PlaneOracle,
+    train: StartGoal,
+    test: StartGoal,
     pos: Point,
     goal: Point,
     clock: Clock,
 }
 
 impl Reach2d {
-    /// The env with `config`'s reward kind.
+    /// `reach2d` with `config`'s reward kind.
     pub fn new(config: &EnvConfig) -> Self {
+        Self::with_setting(ReachSetting::reach2d(), config)
+    }
+
+    /// `plane-open` with `config`'s reward kind.
+    pub fn open(config: &EnvConfig) -> Self {
+        Self::with_setting(ReachSetting::open(), config)
+    }
+
+    /// The env `setting` describes, with `config`'s reward kind.
+    ///
+    /// Panics if a fixed start or goal of `setting` is not free (settings are fixed env data,
+    /// so a bad one is a programming error).
+    pub fn with_setting(setting: ReachSetting, config: &EnvConfig) -> Self {
+        let ReachSetting { name, arena, train_horizon, test_horizon, delta, train, test } = setting;
+        for placement in [train.start, train.goal, test.start, test.goal] {
+            if let Placement::At(p) = placement {
+                assert!(arena.is_free(p), "{name}: fixed point {p:?} is not in free space");
+            }
+        }
+        // Placeholders until the first reset (`step` panics before it).
+        let at = |p: Placement| match p {
+            Placement::At(p) => p,
+            Placement::Uniform => arena.bounds().min,
+        };
+        let (pos, goal) = (at(test.start), at(test.goal));
         Reach2d {
-            spec: plane_spec("reach2d", 2, 50, config),
-            oracle: PlaneOracle::new(u_arena()),
-            pos: START,
-            goal: TEST_GOAL,
+            spec: plane_spec(&name, &arena, 1, [train_horizon, test_horizon], delta, config),
+            oracle: PlaneOracle::new(arena),
+            train,
+            test,
+            pos,
+            goal,
             clock: Clock::default(),
         }
     }
@@ -178,12 +313,12 @@ impl GoalEnv for Reach2d {
     }
 
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
-        let goal = match mode {
-            Mode::Train => self.arena().sample_free(rng),
-            Mode::Test => TEST_GOAL,
+        let StartGoal { start, goal } = match mode {
+            Mode::Train => self.train,
+            Mode::Test => self.test,
         };
-        self.pos = START;
-        self.goal = goal;
+        self.pos = start.draw(self.arena(), rng);
+        self.goal = goal.draw(self.arena(), rng);
         self.clock.start(mode);
         self.observe()
     }
@@ -235,9 +370,10 @@ pub struct Push2d {
 impl Push2d {
     /// The env with `config`'s reward kind.
     pub fn new(config: &EnvConfig) -> Self {
+        let arena = u_arena();
         Push2d {
-            spec: plane_spec("push2d", 4, 100, config),
-            oracle: PlaneOracle::new(u_arena()),
+            spec: plane_spec("push2d", &arena, 2, [100, 100], DELTA, config),
+            oracle: PlaneOracle::new(arena),
             agent: START,
             block: PUSH_TEST_BLOCK,
             goal: TEST_GOAL,
@@ -653,5 +789,114 @@ mod tests {
         let o = env.oracle().unwrap();
         let first = (2.5f32 * 2.5 * 2.0).sqrt();
         assert!(close(o.distance(&PUSH_TEST_BLOCK, &TEST_GOAL), first + 5.0 + leg));
+    }
+
+    fn open(config: &EnvConfig) -> Reach2d {
+        Reach2d::open(config)
+    }
+
+    #[test]
+    fn open_spec_and_registry() {
+        let e = open(&dense());
+        let s = e.spec();
+        assert_eq!(s.name, "plane-open");
+        assert_eq!((s.obs_dim(), s.goal_dim(), s.action.dim()), (2, 2, 2));
+        assert_eq!(s.observation, BoxSpace::uniform(2, 0.0, 5.0));
+        assert_eq!(s.goal, BoxSpace::uniform(2, 0.0, 5.0));
+        assert_eq!(s.action, ActionSpace::Continuous(BoxSpace::uniform(2, -1.0, 1.0)));
+        assert_eq!((s.train_horizon, s.test_horizon, s.delta), (20, 20, 0.5));
+        assert_eq!(s.reward, RewardKind::Dense);
+        assert!(e.arena().obstacles().is_empty());
+        assert_eq!(e.arena().bounds(), &Rect::new([0.0, 0.0], [5.0, 5.0]));
+        let m = make("plane-open", &sparse()).unwrap();
+        assert_eq!(m.spec(), open(&sparse()).spec());
+        assert!(m.oracle().is_some());
+        // The paper's specs are unchanged by the generalisation.
+        assert_eq!(Reach2d::new(&sparse()).spec().observation, BoxSpace::uniform(2, 0.0, 15.0));
+        assert_eq!(Push2d::new(&sparse()).spec().observation, BoxSpace::uniform(4, 0.0, 15.0));
+    }
+
+    #[test]
+    fn open_resets_are_free_random_in_train_and_fixed_in_test() {
+        let mut a = open(&sparse());
+        let mut b = open(&sparse());
+        let (mut ra, mut rb) = (rng(8, 0), rng(8, 0));
+        let o = a.reset(Mode::Test, &mut ra);
+        assert_eq!(o, b.reset(Mode::Test, &mut rb));
+        assert_eq!(
+            (o.obs, o.achieved_goal, o.desired_goal),
+            (vec![0.5, 0.5], vec![0.5, 0.5], vec![4.5, 4.5])
+        );
+        let (mut far_starts, mut far_goals) = (0, 0);
+        for _ in 0..1000 {
+            let o = a.reset(Mode::Train, &mut ra);
+            assert_eq!(o, b.reset(Mode::Train, &mut rb));
+            assert_eq!(o.obs, o.achieved_goal);
+            assert_eq!((a.position().to_vec(), a.goal().to_vec()), (o.obs.clone(), o.desired_goal.clone()));
+            assert!(a.arena().is_free(a.position()) && a.arena().is_free(a.goal()));
+            // Uniform on [0, 5]²: about half the points are right of x = 2.5.
+            far_starts += usize::from(a.position()[0] > 2.5);
+            far_goals += usize::from(a.goal()[0] > 2.5);
+        }
+        assert!(
+            (400..600).contains(&far_starts) && (400..600).contains(&far_goals),
+            "{far_starts} {far_goals}"
+        );
+        let mut c = open(&sparse());
+        assert_ne!(a.reset(Mode::Train, &mut ra), c.reset(Mode::Train, &mut rng(9, 0)));
+        // Test mode draws nothing: it leaves the RNG where it was.
+        let mut r = rng(8, 1);
+        let before = r.clone();
+        c.reset(Mode::Test, &mut r);
+        assert_eq!(r, before);
+    }
+
+    #[test]
+    fn open_oracle_is_the_straight_line() {
+        let e = open(&sparse());
+        let o = e.oracle().unwrap();
+        assert!(close(o.distance(&OPEN_TEST_START, &OPEN_TEST_GOAL), 4.0 * 2f32.sqrt()));
+        assert_eq!(o.distance(&[0.0, 0.0], &[3.0, 4.0]), 5.0);
+        assert_eq!(o.distance(&[5.0, 5.0], &[5.0, 5.0]), 0.0);
+        assert_eq!(o.distance(&[2.0, 2.0], &[5.5, 2.0]), f32::INFINITY);
+        assert_eq!(o.distance(&[2.0], &[2.0, 2.0]), f32::INFINITY);
+    }
+
+    #[test]
+    fn open_episode_walks_corner_to_corner_and_stops_at_the_border() {
+        let mut e = open(&sparse());
+        e.reset(Mode::Test, &mut rng(0, 0));
+        // 4√2 ≈ 5.66 to go at √2 per diagonal step: success (within 0.5) after the fourth.
+        for i in 1..=4 {
+            let s = act(&mut e, [1.0, 1.0]);
+            assert_eq!(
+                (s.is_success, s.reward),
+                if i == 4 { (true, 0.0) } else { (false, -1.0) },
+                "step {i}"
+            );
+        }
+        assert_eq!(e.position(), [4.5, 4.5]);
+        // Into the corner: stopped exactly on both borders.
+        let s = act(&mut e, [1.0, 1.0]);
+        assert_eq!(s.observation.obs, vec![5.0, 5.0]);
+        assert!(!s.is_success); // √0.5 ≈ 0.71 > δ
+        let s = act(&mut e, [-0.5, -0.5]);
+        assert_eq!(s.observation.obs, vec![4.5, 4.5]);
+        assert!(s.is_success);
+        for i in 7..=20 {
+            assert_eq!(act(&mut e, [0.0, 0.0]).truncated, i == 20, "step {i}");
+        }
+        assert!(e.reset_to(Mode::Train, [5.1, 1.0], [1.0, 1.0]).is_err());
+        assert!(e.reset_to(Mode::Train, [5.0, 0.0], [0.0, 5.0]).is_ok());
+    }
+
+    #[test]
+    #[should_panic(expected = "not in free space")]
+    fn setting_with_a_blocked_fixed_point_panics() {
+        let setting = ReachSetting {
+            test: StartGoal { start: Placement::At([5.0, 7.5]), ..ReachSetting::reach2d().test },
+            ..ReachSetting::reach2d()
+        };
+        Reach2d::with_setting(setting, &sparse());
     }
 }

@@ -32,12 +32,12 @@ impl HerConfig {
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.relabel_prob) {
             return Err(Error::input(format!(
-                "her.relabel_prob must be in [0, 1], got {}",
+                "`her.relabel_prob` = {:?} is out of range [0, 1]",
                 self.relabel_prob
             )));
         }
         if self.future_window == 0 {
-            return Err(Error::input("her.future_window must be at least 1"));
+            return Err(Error::input("`her.future_window` = 0 is out of range; it must be at least 1"));
         }
         Ok(())
     }

@@ -1,0 +1,261 @@
+//! HER-DDPG: a deterministic actor `π(s, g)` and a critic `Q(s, a, g)` with target networks,
+//! clamped TD targets, Gaussian plus ε-uniform exploration, and optional input normalisation.
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::Rng as _;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use tch::{Device, Tensor, nn, nn::Module};
+
+use super::adam::Adam;
+use super::mlp::mlp;
+use super::normalizer::Normalizer;
+use super::tensors::{self, rows};
+use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
+use crate::config::DdpgConfig;
+use crate::env::{ActionSpace, EnvSpec};
+use crate::error::{Error, Result};
+use crate::replay::{Batch, BatchActions, Episode};
+use crate::rng::Rng;
+use crate::rollout::ActionValue;
+
+/// The actor's and critic's online and target networks with their optimisers.
+pub struct Ddpg {
+    cfg: DdpgConfig,
+    gamma: f64,
+    device: Device,
+    obs_dim: usize,
+    goal_dim: usize,
+    action_dim: usize,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    actor_vs: nn::VarStore,
+    actor: nn::Sequential,
+    actor_target_vs: nn::VarStore,
+    actor_target: nn::Sequential,
+    critic_vs: nn::VarStore,
+    critic: nn::Sequential,
+    critic_target_vs: nn::VarStore,
+    critic_target: nn::Sequential,
+    actor_opt: Adam,
+    critic_opt: Adam,
+    state: DdpgState,
+}
+
+/// The parts of a DDPG learner that are not tensors, saved as JSON in checkpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct DdpgState {
+    obs_norm: Normalizer,
+    goal_norm: Normalizer,
+    updates: u64,
+}
+
+impl Ddpg {
+    /// A freshly initialised learner for an env with continuous actions.
+    pub fn new(cfg: &DdpgConfig, spec: &EnvSpec, gamma: f64, device: Device) -> Result<Self> {
+        let ActionSpace::Continuous(bounds) = &spec.action else {
+            return Err(Error::input(format!("DDPG needs continuous actions; `{}` has discrete ones", spec.name)));
+        };
+        let (obs_dim, goal_dim, action_dim) = (spec.obs_dim(), spec.goal_dim(), bounds.dim());
+        let (od, gd, ad) = (obs_dim as i64, goal_dim as i64, action_dim as i64);
+        let net = |input: i64, output: i64| {
+            let vs = nn::VarStore::new(device);
+            let m = mlp(&vs.root(), input, &cfg.hidden, output);
+            (vs, m)
+        };
+        let (actor_vs, actor) = net(od + gd, ad);
+        let (mut actor_target_vs, actor_target) = net(od + gd, ad);
+        let (critic_vs, critic) = net(od + gd + ad, 1);
+        let (mut critic_target_vs, critic_target) = net(od + gd + ad, 1);
+        let copy_err = |e: tch::TchError| Error::Other(format!("copying target networks: {e}"));
+        actor_target_vs.copy(&actor_vs).map_err(copy_err)?;
+        critic_target_vs.copy(&critic_vs).map_err(copy_err)?;
+        actor_target_vs.freeze();
+        critic_target_vs.freeze();
+        let actor_opt = Adam::new(actor_vs.trainable_variables(), cfg.actor_lr);
+        let critic_opt = Adam::new(critic_vs.trainable_variables(), cfg.critic_lr);
+        Ok(Ddpg {
+            cfg: cfg.clone(),
+            gamma,
+            device,
+            obs_dim,
+            goal_dim,
+            action_dim,
+            low: bounds.low.clone(),
+            high: bounds.high.clone(),
+            actor_vs,
+            actor,
+            actor_target_vs,
+            actor_target,
+            critic_vs,
+            critic,
+            critic_target_vs,
+            critic_target,
+            actor_opt,
+            critic_opt,
+            state: DdpgState {
+                obs_norm: Normalizer::new(obs_dim, cfg.norm_clip),
+                goal_norm: Normalizer::new(goal_dim, cfg.norm_clip),
+                updates: 0,
+            },
+        })
+    }
+
+    /// Updates taken so far.
+    pub fn updates(&self) -> u64 {
+        self.state.updates
+    }
+
+    /// `[obs, goal]` rows, normalised when configured, as a tensor.
+    fn inputs(&self, obs: &[f32], goals: &[f32]) -> Tensor {
+        let (mut o, mut g) = (obs.to_vec(), goals.to_vec());
+        if self.cfg.normalize {
+            self.state.obs_norm.normalize(&mut o);
+            self.state.goal_norm.normalize(&mut g);
+        }
+        Tensor::cat(&[rows(&o, self.obs_dim, self.device), rows(&g, self.goal_dim, self.device)], 1)
+    }
+
+    /// Env action → the actor's unit box `[−1, 1]`.
+    fn to_unit(&self, actions: &[f32]) -> Vec<f32> {
+        let d = self.action_dim;
+        actions
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let (lo, hi) = (self.low[i % d], self.high[i % d]);
+                (2.0 * (a - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
+            })
+            .collect()
+    }
+
+    /// Unit box → env action.
+    fn from_unit(&self, unit: &[f32]) -> Vec<f32> {
+        unit.iter().enumerate().map(|(i, u)| {
+            let (lo, hi) = (self.low[i % self.action_dim], self.high[i % self.action_dim]);
+            lo + (u.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
+        })
+        .collect()
+    }
+
+    /// The greedy policy's actions in the unit box, `n × action_dim`.
+    fn policy_unit(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+        tch::no_grad(|| tensors::to_vec(&self.actor.forward(&self.inputs(obs, goals)).tanh()))
+    }
+
+    fn state_tensors(&self) -> BTreeMap<String, Tensor> {
+        let mut out = BTreeMap::new();
+        tensors::export(&mut out, "actor", &self.actor_vs);
+        tensors::export(&mut out, "actor_target", &self.actor_target_vs);
+        tensors::export(&mut out, "critic", &self.critic_vs);
+        tensors::export(&mut out, "critic_target", &self.critic_target_vs);
+        tensors::insert_prefixed(&mut out, "actor_opt", self.actor_opt.state());
+        tensors::insert_prefixed(&mut out, "critic_opt", self.critic_opt.state());
+        out
+    }
+}
+
+fn finite_loss(name: &str, loss: &Tensor) -> Result<f64> {
+    let v = loss.double_value(&[]);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::NonFinite(format!("DDPG {name} loss is {v}; stopping before the update")))
+    }
+}
+
+impl Agent for Ddpg {
+    fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>> {
+        let mut unit = finite(self.policy_unit(obs, goals), "the DDPG actor")?;
+        if explore {
+            for row in unit.chunks_exact_mut(self.action_dim) {
+                if rng.random_bool(self.cfg.random_eps) {
+                    row.iter_mut().for_each(|u| *u = rng.random_range(-1.0..=1.0));
+                } else {
+                    for u in row.iter_mut() {
+                        let noise: f64 = StandardNormal.sample(rng);
+                        *u = (*u + (self.cfg.action_noise * noise) as f32).clamp(-1.0, 1.0);
+                    }
+                }
+            }
+        }
+        Ok(self.from_unit(&unit).chunks_exact(self.action_dim).map(|a| ActionValue::Continuous(a.to_vec())).collect())
+    }
+
+    fn update(&mut self, batch: &Batch) -> Result<Losses> {
+        let BatchActions::Continuous(actions) = &batch.action else {
+            return Err(Error::input("DDPG got a batch of discrete actions"));
+        };
+        let x = self.inputs(&batch.obs, &batch.goal);
+        let x_next = self.inputs(&batch.next_obs, &batch.goal);
+        let a = rows(&self.to_unit(actions), self.action_dim, self.device);
+        let r = rows(&batch.reward, 1, self.device);
+        let target = tch::no_grad(|| {
+            let a_next = self.actor_target.forward(&x_next).tanh();
+            let q_next = self.critic_target.forward(&Tensor::cat(&[&x_next, &a_next], 1));
+            let y = r + q_next * self.gamma;
+            if self.cfg.clip_target { y.clamp(-1.0 / (1.0 - self.gamma), 0.0) } else { y }
+        });
+        let q = self.critic.forward(&Tensor::cat(&[&x, &a], 1));
+        let critic_loss = (q - target).square().mean(None);
+        let critic = finite_loss("critic", &critic_loss)?;
+        self.critic_opt.backward_step(&critic_loss);
+
+        let pi = self.actor.forward(&x).tanh();
+        let q_pi = self.critic.forward(&Tensor::cat(&[&x, &pi], 1));
+        let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
+        let actor = finite_loss("actor", &actor_loss)?;
+        self.actor_opt.backward_step(&actor_loss);
+
+        self.state.updates += 1;
+        if self.state.updates % self.cfg.target_update_every as u64 == 0 {
+            tensors::polyak(&self.actor_target_vs, &self.actor_vs, self.cfg.polyak);
+            tensors::polyak(&self.critic_target_vs, &self.critic_vs, self.cfg.polyak);
+        }
+        Ok(Losses { critic, actor: Some(actor) })
+    }
+
+    fn observe(&mut self, episode: &Episode) {
+        self.state.obs_norm.update(&episode.obs);
+        self.state.goal_norm.update(&episode.achieved_goal);
+        self.state.goal_norm.update(&episode.desired_goal);
+    }
+
+    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1));
+        for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
+            let q = tch::no_grad(|| {
+                let x = self.inputs(o, g);
+                let pi = self.actor.forward(&x).tanh();
+                self.critic.forward(&Tensor::cat(&[&x, &pi], 1))
+            });
+            out.extend(tensors::to_vec(&q));
+        }
+        out
+    }
+
+    fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        save_parts(dir, &self.state_tensors(), &self.state)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        let (saved, state): (_, DdpgState) = load_parts(dir)?;
+        tensors::import(&saved, "actor", &self.actor_vs)?;
+        tensors::import(&saved, "actor_target", &self.actor_target_vs)?;
+        tensors::import(&saved, "critic", &self.critic_vs)?;
+        tensors::import(&saved, "critic_target", &self.critic_target_vs)?;
+        let bad = |m: String| Error::table(dir, m);
+        self.actor_opt.load_state(&tensors::sub(&saved, "actor_opt")).map_err(bad)?;
+        self.critic_opt.load_state(&tensors::sub(&saved, "critic_opt")).map_err(bad)?;
+        if state.obs_norm.dim() != self.obs_dim || state.goal_norm.dim() != self.goal_dim {
+            return Err(Error::table(dir, "normaliser widths do not match the env"));
+        }
+        self.state = state;
+        Ok(())
+    }
+}

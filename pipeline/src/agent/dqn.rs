@@ -1,0 +1,186 @@
+//! HER-DQN: a goal-conditioned Q-network `Q(s, g) ∈ ℝⁿ` with a target network, ε-greedy
+//! exploration on a linear schedule, optional double-DQN targets and clamped TD targets.
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::Rng as _;
+use serde::{Deserialize, Serialize};
+use tch::{Device, Kind, Tensor, nn, nn::Module};
+
+use super::adam::Adam;
+use super::mlp::mlp;
+use super::tensors::{self, rows};
+use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
+use crate::config::DqnConfig;
+use crate::env::{ActionSpace, EnvSpec};
+use crate::error::{Error, Result};
+use crate::replay::{Batch, BatchActions, Episode};
+use crate::rng::Rng;
+use crate::rollout::ActionValue;
+
+/// The online and target Q-networks and the optimiser.
+pub struct Dqn {
+    cfg: DqnConfig,
+    gamma: f64,
+    device: Device,
+    obs_dim: usize,
+    goal_dim: usize,
+    n_actions: usize,
+    q_vs: nn::VarStore,
+    q: nn::Sequential,
+    target_vs: nn::VarStore,
+    target: nn::Sequential,
+    opt: Adam,
+    state: DqnState,
+}
+
+/// Counters saved beside the tensors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct DqnState {
+    updates: u64,
+    episodes_seen: u64,
+}
+
+impl Dqn {
+    /// A freshly initialised learner for an env with discrete actions.
+    pub fn new(cfg: &DqnConfig, spec: &EnvSpec, gamma: f64, device: Device) -> Result<Self> {
+        let ActionSpace::Discrete(n_actions) = spec.action else {
+            return Err(Error::input(format!("DQN needs discrete actions; `{}` has continuous ones", spec.name)));
+        };
+        let (obs_dim, goal_dim) = (spec.obs_dim(), spec.goal_dim());
+        let input = (obs_dim + goal_dim) as i64;
+        let q_vs = nn::VarStore::new(device);
+        let q = mlp(&q_vs.root(), input, &cfg.hidden, n_actions as i64);
+        let mut target_vs = nn::VarStore::new(device);
+        let target = mlp(&target_vs.root(), input, &cfg.hidden, n_actions as i64);
+        target_vs.copy(&q_vs).map_err(|e| Error::Other(format!("copying the target network: {e}")))?;
+        target_vs.freeze();
+        let opt = Adam::new(q_vs.trainable_variables(), cfg.lr);
+        Ok(Dqn {
+            cfg: cfg.clone(),
+            gamma,
+            device,
+            obs_dim,
+            goal_dim,
+            n_actions,
+            q_vs,
+            q,
+            target_vs,
+            target,
+            opt,
+            state: DqnState { updates: 0, episodes_seen: 0 },
+        })
+    }
+
+    /// ε of the ε-greedy policy now (linear from `epsilon_start` to `epsilon_end`).
+    pub fn epsilon(&self) -> f64 {
+        let span = self.cfg.epsilon_decay_episodes.max(1) as f64;
+        let frac = (self.state.episodes_seen as f64 / span).min(1.0);
+        self.cfg.epsilon_start + frac * (self.cfg.epsilon_end - self.cfg.epsilon_start)
+    }
+
+    fn inputs(&self, obs: &[f32], goals: &[f32]) -> Tensor {
+        Tensor::cat(&[rows(obs, self.obs_dim, self.device), rows(goals, self.goal_dim, self.device)], 1)
+    }
+
+    /// Q-values for `n` rows, `n × n_actions`.
+    pub fn q_values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1) * self.n_actions);
+        for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
+            out.extend(tensors::to_vec(&tch::no_grad(|| self.q.forward(&self.inputs(o, g)))));
+        }
+        out
+    }
+}
+
+/// Index of the largest value (the first on ties, so greedy actions are reproducible).
+fn argmax(row: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, v) in row.iter().enumerate() {
+        if *v > row[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+impl Agent for Dqn {
+    fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>> {
+        let q = finite(self.q_values(obs, goals), "the DQN Q-network")?;
+        let eps = self.epsilon();
+        Ok(q.chunks_exact(self.n_actions)
+            .map(|row| {
+                if explore && rng.random_bool(eps) {
+                    ActionValue::Discrete(rng.random_range(0..self.n_actions))
+                } else {
+                    ActionValue::Discrete(argmax(row))
+                }
+            })
+            .collect())
+    }
+
+    fn update(&mut self, batch: &Batch) -> Result<Losses> {
+        let BatchActions::Discrete(actions) = &batch.action else {
+            return Err(Error::input("DQN got a batch of continuous actions"));
+        };
+        let x = self.inputs(&batch.obs, &batch.goal);
+        let x_next = self.inputs(&batch.next_obs, &batch.goal);
+        let a = Tensor::from_slice(actions).to_device(self.device).unsqueeze(1);
+        let r = rows(&batch.reward, 1, self.device);
+        let target = tch::no_grad(|| {
+            let q_next_target = self.target.forward(&x_next);
+            let q_next = if self.cfg.double_dqn {
+                let best = self.q.forward(&x_next).argmax(1, true);
+                q_next_target.gather(1, &best, false)
+            } else {
+                q_next_target.amax([1].as_slice(), true)
+            };
+            let y = r + q_next * self.gamma;
+            if self.cfg.clip_target { y.clamp(-1.0 / (1.0 - self.gamma), 0.0) } else { y }
+        });
+        let q = self.q.forward(&x).gather(1, &a.to_kind(Kind::Int64), false);
+        let loss = (q - target).square().mean(None);
+        let critic = loss.double_value(&[]);
+        if !critic.is_finite() {
+            return Err(Error::NonFinite(format!("DQN loss is {critic}; stopping before the update")));
+        }
+        self.opt.backward_step(&loss);
+        self.state.updates += 1;
+        if self.state.updates % self.cfg.target_update_every as u64 == 0 {
+            tensors::polyak(&self.target_vs, &self.q_vs, self.cfg.polyak);
+        }
+        Ok(Losses { critic, actor: None })
+    }
+
+    fn observe(&mut self, _episode: &Episode) {
+        self.state.episodes_seen += 1;
+    }
+
+    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+        self.q_values(obs, goals)
+            .chunks_exact(self.n_actions)
+            .map(|row| row.iter().copied().fold(f32::NEG_INFINITY, f32::max))
+            .collect()
+    }
+
+    fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        let mut out = BTreeMap::new();
+        tensors::export(&mut out, "q", &self.q_vs);
+        tensors::export(&mut out, "q_target", &self.target_vs);
+        tensors::insert_prefixed(&mut out, "opt", self.opt.state());
+        save_parts(dir, &out, &self.state)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        let (saved, state): (_, DqnState) = load_parts(dir)?;
+        tensors::import(&saved, "q", &self.q_vs)?;
+        tensors::import(&saved, "q_target", &self.target_vs)?;
+        self.opt.load_state(&tensors::sub(&saved, "opt")).map_err(|m| Error::table(dir, m))?;
+        self.state = state;
+        Ok(())
+    }
+}

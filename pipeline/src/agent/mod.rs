@@ -1,0 +1,202 @@
+//! Goal-conditioned learners on tch: HER-DDPG (continuous actions) and HER-DQN (discrete),
+//! their shared pieces, and the value-to-distance conversion the planner uses.
+use std::path::Path;
+
+use tch::Device;
+
+use crate::config::{Algo, DistanceKind, ExperimentConfig};
+use crate::env::EnvSpec;
+use crate::error::{Error, Result};
+use crate::replay::{Batch, Episode};
+use crate::rng::Rng;
+use crate::rollout::ActionValue;
+
+pub mod adam;
+pub mod ddpg;
+pub mod dqn;
+pub mod mlp;
+pub mod normalizer;
+pub mod tensors;
+
+/// Losses of one update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Losses {
+    /// Critic (or Q-network) TD loss.
+    pub critic: f64,
+    /// Actor loss (DDPG only).
+    pub actor: Option<f64>,
+}
+
+/// Rows of network input are processed in chunks of this many, to bound memory.
+pub const CHUNK_ROWS: usize = 16_384;
+
+/// What the training loop, the planner and evaluation need from a learner.
+pub trait Agent: Send {
+    /// Actions for `n` rows of observations and goals (row-major); with `explore` the
+    /// exploration policy (noise, ε-random actions) is used, else the greedy one. Non-finite
+    /// network outputs are an error ([`Error::NonFinite`]), never an action.
+    fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>>;
+
+    /// One gradient update on a replay batch. Non-finite losses are an error
+    /// ([`Error::NonFinite`]) and leave the networks as they were before the update.
+    fn update(&mut self, batch: &Batch) -> Result<Losses>;
+
+    /// Take in a collected training episode (input statistics, exploration schedule).
+    fn observe(&mut self, episode: &Episode);
+
+    /// `V(s, g)` for `n` rows: `max_a Q` (DQN) or `Q(s, π(s, g), g)` (DDPG), chunked.
+    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32>;
+
+    /// The discount factor the values are computed with.
+    fn gamma(&self) -> f64;
+
+    /// Save everything needed to continue exactly (networks, optimisers, statistics) in `dir`.
+    fn save(&self, dir: &Path) -> Result<()>;
+
+    /// Restore what [`Agent::save`] wrote.
+    fn load(&mut self, dir: &Path) -> Result<()>;
+}
+
+/// File names of an agent's part of a checkpoint folder.
+const TENSORS_FILE: &str = "agent.pt";
+const STATE_FILE: &str = "agent.json";
+
+/// Write an agent's tensors and its non-tensor state into checkpoint folder `dir`.
+fn save_parts<T: serde::Serialize>(
+    dir: &Path,
+    tensors: &std::collections::BTreeMap<String, tch::Tensor>,
+    state: &T,
+) -> Result<()> {
+    tensors::save(tensors, &dir.join(TENSORS_FILE))?;
+    let path = dir.join(STATE_FILE);
+    let json = serde_json::to_string(state).map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
+    std::fs::write(&path, json).map_err(|e| Error::io(&path, e))
+}
+
+/// Read what [`save_parts`] wrote; errors name the file.
+fn load_parts<T: serde::de::DeserializeOwned>(
+    dir: &Path,
+) -> Result<(std::collections::BTreeMap<String, tch::Tensor>, T)> {
+    let tensors = tensors::load(&dir.join(TENSORS_FILE))?;
+    let path = dir.join(STATE_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let state = serde_json::from_str(&text).map_err(|e| Error::table(&path, format!("not an agent state: {e}")))?;
+    Ok((tensors, state))
+}
+
+/// `Ok(values)` when all are finite, else a [`Error::NonFinite`] naming `what`.
+fn finite(values: Vec<f32>, what: &str) -> Result<Vec<f32>> {
+    match values.iter().find(|v| !v.is_finite()) {
+        None => Ok(values),
+        Some(v) => Err(Error::NonFinite(format!("{what} produced {v}"))),
+    }
+}
+
+/// Parse `cpu`, `cuda` or `cuda:N`; CUDA must be usable in this process.
+pub fn parse_device(name: &str) -> Result<Device> {
+    let device = match name {
+        "cpu" => return Ok(Device::Cpu),
+        "cuda" => Device::Cuda(0),
+        other => match other.strip_prefix("cuda:").and_then(|n| n.parse::<usize>().ok()) {
+            Some(i) => Device::Cuda(i),
+            None => return Err(Error::input(format!("unknown device `{name}` (cpu, cuda or cuda:N)"))),
+        },
+    };
+    load_cuda();
+    if !tch::Cuda::is_available() {
+        return Err(Error::input(format!(
+            "device `{name}` asked for, but libtorch sees no CUDA device (install the CUDA build with \
+             `GPU=1 make setup`, or on a machine with its own torch set LANDMARK_LIBTORCH_CUDA to its \
+             lib/libtorch_cuda.so)"
+        )));
+    }
+    let Device::Cuda(i) = device else { unreachable!("only CUDA devices reach here") };
+    if i >= tch::Cuda::device_count() as usize {
+        return Err(Error::input(format!("device `{name}`: only {} CUDA devices", tch::Cuda::device_count())));
+    }
+    Ok(device)
+}
+
+/// Load libtorch's CUDA backend. The linker drops `libtorch_cuda.so` from our binaries because
+/// no symbol of it is referenced directly, so it is opened at run time; once loaded it
+/// registers itself with libtorch and CUDA tensors work.
+fn load_cuda() {
+    let candidates = [
+        std::env::var("LANDMARK_LIBTORCH_CUDA").ok(),
+        option_env!("LANDMARK_LIBTORCH_LIB").map(|d| format!("{d}/libtorch_cuda.so")),
+        Some("libtorch_cuda.so".to_string()),
+    ];
+    for path in candidates.into_iter().flatten() {
+        let Ok(c) = std::ffi::CString::new(path) else { continue };
+        // SAFETY: dlopen with a valid C string; the handle is deliberately never closed.
+        let handle = unsafe { libc::dlopen(c.as_ptr(), libc::RTLD_NOW | libc::RTLD_GLOBAL) };
+        if !handle.is_null() {
+            return;
+        }
+    }
+}
+
+/// Turn values into distances in steps, in place, by `kind` (DESIGN §1). Values are clamped
+/// to `[−1/(1−γ), 0]` first; a value at the lower bound is infinitely far under
+/// `discount-inverse`.
+pub fn values_to_distances(values: &mut [f32], gamma: f64, kind: DistanceKind) {
+    let floor = -1.0 / (1.0 - gamma);
+    for v in values.iter_mut() {
+        let x = (*v as f64).clamp(floor, 0.0);
+        *v = match kind {
+            DistanceKind::NegV => -x,
+            DistanceKind::DiscountInverse => {
+                let inner = 1.0 + (1.0 - gamma) * x;
+                if inner <= 0.0 { f64::INFINITY } else { inner.ln() / gamma.ln() }
+            }
+        } as f32;
+    }
+}
+
+/// Batched distance estimates `d(s, g)` from a learner's values.
+pub fn distances(agent: &dyn Agent, obs: &[f32], goals: &[f32], kind: DistanceKind) -> Vec<f32> {
+    let mut v = agent.values(obs, goals);
+    values_to_distances(&mut v, agent.gamma(), kind);
+    v
+}
+
+/// Build the learner a config asks for, for an env with `spec`, on `device`. Network weights
+/// are initialised from `seed` (libtorch's generator, seeded here).
+pub fn build(config: &ExperimentConfig, spec: &EnvSpec, device: Device, seed: u64) -> Result<Box<dyn Agent>> {
+    tch::manual_seed(seed as i64);
+    match config.algo {
+        Algo::Ddpg => Ok(Box::new(ddpg::Ddpg::new(config.ddpg(), spec, config.train.gamma, device)?)),
+        Algo::Dqn => Ok(Box::new(dqn::Dqn::new(config.dqn(), spec, config.train.gamma, device)?)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_conversions_match_the_closed_forms() {
+        let gamma: f64 = 0.9;
+        // A −1 stream of k steps has value −(1 − γᵏ)/(1 − γ).
+        let v = |k: i32| (-(1.0 - gamma.powi(k)) / (1.0 - gamma)) as f32;
+        let mut values = vec![0.0, v(1), v(5), v(20), -10.0, -3.0, 2.0];
+        let mut neg = values.clone();
+        values_to_distances(&mut values, gamma, DistanceKind::DiscountInverse);
+        for (got, k) in values.iter().zip([0.0, 1.0, 5.0, 20.0]) {
+            assert!((got - k).abs() < 1e-3, "{got} vs {k}");
+        }
+        assert!(values[4].is_infinite(), "the value floor is infinitely far");
+        assert_eq!(values[6], 0.0, "positive values clamp to 0");
+        values_to_distances(&mut neg, gamma, DistanceKind::NegV);
+        assert_eq!(neg[5], 3.0);
+        assert_eq!(neg[4], 10.0);
+        assert_eq!(neg[6], 0.0);
+    }
+
+    #[test]
+    fn unknown_devices_are_rejected() {
+        assert!(matches!(parse_device("cpu"), Ok(Device::Cpu)));
+        assert!(matches!(parse_device("tpu"), Err(Error::Input(_))));
+        assert!(matches!(parse_device("cuda:x"), Err(Error::Input(_))));
+    }
+}

@@ -1,0 +1,1174 @@
+//! Experiment configs: the TOML files in `experiments/`, their budget profiles, `--set`
+//! overrides, validation, and the resolved config saved in a run folder.
+//!
+//! A config file holds the base config plus optional `[profile.quick]` and `[profile.paper]`
+//! tables whose contents are merged over the base (`[profile.quick.train] episodes = 300`).
+//! [`ExperimentConfig::load`] applies base → profile → each `--set key=value` in order, then
+//! deserialises and [validates](ExperimentConfig::validate). Every error is an [`Error::Input`]
+//! that names the file and the key, e.g.
+//! ``experiments/x.toml: `train.gamma` = 1.5 is out of range (0, 1)``.
+//!
+//! `train` saves the result with [`ExperimentConfig::save_resolved`] as `RUN/config.toml`, every
+//! value explicit, and later stages read it back with [`ExperimentConfig::load_resolved`].
+use std::collections::BTreeSet;
+use std::fmt;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::LazyLock;
+
+use serde::{Deserialize, Serialize};
+use toml::{Table, Value};
+
+use crate::env::{self, EnvConfig};
+use crate::error::{Error, Result};
+use crate::replay::HerConfig;
+use crate::table;
+
+/// The budget profiles a config file may define, in `[profile.NAME]` tables.
+pub const PROFILES: &[&str] = &["quick", "paper"];
+
+/// The profile used when none is asked for.
+pub const DEFAULT_PROFILE: &str = "quick";
+
+/// Name of the resolved config inside a run folder.
+pub const RESOLVED_FILE: &str = "config.toml";
+
+/// Which learner a run trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// HER-DDPG, for continuous actions.
+    Ddpg,
+    /// HER-DQN, for discrete actions.
+    Dqn,
+}
+
+impl Algo {
+    /// The name used in configs: `ddpg` or `dqn`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Ddpg => "ddpg",
+            Algo::Dqn => "dqn",
+        }
+    }
+}
+
+impl fmt::Display for Algo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How a value `V(s, g)` (expected discounted return of −1 rewards) becomes a distance in steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistanceKind {
+    /// `d = −V`, the paper's approximation for γ ≈ 1.
+    #[default]
+    NegV,
+    /// `d = ln(1 + (1 − γ)·V) / ln γ`, the exact inverse of a discounted −1 stream.
+    DiscountInverse,
+}
+
+/// DDPG settings (`[ddpg]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DdpgConfig {
+    /// Hidden layer widths of actor and critic.
+    pub hidden: Vec<i64>,
+    /// Actor learning rate.
+    pub actor_lr: f64,
+    /// Critic learning rate.
+    pub critic_lr: f64,
+    /// Target networks track the online ones as `target ← polyak·target + (1 − polyak)·online`.
+    pub polyak: f64,
+    /// Updates between target-network moves.
+    pub target_update_every: u32,
+    /// Std of the Gaussian exploration noise, as a fraction of the action bound.
+    pub action_noise: f64,
+    /// Probability of a uniformly random action while exploring.
+    pub random_eps: f64,
+    /// Weight of the L2 penalty on the (normalised) actor output.
+    pub action_l2: f64,
+    /// Clamp TD targets to `[−1/(1−γ), 0]` (valid for rewards in `[−1, 0]`).
+    pub clip_target: bool,
+    /// Normalise observations and goals with running statistics.
+    pub normalize: bool,
+    /// Bound on normalised inputs.
+    pub norm_clip: f32,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        DdpgConfig {
+            hidden: vec![256, 256, 256],
+            actor_lr: 1e-3,
+            critic_lr: 1e-3,
+            polyak: 0.95,
+            target_update_every: 1,
+            action_noise: 0.2,
+            random_eps: 0.3,
+            action_l2: 1.0,
+            clip_target: true,
+            normalize: true,
+            norm_clip: 5.0,
+        }
+    }
+}
+
+/// DQN settings (`[dqn]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnConfig {
+    /// Hidden layer widths of the Q-network.
+    pub hidden: Vec<i64>,
+    /// Learning rate.
+    pub lr: f64,
+    /// Target network tracking, as for DDPG.
+    pub polyak: f64,
+    /// Updates between target-network moves.
+    pub target_update_every: u32,
+    /// ε of the ε-greedy policy at the start of training.
+    pub epsilon_start: f64,
+    /// ε after `epsilon_decay_episodes` episodes (and from then on).
+    pub epsilon_end: f64,
+    /// Episodes over which ε decays linearly.
+    pub epsilon_decay_episodes: u64,
+    /// Choose the target's action with the online network (double DQN).
+    pub double_dqn: bool,
+    /// Clamp TD targets to `[−1/(1−γ), 0]`.
+    pub clip_target: bool,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            hidden: vec![256, 256],
+            lr: 1e-3,
+            polyak: 0.95,
+            target_update_every: 1,
+            epsilon_start: 1.0,
+            epsilon_end: 0.1,
+            epsilon_decay_episodes: 200,
+            double_dqn: true,
+            clip_target: true,
+        }
+    }
+}
+
+/// The training loop's budget and schedule (`[train]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// The run's seed.
+    pub seed: u64,
+    /// Training episodes.
+    pub episodes: u64,
+    /// Episodes of experience before the first update.
+    pub warmup_episodes: u64,
+    /// Gradient updates after each training episode.
+    pub updates_per_episode: u32,
+    /// Transitions per update batch.
+    pub batch_size: usize,
+    /// Discount factor γ.
+    pub gamma: f64,
+    /// Replay capacity in transitions.
+    pub replay_capacity: usize,
+    /// Episodes between evaluations.
+    pub eval_every: u64,
+    /// Episodes per evaluation, in each of test and train mode.
+    pub eval_episodes: u32,
+    /// Episodes between checkpoints.
+    pub checkpoint_every: u64,
+    /// How many checkpoints to keep.
+    pub keep_checkpoints: u32,
+    /// `cpu`, `cuda` or `cuda:N`.
+    pub device: String,
+    /// Threads for libtorch and rayon (1 gives bit-reproducible runs).
+    pub threads: u32,
+    /// A run folder whose replay (e.g. from `collect`) seeds the replay before training.
+    pub warm_start: Option<String>,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            seed: 1,
+            episodes: 200,
+            warmup_episodes: 5,
+            updates_per_episode: 50,
+            batch_size: 256,
+            gamma: 0.98,
+            replay_capacity: 1_000_000,
+            eval_every: 10,
+            eval_episodes: 10,
+            checkpoint_every: 50,
+            keep_checkpoints: 2,
+            device: "cpu".into(),
+            threads: 1,
+            warm_start: None,
+        }
+    }
+}
+
+/// A whole experiment config, after the profile and `--set` overrides are applied.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Registry name of the env.
+    pub env: String,
+    /// The learner.
+    pub algo: Algo,
+    /// Seeds an experiment runs (`make reproduce` runs one training per seed).
+    #[serde(default = "default_seeds")]
+    pub seeds: Vec<u64>,
+    /// Env options (`[env_config]`).
+    #[serde(default)]
+    pub env_config: EnvConfig,
+    /// Distance conversion (`distance = "neg-v" | "discount-inverse"`).
+    #[serde(default)]
+    pub distance: DistanceKind,
+    /// DDPG settings (only with `algo = "ddpg"`).
+    #[serde(default)]
+    pub ddpg: Option<DdpgConfig>,
+    /// DQN settings (only with `algo = "dqn"`).
+    #[serde(default)]
+    pub dqn: Option<DqnConfig>,
+    /// Hindsight relabeling.
+    #[serde(default)]
+    pub her: HerConfig,
+    /// Budget and schedule.
+    #[serde(default)]
+    pub train: TrainConfig,
+}
+
+fn default_seeds() -> Vec<u64> {
+    vec![1, 2, 3]
+}
+
+static DEFAULT_DDPG: LazyLock<DdpgConfig> = LazyLock::new(DdpgConfig::default);
+static DEFAULT_DQN: LazyLock<DqnConfig> = LazyLock::new(DqnConfig::default);
+
+/// Every key a config may hold, as a TOML table with each optional value present: the
+/// reference for unknown-key checks and for finding the key behind a type error.
+static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
+    let full = ExperimentConfig {
+        env: env::NAMES[0].to_string(),
+        algo: Algo::Ddpg,
+        seeds: default_seeds(),
+        env_config: EnvConfig::default(),
+        distance: DistanceKind::default(),
+        ddpg: Some(DdpgConfig::default()),
+        dqn: Some(DqnConfig::default()),
+        her: HerConfig::default(),
+        train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
+    };
+    Table::try_from(&full).expect("the default config serialises to TOML")
+});
+
+impl ExperimentConfig {
+    /// Load the config file at `path` with budget profile `profile` (`quick` or `paper`) and
+    /// `--set key=value` overrides applied in order.
+    ///
+    /// The profile must be one the file defines, except that the default `quick` may be absent
+    /// (the base config is then the quick budget). An override's key is a dotted path
+    /// (`train.episodes`, `ddpg.hidden`, `env_config.reward`); its value is parsed as a TOML value
+    /// and taken as a string when it does not parse, so `train.device=cuda` works. The result is
+    /// validated, and the learner's table (`[ddpg]` or `[dqn]`) is filled in with its defaults when
+    /// the file has none, so `load` → [`save_resolved`](Self::save_resolved) →
+    /// [`load_resolved`](Self::load_resolved) gives back an equal config.
+    pub fn load(path: &Path, profile: &str, overrides: &[String]) -> Result<ExperimentConfig> {
+        let source = path.display().to_string();
+        let mut base = read_toml(path, &source)?;
+        let mut profiles = take_profiles(&mut base, &source)?;
+        check_known(&base, &TEMPLATE, "").map_err(|m| Error::input(format!("{source}: {m}")))?;
+        for (name, table) in &profiles {
+            let table = table.as_table().expect("take_profiles checks that profiles are tables");
+            check_known(table, &TEMPLATE, &format!("profile.{name}"))
+                .map_err(|m| Error::input(format!("{source}: {m}")))?;
+        }
+        if !PROFILES.contains(&profile) {
+            return Err(Error::input(format!(
+                "unknown profile `{profile}`; expected one of: {}",
+                PROFILES.join(", ")
+            )));
+        }
+        match profiles.remove(profile) {
+            Some(table) => merge(&mut base, table),
+            None if profile == DEFAULT_PROFILE => {}
+            None => {
+                return Err(Error::input(format!(
+                    "{source}: profile `{profile}` is not defined (no `[profile.{profile}]` table)"
+                )));
+            }
+        }
+        let overrides =
+            overrides.iter().map(|raw| Override::parse(raw, &source)).collect::<Result<Vec<_>>>()?;
+        for o in &overrides {
+            o.apply(&mut base, &source)?;
+        }
+        Self::from_table(base, &source, &overrides)
+    }
+
+    /// The resolved config of a run: `RUN/config.toml`.
+    pub fn resolved_path(run: &Path) -> PathBuf {
+        run.join(RESOLVED_FILE)
+    }
+
+    /// Write the config as `RUN/config.toml` (atomically: a temporary file, then a rename), with
+    /// every value explicit and the learner's table filled in. Only `train.warm_start` may be
+    /// absent, when it is unset (TOML has no null).
+    pub fn save_resolved(&self, run: &Path) -> Result<()> {
+        let text = self.to_toml()?;
+        table::write_file_atomic(&Self::resolved_path(run), text.as_bytes())
+    }
+
+    /// Read `RUN/config.toml` as written by [`save_resolved`](Self::save_resolved): no profiles,
+    /// no overrides, the same unknown-key checks and validation as [`load`](Self::load).
+    pub fn load_resolved(run: &Path) -> Result<ExperimentConfig> {
+        let path = Self::resolved_path(run);
+        let source = path.display().to_string();
+        let table = read_toml(&path, &source)?;
+        check_known(&table, &TEMPLATE, "").map_err(|m| Error::input(format!("{source}: {m}")))?;
+        Self::from_table(table, &source, &[])
+    }
+
+    /// The config as TOML, validated, every value explicit and the learner's table filled in.
+    pub fn to_toml(&self) -> Result<String> {
+        self.validate()?;
+        let body = toml::to_string(&self.clone().filled())
+            .map_err(|e| Error::Other(format!("cannot write the config as TOML: {e}")))?;
+        Ok(format!(
+            "# Resolved experiment config (profile and overrides applied, defaults filled in).\n{body}"
+        ))
+    }
+
+    /// The DDPG settings: the `[ddpg]` table, or the defaults when there is none.
+    pub fn ddpg(&self) -> &DdpgConfig {
+        self.ddpg.as_ref().unwrap_or(&DEFAULT_DDPG)
+    }
+
+    /// The DQN settings: the `[dqn]` table, or the defaults when there is none.
+    pub fn dqn(&self) -> &DqnConfig {
+        self.dqn.as_ref().unwrap_or(&DEFAULT_DQN)
+    }
+
+    /// Check every value: the env is known and `algo` fits its action space, only the learner's
+    /// own table is given, and every number is in range (see each field's checks in the module
+    /// source; [`HerConfig::validate`] for `[her]`). Fails with [`Error::Input`] naming the key.
+    pub fn validate(&self) -> Result<()> {
+        self.check().map_err(|e| Error::Input(e.message))
+    }
+
+    /// Deserialise a merged table, check it and fill in the learner's table. Errors are prefixed
+    /// with `source`, and with the `--set` that set the key when one did.
+    fn from_table(table: Table, source: &str, overrides: &[Override]) -> Result<ExperimentConfig> {
+        let config: ExperimentConfig = match table.clone().try_into() {
+            Ok(config) => config,
+            Err(e) => {
+                let invalid = blame_type_error(&table)
+                    .unwrap_or_else(|| Invalid { keys: Vec::new(), message: e.message().trim().to_string() });
+                return Err(invalid.into_error(source, overrides));
+            }
+        };
+        config.check().map_err(|e| e.into_error(source, overrides))?;
+        Ok(config.filled())
+    }
+
+    /// The config with the learner's table present.
+    fn filled(mut self) -> ExperimentConfig {
+        match self.algo {
+            Algo::Ddpg => {
+                self.ddpg.get_or_insert_with(DdpgConfig::default);
+            }
+            Algo::Dqn => {
+                self.dqn.get_or_insert_with(DqnConfig::default);
+            }
+        }
+        self
+    }
+
+    fn check(&self) -> Check {
+        if !env::NAMES.contains(&self.env.as_str()) {
+            return Err(Invalid::new(
+                "env",
+                format!("`env` = {:?} is not a known env; known envs: {}", self.env, env::NAMES.join(", ")),
+            ));
+        }
+        if self.seeds.is_empty() {
+            return Err(Invalid::new("seeds", "`seeds` is empty; list at least one seed"));
+        }
+        let mut seen = BTreeSet::new();
+        if let Some(seed) = self.seeds.iter().find(|&&s| !seen.insert(s)) {
+            return Err(Invalid::new(
+                "seeds",
+                format!("`seeds` lists seed {seed} twice (each seed gets its own run folder)"),
+            ));
+        }
+        let made = env::make(&self.env, &self.env_config).map_err(|e| Invalid::new("env", e.to_string()))?;
+        let discrete = made.spec().action.is_discrete();
+        let fits = match self.algo {
+            Algo::Ddpg => !discrete,
+            Algo::Dqn => discrete,
+        };
+        if !fits {
+            let (has, other) = if discrete { ("discrete", Algo::Dqn) } else { ("continuous", Algo::Ddpg) };
+            return Err(Invalid::across(
+                &["algo", "env"],
+                format!(
+                    "`algo` = \"{}\" does not fit env `{}`, which has {has} actions; use algo = \"{other}\"",
+                    self.algo, self.env
+                ),
+            ));
+        }
+        let stray = match self.algo {
+            Algo::Ddpg if self.dqn.is_some() => Some(Algo::Dqn),
+            Algo::Dqn if self.ddpg.is_some() => Some(Algo::Ddpg),
+            _ => None,
+        };
+        if let Some(stray) = stray {
+            return Err(Invalid::new(
+                stray.name(),
+                format!(
+                    "a `[{stray}]` table is given but `algo` = \"{}\"; remove the table or set algo = \"{stray}\"",
+                    self.algo
+                ),
+            ));
+        }
+        match self.algo {
+            Algo::Ddpg => self.ddpg().check()?,
+            Algo::Dqn => self.dqn().check()?,
+        }
+        self.her.validate().map_err(|e| Invalid::new("her", e.to_string()))?;
+        self.train.check()
+    }
+}
+
+impl DdpgConfig {
+    fn check(&self) -> Check {
+        check_hidden("ddpg.hidden", &self.hidden)?;
+        in_range("ddpg.actor_lr", self.actor_lr, Interval::LearningRate)?;
+        in_range("ddpg.critic_lr", self.critic_lr, Interval::LearningRate)?;
+        in_range("ddpg.polyak", self.polyak, Interval::Polyak)?;
+        at_least("ddpg.target_update_every", self.target_update_every.into(), 1)?;
+        in_range("ddpg.action_noise", self.action_noise, Interval::NonNegative)?;
+        in_range("ddpg.random_eps", self.random_eps, Interval::Probability)?;
+        in_range("ddpg.action_l2", self.action_l2, Interval::NonNegative)?;
+        in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)
+    }
+}
+
+impl DqnConfig {
+    fn check(&self) -> Check {
+        check_hidden("dqn.hidden", &self.hidden)?;
+        in_range("dqn.lr", self.lr, Interval::LearningRate)?;
+        in_range("dqn.polyak", self.polyak, Interval::Polyak)?;
+        at_least("dqn.target_update_every", self.target_update_every.into(), 1)?;
+        in_range("dqn.epsilon_start", self.epsilon_start, Interval::Probability)?;
+        in_range("dqn.epsilon_end", self.epsilon_end, Interval::Probability)?;
+        if self.epsilon_end > self.epsilon_start {
+            return Err(Invalid::across(
+                &["dqn.epsilon_end", "dqn.epsilon_start"],
+                format!(
+                    "`dqn.epsilon_end` = {:?} exceeds `dqn.epsilon_start` = {:?}; ε only decays",
+                    self.epsilon_end, self.epsilon_start
+                ),
+            ));
+        }
+        // `epsilon_decay_episodes`: any value; 0 means ε is `epsilon_end` from the start.
+        Ok(())
+    }
+}
+
+impl TrainConfig {
+    // `seed`, `warmup_episodes` and `updates_per_episode` take any value (0 updates per
+    // episode trains nothing: a data-collection run).
+    fn check(&self) -> Check {
+        at_least("train.episodes", self.episodes, 1)?;
+        at_least("train.batch_size", self.batch_size as u64, 1)?;
+        in_range("train.gamma", self.gamma, Interval::Discount)?;
+        if self.replay_capacity < self.batch_size {
+            return Err(Invalid::across(
+                &["train.replay_capacity", "train.batch_size"],
+                format!(
+                    "`train.replay_capacity` = {} is out of range; it must be at least `train.batch_size` = {}",
+                    self.replay_capacity, self.batch_size
+                ),
+            ));
+        }
+        at_least("train.eval_every", self.eval_every, 1)?;
+        at_least("train.eval_episodes", self.eval_episodes.into(), 1)?;
+        at_least("train.checkpoint_every", self.checkpoint_every, 1)?;
+        at_least("train.keep_checkpoints", self.keep_checkpoints.into(), 1)?;
+        if !is_device_name(&self.device) {
+            return Err(Invalid::new("train.device", bad_device(&self.device)));
+        }
+        at_least("train.threads", self.threads.into(), 1)?;
+        if self.warm_start.as_deref().is_some_and(|s| s.trim().is_empty()) {
+            return Err(Invalid::new(
+                "train.warm_start",
+                "`train.warm_start` is empty; omit it or name a run folder",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Whether `text` names a device: `cpu`, `cuda` or `cuda:N`. Only the syntax is checked (a
+/// resolved config must load on a machine without the GPU); `agent::parse_device` opens it.
+fn is_device_name(text: &str) -> bool {
+    match text.strip_prefix("cuda:") {
+        Some(index) => !index.is_empty() && index.len() <= 9 && index.bytes().all(|b| b.is_ascii_digit()),
+        None => text == "cpu" || text == "cuda",
+    }
+}
+
+fn bad_device(text: &str) -> String {
+    format!("`train.device` = {text:?} is not a device; expected cpu, cuda or cuda:N")
+}
+
+/// A rejected value: the dotted key it is under and the whole message (which names the key).
+#[derive(Debug)]
+struct Invalid {
+    /// The key, or for a check across fields every key involved.
+    keys: Vec<String>,
+    message: String,
+}
+
+type Check = std::result::Result<(), Invalid>;
+
+impl Invalid {
+    fn new(key: &str, message: impl Into<String>) -> Self {
+        Invalid { keys: vec![key.to_string()], message: message.into() }
+    }
+
+    /// A rejected combination of the values under `keys`.
+    fn across(keys: &[&str], message: impl Into<String>) -> Self {
+        Invalid { keys: keys.iter().map(|k| k.to_string()).collect(), message: message.into() }
+    }
+
+    /// The message prefixed with the file, and with the `--set` that set the key, if any.
+    fn into_error(self, source: &str, overrides: &[Override]) -> Error {
+        let related = |a: &str, b: &str| {
+            !a.is_empty()
+                && (a == b
+                    || a.strip_prefix(b).is_some_and(|r| r.starts_with('.'))
+                    || b.strip_prefix(a).is_some_and(|r| r.starts_with('.')))
+        };
+        match overrides.iter().rev().find(|o| self.keys.iter().any(|k| related(k, &o.key))) {
+            Some(o) => Error::input(format!("{source}: --set {}: {}", o.raw, self.message)),
+            None => Error::input(format!("{source}: {}", self.message)),
+        }
+    }
+}
+
+/// The allowed ranges of real-valued fields.
+#[derive(Clone, Copy)]
+enum Interval {
+    /// (0, 1): γ.
+    Discount,
+    /// (0, 1]: learning rates.
+    LearningRate,
+    /// [0, 1): target tracking.
+    Polyak,
+    /// [0, 1]: probabilities.
+    Probability,
+    /// [0, ∞), finite.
+    NonNegative,
+    /// (0, ∞), finite.
+    Positive,
+}
+
+impl Interval {
+    fn contains(self, v: f64) -> bool {
+        match self {
+            Interval::Discount => v > 0.0 && v < 1.0,
+            Interval::LearningRate => v > 0.0 && v <= 1.0,
+            Interval::Polyak => (0.0..1.0).contains(&v),
+            Interval::Probability => (0.0..=1.0).contains(&v),
+            Interval::NonNegative => v.is_finite() && v >= 0.0,
+            Interval::Positive => v.is_finite() && v > 0.0,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Interval::Discount => "(0, 1)",
+            Interval::LearningRate => "(0, 1]",
+            Interval::Polyak => "[0, 1)",
+            Interval::Probability => "[0, 1]",
+            Interval::NonNegative => "[0, ∞)",
+            Interval::Positive => "(0, ∞)",
+        }
+    }
+}
+
+fn in_range(key: &str, value: f64, interval: Interval) -> Check {
+    if interval.contains(value) {
+        return Ok(());
+    }
+    Err(Invalid::new(key, format!("`{key}` = {value:?} is out of range {}", interval.label())))
+}
+
+fn at_least(key: &str, value: u64, min: u64) -> Check {
+    if value >= min {
+        return Ok(());
+    }
+    Err(Invalid::new(key, format!("`{key}` = {value} is out of range; it must be at least {min}")))
+}
+
+fn check_hidden(key: &str, hidden: &[i64]) -> Check {
+    if hidden.is_empty() {
+        return Err(Invalid::new(key, format!("`{key}` is empty; give at least one layer width")));
+    }
+    if let Some(w) = hidden.iter().find(|&&w| w < 1) {
+        return Err(Invalid::new(
+            key,
+            format!("`{key}` = {hidden:?} holds width {w}, which is out of range; widths must be at least 1"),
+        ));
+    }
+    Ok(())
+}
+
+/// Read and parse a TOML file; a missing file or a syntax error is bad input.
+fn read_toml(path: &Path, source: &str) -> Result<Table> {
+    let text = fs::read_to_string(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => Error::input(format!("{source}: no such config file")),
+        _ => Error::io(path, e),
+    })?;
+    text.parse::<Table>().map_err(|e| Error::input(format!("{source}: {}", e.to_string().trim_end())))
+}
+
+/// Remove the `profile` table from `base` and return its profiles, each a table.
+fn take_profiles(base: &mut Table, source: &str) -> Result<Table> {
+    let Some(profiles) = base.remove("profile") else {
+        return Ok(Table::new());
+    };
+    let Value::Table(profiles) = profiles else {
+        return Err(Error::input(format!(
+            "{source}: `profile` must be a table of profiles ([profile.quick], [profile.paper])"
+        )));
+    };
+    for (name, table) in &profiles {
+        if !PROFILES.contains(&name.as_str()) {
+            return Err(Error::input(format!(
+                "{source}: unknown profile `profile.{name}`; profiles are: {}",
+                PROFILES.join(", ")
+            )));
+        }
+        if !table.is_table() {
+            return Err(Error::input(format!("{source}: `profile.{name}` must be a table")));
+        }
+    }
+    Ok(profiles)
+}
+
+/// Merge `over` into `base`: tables merge key by key, anything else replaces.
+fn merge(base: &mut Table, over: Value) {
+    let Value::Table(over) = over else { return };
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(Value::Table(inner)), Value::Table(value)) => merge(inner, Value::Table(value)),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
+fn join(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") }
+}
+
+/// The first key of `user` (shown under `prefix`) that `template` lacks, as a message. Tables are
+/// checked key by key where the template has a table too; other mismatches are type errors, left
+/// to deserialisation.
+fn check_known(user: &Table, template: &Table, prefix: &str) -> std::result::Result<(), String> {
+    for (key, value) in user {
+        match (template.get(key), value) {
+            (None, _) => {
+                let known = template.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
+                let place = if prefix.is_empty() { String::new() } else { format!(" in `{prefix}`") };
+                return Err(format!("unknown key `{}`; the keys{place} are: {known}", join(prefix, key)));
+            }
+            (Some(Value::Table(t)), Value::Table(u)) => check_known(u, t, &join(prefix, key))?,
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Find the key behind a deserialisation error: put each leaf of `user` alone into the template
+/// and see which one fails.
+fn blame_type_error(user: &Table) -> Option<Invalid> {
+    let mut leaves = Vec::new();
+    collect_leaves(user, &TEMPLATE, &mut Vec::new(), &mut leaves);
+    leaves.into_iter().find_map(|(path, value)| {
+        let mut probe = TEMPLATE.clone();
+        set_path(&mut probe, &path, value.clone()).ok()?;
+        let err = probe.try_into::<ExperimentConfig>().err()?;
+        let key = path.join(".");
+        let message = format!("`{key}` = {value}: {}", err.message().trim());
+        Some(Invalid { keys: vec![key], message })
+    })
+}
+
+fn collect_leaves(
+    user: &Table,
+    template: &Table,
+    path: &mut Vec<String>,
+    out: &mut Vec<(Vec<String>, Value)>,
+) {
+    for (key, value) in user {
+        path.push(key.clone());
+        match (template.get(key), value) {
+            (Some(Value::Table(t)), Value::Table(u)) => collect_leaves(u, t, path, out),
+            _ => out.push((path.clone(), value.clone())),
+        }
+        path.pop();
+    }
+}
+
+/// Set `path` in `table` to `value`, creating missing tables; fails with the dotted name of a
+/// prefix that holds something other than a table.
+fn set_path(table: &mut Table, path: &[String], value: Value) -> std::result::Result<(), String> {
+    let (last, parents) = path.split_last().expect("key paths are not empty");
+    let mut here = table;
+    for (i, key) in parents.iter().enumerate() {
+        let slot = here.entry(key.clone()).or_insert_with(|| Value::Table(Table::new()));
+        here = match slot {
+            Value::Table(t) => t,
+            _ => return Err(path[..=i].join(".")),
+        };
+    }
+    here.insert(last.clone(), value);
+    Ok(())
+}
+
+/// One `--set key=value`.
+#[derive(Debug)]
+struct Override {
+    /// The argument as given.
+    raw: String,
+    /// The dotted key.
+    key: String,
+    path: Vec<String>,
+    value: Value,
+}
+
+impl Override {
+    fn parse(raw: &str, source: &str) -> Result<Override> {
+        let fail = |m: String| Error::input(format!("{source}: --set {raw}: {m}"));
+        let (key, text) = raw.split_once('=').ok_or_else(|| fail("expected key=value".into()))?;
+        let path = key.trim().split('.').map(|s| s.trim().to_string()).collect::<Vec<_>>();
+        if path.iter().any(String::is_empty) {
+            return Err(fail(format!("`{}` is not a dotted key such as train.episodes", key.trim())));
+        }
+        let key = path.join(".");
+        // Known keys only: walk the template.
+        let mut here: &Table = &TEMPLATE;
+        for (i, part) in path.iter().enumerate() {
+            let prefix = path[..i].join(".");
+            let Some(next) = here.get(part) else {
+                let known = here.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
+                let place = if prefix.is_empty() { String::new() } else { format!(" in `{prefix}`") };
+                return Err(fail(format!("unknown key `{key}`; the keys{place} are: {known}")));
+            };
+            match next {
+                Value::Table(t) => here = t,
+                _ if i + 1 < path.len() => {
+                    return Err(fail(format!(
+                        "unknown key `{key}`: `{}` is not a table",
+                        join(&prefix, part)
+                    )));
+                }
+                _ => {}
+            }
+        }
+        let text = text.trim();
+        let value = text.parse::<Value>().unwrap_or_else(|_| Value::String(text.to_string()));
+        // An inline table (`--set 'ddpg={hidden=[64]}'`) must hold known keys too.
+        if let Value::Table(inline) = &value
+            && let Some(template) = path.iter().try_fold(&*TEMPLATE, |t, k| t.get(k)?.as_table())
+        {
+            check_known(inline, template, &key).map_err(fail)?;
+        }
+        Ok(Override { raw: raw.to_string(), key, path, value })
+    }
+
+    fn apply(&self, table: &mut Table, source: &str) -> Result<()> {
+        set_path(table, &self.path, self.value.clone()).map_err(|prefix| {
+            Error::input(format!("{source}: --set {}: `{prefix}` in the file is not a table", self.raw))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CONTINUOUS: &str = r#"
+env = "reach2d"
+algo = "ddpg"
+seeds = [1, 2]
+
+[train]
+episodes = 100
+gamma = 0.99
+
+[ddpg]
+hidden = [64, 64]
+
+[profile.quick.train]
+episodes = 20
+eval_every = 5
+
+[profile.paper]
+seeds = [1, 2, 3, 4, 5]
+
+[profile.paper.train]
+episodes = 5000
+
+[profile.paper.ddpg]
+actor_lr = 0.0005
+"#;
+
+    const DISCRETE: &str = r#"
+env = "fourroom"
+algo = "dqn"
+
+[profile.quick.train]
+episodes = 30
+"#;
+
+    struct Fixture {
+        _dir: tempfile::TempDir,
+        path: PathBuf,
+    }
+
+    fn file(text: &str) -> Fixture {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.toml");
+        fs::write(&path, text).unwrap();
+        Fixture { _dir: dir, path }
+    }
+
+    fn sets(items: &[&str]) -> Vec<String> {
+        items.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn load(text: &str, profile: &str, overrides: &[&str]) -> Result<ExperimentConfig> {
+        let f = file(text);
+        ExperimentConfig::load(&f.path, profile, &sets(overrides))
+    }
+
+    /// The message of a load that must fail with `Error::Input`, which names the file.
+    fn load_err(text: &str, profile: &str, overrides: &[&str]) -> String {
+        let f = file(text);
+        let err = ExperimentConfig::load(&f.path, profile, &sets(overrides)).unwrap_err();
+        assert!(matches!(err, Error::Input(_)), "{err:?}");
+        assert_eq!(err.exit_code(), 2);
+        let msg = err.to_string();
+        assert!(msg.starts_with(&format!("{}: ", f.path.display())), "{msg}");
+        msg
+    }
+
+    #[test]
+    fn profiles_merge_over_the_base() {
+        let quick = load(CONTINUOUS, "quick", &[]).unwrap();
+        let paper = load(CONTINUOUS, "paper", &[]).unwrap();
+        assert_eq!(quick.train.episodes, 20);
+        assert_eq!(quick.train.eval_every, 5);
+        assert_eq!(quick.seeds, [1, 2]);
+        assert_eq!(paper.train.episodes, 5000);
+        assert_eq!(paper.train.eval_every, TrainConfig::default().eval_every);
+        assert_eq!(paper.seeds, [1, 2, 3, 4, 5]);
+        // Merging is key by key: the base's other values survive.
+        for c in [&quick, &paper] {
+            assert_eq!(c.train.gamma, 0.99);
+            assert_eq!(c.ddpg().hidden, [64, 64]);
+        }
+        assert_eq!(paper.ddpg().actor_lr, 0.0005);
+        assert_eq!(quick.ddpg().actor_lr, DdpgConfig::default().actor_lr);
+        // The learner's table is filled in; the other one stays absent.
+        assert!(quick.ddpg.is_some() && quick.dqn.is_none());
+
+        let dqn = load(DISCRETE, "quick", &[]).unwrap();
+        assert_eq!(dqn.train.episodes, 30);
+        assert_eq!(dqn.dqn.as_ref(), Some(&DqnConfig::default()));
+        assert_eq!(dqn.seeds, default_seeds());
+    }
+
+    #[test]
+    fn unknown_or_undefined_profiles_are_rejected() {
+        let f = file(CONTINUOUS);
+        let msg = ExperimentConfig::load(&f.path, "fast", &[]).unwrap_err().to_string();
+        assert!(msg.contains("unknown profile `fast`") && msg.contains("quick, paper"), "{msg}");
+        // `paper` must be defined to be asked for; the default `quick` may be absent.
+        let msg = load_err(DISCRETE, "paper", &[]);
+        assert!(msg.contains("profile `paper` is not defined"), "{msg}");
+        let base_only = "env = \"fourroom\"\nalgo = \"dqn\"\n";
+        assert_eq!(load(base_only, "quick", &[]).unwrap().train.episodes, TrainConfig::default().episodes);
+        // A profile table of another name in the file.
+        let msg = load_err(&format!("{DISCRETE}\n[profile.fast.train]\nepisodes = 1\n"), "quick", &[]);
+        assert!(msg.contains("unknown profile `profile.fast`"), "{msg}");
+    }
+
+    #[test]
+    fn set_overrides_nested_keys_arrays_and_strings() {
+        let c = load(
+            CONTINUOUS,
+            "paper",
+            &[
+                "train.episodes=300",
+                "ddpg.hidden=[32, 16, 8]",
+                "env_config.reward=dense",
+                "train.device=cuda:1",
+                "train.warm_start=runs/collect/seed-1",
+                "ddpg.clip_target=false",
+                "ddpg.action_noise = 0.5",
+                "distance=discount-inverse",
+                "her={relabel_prob = 0.5}",
+                "seeds=[7]",
+                "train.gamma=0.9",
+                "train.gamma=0.95", // the last one wins
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.train.episodes, 300);
+        assert_eq!(c.ddpg().hidden, [32, 16, 8]);
+        assert_eq!(c.ddpg().actor_lr, 0.0005, "the profile still applies");
+        assert_eq!(c.env_config.reward, env::RewardKind::Dense);
+        assert_eq!(c.train.device, "cuda:1");
+        assert_eq!(c.train.warm_start.as_deref(), Some("runs/collect/seed-1"));
+        assert!(!c.ddpg().clip_target);
+        assert_eq!(c.ddpg().action_noise, 0.5);
+        assert_eq!(c.distance, DistanceKind::DiscountInverse);
+        assert_eq!(c.her, HerConfig { relabel_prob: 0.5, ..HerConfig::default() });
+        assert_eq!(c.seeds, [7]);
+        assert_eq!(c.train.gamma, 0.95);
+        // A quoted string stays a string; an integer for a float field is accepted.
+        let c = load(DISCRETE, "quick", &["train.device=\"cuda\"", "dqn.lr=1"]).unwrap();
+        assert_eq!(c.train.device, "cuda");
+        assert_eq!(c.dqn().lr, 1.0);
+        // A set table is created where the file has none.
+        assert_eq!(load(DISCRETE, "quick", &["dqn.hidden=[8]"]).unwrap().dqn().hidden, [8]);
+    }
+
+    #[test]
+    fn unknown_keys_are_named_with_the_file() {
+        let msg = load_err(&format!("{DISCRETE}\n[train]\nepisods = 3\n"), "quick", &[]);
+        assert!(msg.contains("unknown key `train.episods`") && msg.contains("episodes"), "{msg}");
+        let msg = load_err(&format!("colour = 1\n{DISCRETE}"), "quick", &[]);
+        assert!(msg.contains("unknown key `colour`"), "{msg}");
+        let msg = load_err(&format!("{DISCRETE}\n[profile.paper.dqn]\nlearning_rate = 0.1\n"), "quick", &[]);
+        assert!(msg.contains("unknown key `profile.paper.dqn.learning_rate`"), "{msg}");
+        let msg =
+            load_err(&format!("{DISCRETE}\n[env_config]\nreward = \"dense\"\nnoise = 1\n"), "quick", &[]);
+        assert!(msg.contains("unknown key `env_config.noise`"), "{msg}");
+
+        let msg = load_err(DISCRETE, "quick", &["train.episods=3"]);
+        assert!(
+            msg.contains("--set train.episods=3") && msg.contains("unknown key `train.episods`"),
+            "{msg}"
+        );
+        let msg = load_err(DISCRETE, "quick", &["optimizer.lr=3"]);
+        assert!(msg.contains("unknown key `optimizer.lr`"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["train.episodes.max=3"]);
+        assert!(msg.contains("unknown key `train.episodes.max`"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["profile.quick.train.episodes=3"]);
+        assert!(msg.contains("unknown key `profile.quick.train.episodes`"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["her={relabel_prob = 0.5, k = 4}"]);
+        assert!(msg.contains("unknown key `her.k`"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["train.episodes"]);
+        assert!(msg.contains("--set train.episodes: expected key=value"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["train..episodes=1"]);
+        assert!(msg.contains("not a dotted key"), "{msg}");
+    }
+
+    #[test]
+    fn wrong_types_name_the_key() {
+        let msg = load_err(DISCRETE, "quick", &["train.episodes=many"]);
+        assert!(msg.contains("--set train.episodes=many: `train.episodes` = \"many\""), "{msg}");
+        let msg = load_err(&format!("{DISCRETE}\n[dqn]\nhidden = [64, \"wide\"]\n"), "quick", &[]);
+        assert!(msg.contains("`dqn.hidden` = [64, \"wide\"]"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["train.batch_size=-1"]);
+        assert!(msg.contains("`train.batch_size` = -1"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["algo=ppo"]);
+        assert!(msg.contains("`algo` = \"ppo\"") && msg.contains("ppo"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["env_config.reward=shaped"]);
+        assert!(msg.contains("`env_config.reward` = \"shaped\""), "{msg}");
+        let msg = load_err(&format!("seeds = 5\n{DISCRETE}"), "quick", &[]);
+        assert!(msg.contains("`seeds` = 5"), "{msg}");
+        let msg = load_err(&format!("her = 5\n{DISCRETE}"), "quick", &[]);
+        assert!(msg.contains("`her` = 5"), "{msg}");
+        let msg = load_err("algo = \"dqn\"\n", "quick", &[]);
+        assert!(msg.contains("missing field `env`"), "{msg}");
+        let msg = load_err("env = \"fourroom\"\nalgo = \"dqn\"\n[train\n", "quick", &[]);
+        assert!(msg.contains("TOML parse error"), "{msg}");
+        let missing = ExperimentConfig::load(Path::new("/nonexistent/x.toml"), "quick", &[]).unwrap_err();
+        assert!(matches!(missing, Error::Input(_)) && missing.to_string().contains("no such config file"));
+    }
+
+    #[test]
+    fn every_class_of_out_of_range_value_is_named() {
+        let continuous: &[(&str, &str)] = &[
+            ("train.gamma=1.5", "`train.gamma` = 1.5 is out of range (0, 1)"),
+            ("train.gamma=0", "`train.gamma` = 0.0 is out of range (0, 1)"),
+            ("train.gamma=nan", "`train.gamma` = NaN is out of range (0, 1)"),
+            ("ddpg.actor_lr=0", "`ddpg.actor_lr` = 0.0 is out of range (0, 1]"),
+            ("ddpg.critic_lr=1.5", "`ddpg.critic_lr` = 1.5 is out of range (0, 1]"),
+            ("ddpg.polyak=1", "`ddpg.polyak` = 1.0 is out of range [0, 1)"),
+            ("ddpg.random_eps=-0.1", "`ddpg.random_eps` = -0.1 is out of range [0, 1]"),
+            ("ddpg.action_noise=-1", "`ddpg.action_noise` = -1.0 is out of range [0, ∞)"),
+            ("ddpg.action_l2=inf", "`ddpg.action_l2` = inf is out of range [0, ∞)"),
+            ("ddpg.norm_clip=0", "`ddpg.norm_clip` = 0.0 is out of range (0, ∞)"),
+            ("ddpg.hidden=[]", "`ddpg.hidden` is empty"),
+            ("ddpg.hidden=[64, 0]", "`ddpg.hidden` = [64, 0] holds width 0"),
+            ("ddpg.target_update_every=0", "`ddpg.target_update_every` = 0 is out of range"),
+            ("train.batch_size=0", "`train.batch_size` = 0 is out of range; it must be at least 1"),
+            ("train.replay_capacity=100", "`train.replay_capacity` = 100 is out of range"),
+            ("train.eval_every=0", "`train.eval_every` = 0 is out of range"),
+            ("train.eval_episodes=0", "`train.eval_episodes` = 0 is out of range"),
+            ("train.checkpoint_every=0", "`train.checkpoint_every` = 0 is out of range"),
+            ("train.keep_checkpoints=0", "`train.keep_checkpoints` = 0 is out of range"),
+            ("train.episodes=0", "`train.episodes` = 0 is out of range"),
+            ("train.threads=0", "`train.threads` = 0 is out of range"),
+            ("train.device=gpu", "`train.device` = \"gpu\" is not a device"),
+            ("train.device=cuda:", "`train.device` = \"cuda:\" is not a device"),
+            ("train.device=cuda:+1", "`train.device` = \"cuda:+1\" is not a device"),
+            ("train.warm_start=\"\"", "`train.warm_start` is empty"),
+            ("her.relabel_prob=1.5", "`her.relabel_prob` = 1.5 is out of range [0, 1]"),
+            ("her.future_window=0", "`her.future_window` = 0 is out of range"),
+            ("seeds=[]", "`seeds` is empty"),
+            ("seeds=[1, 2, 1]", "`seeds` lists seed 1 twice"),
+            ("env=maze", "`env` = \"maze\" is not a known env; known envs: fourroom"),
+        ];
+        for (set, needle) in continuous {
+            let msg = load_err(CONTINUOUS, "quick", &[set]);
+            assert!(msg.contains(&format!("--set {set}: {needle}")), "{set}: {msg}");
+        }
+        let discrete: &[(&str, &str)] = &[
+            ("dqn.lr=0", "`dqn.lr` = 0.0 is out of range (0, 1]"),
+            ("dqn.polyak=-0.5", "`dqn.polyak` = -0.5 is out of range [0, 1)"),
+            ("dqn.hidden=[-3]", "`dqn.hidden` = [-3] holds width -3"),
+            ("dqn.target_update_every=0", "`dqn.target_update_every` = 0 is out of range"),
+            ("dqn.epsilon_start=1.5", "`dqn.epsilon_start` = 1.5 is out of range [0, 1]"),
+            ("dqn.epsilon_end=-0.1", "`dqn.epsilon_end` = -0.1 is out of range [0, 1]"),
+            ("dqn.epsilon_start=0.05", "`dqn.epsilon_end` = 0.1 exceeds `dqn.epsilon_start` = 0.05"),
+        ];
+        for (set, needle) in discrete {
+            let msg = load_err(DISCRETE, "quick", &[set]);
+            assert!(msg.contains(&format!("--set {set}: {needle}")), "{set}: {msg}");
+        }
+        // From the file, the message has no --set part.
+        let msg = load_err(&format!("{DISCRETE}\n[train]\ngamma = 1.5\n"), "quick", &[]);
+        assert!(msg.ends_with("x.toml: `train.gamma` = 1.5 is out of range (0, 1)"), "{msg}");
+        // Valid edge values pass.
+        let c = load(
+            CONTINUOUS,
+            "quick",
+            &[
+                "ddpg.polyak=0",
+                "ddpg.actor_lr=1",
+                "ddpg.random_eps=1",
+                "train.replay_capacity=256",
+                "train.device=cuda:0",
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.ddpg().polyak, 0.0);
+    }
+
+    #[test]
+    fn algo_must_fit_the_env() {
+        let msg = load_err(DISCRETE, "quick", &["env=reach2d"]);
+        assert!(
+            msg.contains(
+                "--set env=reach2d: `algo` = \"dqn\" does not fit env `reach2d`, which has continuous actions"
+            ),
+            "{msg}"
+        );
+        let msg = load_err(CONTINUOUS, "quick", &["env=fourroom", "ddpg.hidden=[8]"]);
+        assert!(
+            msg.contains("`algo` = \"ddpg\" does not fit env `fourroom`, which has discrete actions"),
+            "{msg}"
+        );
+        let msg = load_err(&format!("{DISCRETE}\n[ddpg]\nhidden = [8]\n"), "quick", &[]);
+        assert!(msg.contains("a `[ddpg]` table is given but `algo` = \"dqn\""), "{msg}");
+        let msg = load_err(CONTINUOUS, "quick", &["dqn.lr=0.1"]);
+        assert!(msg.contains("--set dqn.lr=0.1: a `[dqn]` table is given but `algo` = \"ddpg\""), "{msg}");
+    }
+
+    #[test]
+    fn resolved_config_round_trips_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = file(CONTINUOUS);
+        let overrides = sets(&["train.warm_start=runs/c/seed-1", "ddpg.norm_clip=0.1", "train.gamma=0.3"]);
+        let config = ExperimentConfig::load(&f.path, "paper", &overrides).unwrap();
+        let run = dir.path().join("runs/x/seed-1");
+        config.save_resolved(&run).unwrap();
+        let text = fs::read_to_string(run.join(RESOLVED_FILE)).unwrap();
+        assert!(!table::tmp_path(&run.join(RESOLVED_FILE)).exists());
+        // Every value is explicit, the profile is gone.
+        for key in
+            ["distance", "norm_clip", "target_update_every", "relabel_prob", "keep_checkpoints", "reward"]
+        {
+            assert!(text.contains(key), "{key} missing from\n{text}");
+        }
+        assert!(!text.contains("[profile") && !text.contains("[dqn]"), "{text}");
+        assert_eq!(ExperimentConfig::load_resolved(&run).unwrap(), config);
+
+        // A config built in code, with awkward floats and no learner table: it comes back with
+        // the defaults filled in, bit for bit.
+        let mut odd = load(DISCRETE, "quick", &[]).unwrap();
+        odd.dqn = None;
+        odd.train.gamma = 0.1 + 0.2;
+        odd.her.relabel_prob = 1.0 / 3.0;
+        odd.train.seed = i64::MAX as u64;
+        odd.seeds = vec![0, 9, 4];
+        let mut dqn = DqnConfig {
+            lr: 1e-7,
+            epsilon_end: 5e-324,
+            epsilon_start: 0.9999999999999999,
+            ..DqnConfig::default()
+        };
+        dqn.polyak = 0.995;
+        odd.dqn = Some(dqn);
+        odd.save_resolved(&run).unwrap();
+        assert_eq!(ExperimentConfig::load_resolved(&run).unwrap(), odd);
+        odd.dqn = None;
+        odd.save_resolved(&run).unwrap();
+        let back = ExperimentConfig::load_resolved(&run).unwrap();
+        assert_eq!(back.dqn.as_ref(), Some(&DqnConfig::default()));
+        assert_eq!(back, odd.clone().filled());
+
+        // What load_resolved refuses: an invalid value, a stray profile, no file.
+        let path = run.join(RESOLVED_FILE);
+        fs::write(&path, text.replace("gamma = 0.3", "gamma = 3.0")).unwrap();
+        let msg = ExperimentConfig::load_resolved(&run).unwrap_err().to_string();
+        assert!(msg.contains("config.toml: `train.gamma` = 3.0 is out of range (0, 1)"), "{msg}");
+        fs::write(&path, format!("{text}\n[profile.quick.train]\nepisodes = 1\n")).unwrap();
+        let msg = ExperimentConfig::load_resolved(&run).unwrap_err().to_string();
+        assert!(msg.contains("unknown key `profile`"), "{msg}");
+        let err = ExperimentConfig::load_resolved(&dir.path().join("nowhere")).unwrap_err();
+        assert!(matches!(err, Error::Input(_)) && err.to_string().contains("no such config file"), "{err}");
+        // An invalid config is not saved.
+        let mut bad = config.clone();
+        bad.train.batch_size = 0;
+        assert!(bad.save_resolved(&dir.path().join("bad")).is_err());
+        assert!(!dir.path().join("bad").join(RESOLVED_FILE).exists());
+    }
+
+    #[test]
+    fn accessors_fall_back_to_defaults() {
+        let mut c = load(DISCRETE, "quick", &["dqn.lr=0.01"]).unwrap();
+        assert_eq!(c.dqn().lr, 0.01);
+        assert_eq!(c.ddpg(), &DdpgConfig::default());
+        c.dqn = None;
+        assert_eq!(c.dqn(), &DqnConfig::default());
+        assert!(c.validate().is_ok());
+        c.train.gamma = 1.0;
+        assert_eq!(c.validate().unwrap_err().to_string(), "`train.gamma` = 1.0 is out of range (0, 1)");
+    }
+}

@@ -1,0 +1,388 @@
+//! The `train` stage: rollouts in train mode → replay shards → HER updates → periodic
+//! evaluation → `metrics.parquet`, with atomic checkpoints and exact resume.
+//!
+//! Every random draw comes from a stream derived from the run's seed and a counter (episode
+//! number, evaluation index), never from a long-lived generator. A checkpoint therefore only
+//! needs the counters to restore every RNG, and a resumed run replays the same draws.
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::ProgressBar;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{self, Agent};
+use crate::config::ExperimentConfig;
+use crate::env::{self, GoalEnv, Mode};
+use crate::error::{Error, Result};
+use crate::eval::{Outcome, run_until_success, success_rate};
+use crate::metrics::{self, MetricsLog, Phase};
+use crate::replay::{self, Episode, HerSampler, ReplaySpec, ReplayStore, ReplayWriter};
+use crate::rng::{Rng, rng};
+use crate::rollout::run_episode;
+
+/// RNG stream families (high bits), combined with a counter in the low bits.
+const STREAM_TRAIN: u64 = 1 << 60;
+const STREAM_SAMPLE: u64 = 2 << 60;
+const STREAM_EVAL_TEST: u64 = 3 << 60;
+const STREAM_EVAL_TRAIN: u64 = 4 << 60;
+
+const CHECKPOINTS: &str = "checkpoints";
+const TRAINER_FILE: &str = "trainer.json";
+const METRICS_FILE: &str = "metrics.parquet";
+
+/// Counters saved in every checkpoint; with the config they determine the whole run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Training episodes completed.
+    pub episode: u64,
+    /// Env steps taken in training episodes.
+    pub env_steps: u64,
+    /// Gradient updates taken.
+    pub updates: u64,
+    /// Replay shards of this run that the checkpoint covers.
+    pub replay_shards: u32,
+    /// Training wall-clock seconds so far, across resumes.
+    pub wall_s: f64,
+}
+
+/// What a finished training reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainSummary {
+    /// Final counters.
+    pub progress: Progress,
+    /// Test-mode success rate at the last evaluation.
+    pub success_rate: f64,
+    /// Train-mode success rate (deterministic policy) at the last evaluation.
+    pub success_rate_train_mode: f64,
+}
+
+/// The checkpoint folder for `episode` under `run`.
+pub fn checkpoint_dir(run: &Path, episode: u64) -> PathBuf {
+    run.join(CHECKPOINTS).join(format!("ckpt-{episode:08}"))
+}
+
+/// The complete checkpoints of `run`, oldest first (`*.tmp` folders are unfinished and skipped).
+pub fn checkpoints(run: &Path) -> Result<Vec<(u64, PathBuf)>> {
+    let dir = run.join(CHECKPOINTS);
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(&dir, e)),
+    };
+    let mut found = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::io(&dir, e))?;
+        let name = entry.file_name();
+        let Some(n) = name.to_str().and_then(|n| n.strip_prefix("ckpt-")).and_then(|n| n.parse().ok()) else {
+            continue;
+        };
+        found.push((n, entry.path()));
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// The most recent complete checkpoint of `run`.
+pub fn latest_checkpoint(run: &Path) -> Result<(u64, PathBuf)> {
+    checkpoints(run)?.pop().ok_or_else(|| {
+        Error::input(format!("{} has no checkpoint (looked in {}/)", run.display(), run.join(CHECKPOINTS).display()))
+    })
+}
+
+/// Read a checkpoint's counters.
+pub fn read_progress(ckpt: &Path) -> Result<Progress> {
+    let path = ckpt.join(TRAINER_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::table(&path, format!("not a trainer state: {e}")))
+}
+
+/// Build the learner of `config` for `env` and, when `ckpt` is given, load its state.
+pub fn load_agent(config: &ExperimentConfig, env: &dyn GoalEnv, ckpt: Option<&Path>) -> Result<Box<dyn Agent>> {
+    let device = agent::parse_device(&config.train.device)?;
+    let mut agent = agent::build(config, env.spec(), device, config.train.seed)?;
+    if let Some(dir) = ckpt {
+        agent.load(dir)?;
+    }
+    Ok(agent)
+}
+
+/// A training run in progress.
+pub struct Trainer {
+    config: ExperimentConfig,
+    run: PathBuf,
+    env: Box<dyn GoalEnv>,
+    agent: Box<dyn Agent>,
+    store: ReplayStore,
+    sampler: HerSampler,
+    writer: ReplayWriter,
+    pending: Vec<Episode>,
+    metrics: MetricsLog,
+    progress: Progress,
+    /// Train-episode successes and losses since the last evaluation.
+    window: Window,
+    last_eval: (f64, f64),
+}
+
+#[derive(Default)]
+struct Window {
+    episodes: u64,
+    successes: u64,
+    critic: (f64, u64),
+    actor: (f64, u64),
+}
+
+impl Trainer {
+    /// Start a new run in `run` (which must not hold one), or with `resume` continue the run
+    /// there from its latest checkpoint. A fresh run saves the resolved config as `config.toml`;
+    /// a resumed run uses the saved one, and `config` must equal it.
+    pub fn open(config: &ExperimentConfig, run: &Path, resume: bool) -> Result<Trainer> {
+        tch::set_num_threads(config.train.threads as i32);
+        let env = env::make(&config.env, &config.env_config)?;
+        let spec = ReplaySpec::from_env(env.spec());
+        let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;
+        if let Some(warm) = &config.train.warm_start {
+            let (warm_spec, episodes) = replay::read_replay(&replay::replay_dir(Path::new(warm)))?;
+            warm_spec.check_env(env.spec())?;
+            for e in episodes {
+                store.push(e)?;
+            }
+        }
+        let replay_dir = replay::replay_dir(run);
+        let (progress, ckpt, metrics) = if resume {
+            let saved = ExperimentConfig::load_resolved(run)?;
+            if &saved != config {
+                return Err(Error::input(format!(
+                    "the config differs from the one {} was started with ({}); resume with the same config",
+                    run.display(),
+                    run.join("config.toml").display()
+                )));
+            }
+            let (_, ckpt) = latest_checkpoint(run)?;
+            let progress = read_progress(&ckpt)?;
+            // Shards written after the checkpoint are dropped: the resumed run regenerates them.
+            for (index, path) in replay::list_shards(&replay_dir)? {
+                if index >= progress.replay_shards {
+                    std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+                }
+            }
+            let metrics = MetricsLog::read(&ckpt.join(METRICS_FILE))?;
+            (progress, Some(ckpt), metrics)
+        } else {
+            if run.join("config.toml").exists() || !checkpoints(run)?.is_empty() {
+                return Err(Error::input(format!(
+                    "{} already holds a run; pass --resume to continue it or choose another --out",
+                    run.display()
+                )));
+            }
+            if !replay::list_shards(&replay_dir)?.is_empty() {
+                return Err(Error::input(format!(
+                    "{} already holds a replay; use it with `train.warm_start` from another run folder",
+                    run.display()
+                )));
+            }
+            std::fs::create_dir_all(run)
+                .map_err(|e| Error::input(format!("cannot write to {}: {e}", run.display())))?;
+            config.save_resolved(run)?;
+            (Progress::default(), None, MetricsLog::new(&config.env))
+        };
+        if progress.replay_shards > 0 {
+            let (own_spec, episodes) = replay::read_replay(&replay_dir)?;
+            own_spec.check_env(env.spec())?;
+            for e in episodes {
+                store.push(e)?;
+            }
+        }
+        let agent = load_agent(config, env.as_ref(), ckpt.as_deref())?;
+        Ok(Trainer {
+            config: config.clone(),
+            run: run.to_path_buf(),
+            env,
+            agent,
+            store,
+            sampler: HerSampler::new(config.her.clone())?,
+            writer: ReplayWriter::open(&replay_dir, spec)?,
+            pending: Vec::new(),
+            metrics,
+            progress,
+            window: Window::default(),
+            last_eval: (0.0, 0.0),
+        })
+    }
+
+    /// The counters so far.
+    pub fn progress(&self) -> &Progress {
+        &self.progress
+    }
+
+    /// The learner.
+    pub fn agent(&self) -> &dyn Agent {
+        self.agent.as_ref()
+    }
+
+    /// The learner, mutably (tests poison it to check the non-finite path).
+    pub fn agent_mut(&mut self) -> &mut dyn Agent {
+        self.agent.as_mut()
+    }
+
+    /// The replay in memory.
+    pub fn store(&self) -> &ReplayStore {
+        &self.store
+    }
+
+    /// Train until `config.train.episodes` episodes are done, or `stop_after` more episodes
+    /// (for tests that interrupt a run). `progress` counts episodes.
+    pub fn run(&mut self, stop_after: Option<u64>, bar: &ProgressBar) -> Result<TrainSummary> {
+        let total = self.config.train.episodes;
+        let until = stop_after.map_or(total, |n| (self.progress.episode + n).min(total));
+        bar.set_length(total);
+        bar.set_position(self.progress.episode);
+        let started = Instant::now();
+        let wall_before = self.progress.wall_s;
+        while self.progress.episode < until {
+            self.train_episode()?;
+            self.progress.wall_s = wall_before + started.elapsed().as_secs_f64();
+            let e = self.progress.episode;
+            if e % self.config.train.eval_every == 0 || e == total {
+                self.evaluate()?;
+                bar.set_message(format!(
+                    "steps {} test {:.2} train-mode {:.2}",
+                    self.progress.env_steps, self.last_eval.0, self.last_eval.1
+                ));
+            }
+            if e % self.config.train.checkpoint_every == 0 || e == total {
+                self.checkpoint()?;
+            }
+            bar.inc(1);
+        }
+        if self.progress.episode == total {
+            bar.finish_and_clear();
+        }
+        Ok(TrainSummary {
+            progress: self.progress.clone(),
+            success_rate: self.last_eval.0,
+            success_rate_train_mode: self.last_eval.1,
+        })
+    }
+
+    fn train_episode(&mut self) -> Result<()> {
+        let id = self.progress.episode;
+        let mut r = rng(self.config.train.seed, STREAM_TRAIN | id);
+        let agent = self.agent.as_ref();
+        let episode = run_episode(self.env.as_mut(), Mode::Train, id, &mut r, |obs, r| {
+            Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0))
+        })
+        .map_err(|e| self.stopped(e))?;
+        self.agent.observe(&episode);
+        self.progress.env_steps += episode.len() as u64;
+        self.window.episodes += 1;
+        self.window.successes += u64::from(episode.is_success.iter().any(|s| *s));
+        self.store.push(episode.clone())?;
+        self.pending.push(episode);
+        self.progress.episode += 1;
+
+        if self.progress.episode > self.config.train.warmup_episodes {
+            let mut r = rng(self.config.train.seed, STREAM_SAMPLE | self.progress.episode);
+            for _ in 0..self.config.train.updates_per_episode {
+                let batch =
+                    self.sampler.sample(&self.store, self.env.as_ref(), self.config.train.batch_size, &mut r)?;
+                let losses = self.agent.update(&batch).map_err(|e| self.stopped(e))?;
+                self.window.critic.0 += losses.critic;
+                self.window.critic.1 += 1;
+                if let Some(a) = losses.actor {
+                    self.window.actor.0 += a;
+                    self.window.actor.1 += 1;
+                }
+                self.progress.updates += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Say where the last good state is when training has to stop.
+    fn stopped(&self, e: Error) -> Error {
+        let last = checkpoints(&self.run).ok().and_then(|mut c| c.pop());
+        let kept = match last {
+            Some((_, dir)) => format!("the last good checkpoint is {}", dir.display()),
+            None => "no checkpoint was written yet".to_string(),
+        };
+        match e {
+            Error::NonFinite(m) => {
+                Error::NonFinite(format!("{m} (episode {}); training stopped, {kept}", self.progress.episode))
+            }
+            other => other,
+        }
+    }
+
+    /// Deterministic-policy episodes in test mode and in train mode; records the metrics.
+    fn evaluate(&mut self) -> Result<()> {
+        let n = self.config.train.eval_episodes as u64;
+        let test = self.eval_episodes(Mode::Test, STREAM_EVAL_TEST, n)?;
+        let train = self.eval_episodes(Mode::Train, STREAM_EVAL_TRAIN, n)?;
+        let (p, w) = (&self.progress, &mut self.window);
+        let row = |m: &mut MetricsLog, phase, name: &str, value: f64| {
+            m.record(p.env_steps, p.episode, p.wall_s, phase, name, value);
+        };
+        let (test_rate, train_rate) = (success_rate(&test), success_rate(&train));
+        row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE, test_rate);
+        row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE_NO_PLANNER, test_rate);
+        row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE_TRAIN_MODE, train_rate);
+        if w.episodes > 0 {
+            row(&mut self.metrics, Phase::Train, metrics::SUCCESS_RATE, w.successes as f64 / w.episodes as f64);
+        }
+        if w.critic.1 > 0 {
+            row(&mut self.metrics, Phase::Train, metrics::CRITIC_LOSS, w.critic.0 / w.critic.1 as f64);
+        }
+        if w.actor.1 > 0 {
+            row(&mut self.metrics, Phase::Train, metrics::ACTOR_LOSS, w.actor.0 / w.actor.1 as f64);
+        }
+        *w = Window::default();
+        self.last_eval = (test_rate, train_rate);
+        tracing::info!(
+            episode = p.episode,
+            env_steps = p.env_steps,
+            "eval: test success {test_rate:.2}, train-mode success {train_rate:.2}"
+        );
+        Ok(())
+    }
+
+    fn eval_episodes(&mut self, mode: Mode, stream: u64, n: u64) -> Result<Vec<Outcome>> {
+        let agent = self.agent.as_ref();
+        (0..n)
+            .map(|i| {
+                let mut r: Rng = rng(self.config.train.seed, stream | i);
+                run_until_success(self.env.as_mut(), mode, &mut r, |obs, r| {
+                    Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
+                })
+            })
+            .collect::<Result<_>>()
+            .map_err(|e| self.stopped(e))
+    }
+
+    /// Flush the pending episodes as a shard, then write the checkpoint folder atomically
+    /// (`ckpt-N.tmp` renamed to `ckpt-N`), then the run's metrics table; old checkpoints
+    /// beyond `keep_checkpoints` are removed.
+    fn checkpoint(&mut self) -> Result<()> {
+        self.writer.write(&self.pending)?;
+        self.pending.clear();
+        self.progress.replay_shards = self.writer.next_index();
+        let dir = checkpoint_dir(&self.run, self.progress.episode);
+        let tmp = dir.with_extension("tmp");
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        self.agent.save(&tmp)?;
+        let state = serde_json::to_string_pretty(&self.progress).map_err(|e| Error::Other(e.to_string()))?;
+        std::fs::write(tmp.join(TRAINER_FILE), state).map_err(|e| Error::io(tmp.join(TRAINER_FILE), e))?;
+        self.metrics.write(&tmp.join(METRICS_FILE))?;
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        }
+        std::fs::rename(&tmp, &dir).map_err(|e| Error::io(&dir, e))?;
+        self.metrics.write(&self.run.join(METRICS_FILE))?;
+        let all = checkpoints(&self.run)?;
+        let keep = self.config.train.keep_checkpoints.max(1) as usize;
+        for (_, old) in all.iter().take(all.len().saturating_sub(keep)) {
+            std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,316 @@
+//! The learners and the `train` stage: checkpoints restore learners exactly, a run resumed
+//! after a kill equals an uninterrupted one, non-finite losses stop a run without harming its
+//! last checkpoint, bad configs are rejected by name, and small instances learn.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use indicatif::ProgressBar;
+use landmark::agent::{self, Agent, tensors};
+use landmark::config::ExperimentConfig;
+use landmark::env::{self, Mode};
+use landmark::metrics::MetricsLog;
+use landmark::replay::{self, Episode};
+use landmark::rng::rng;
+use landmark::train::{self, Trainer};
+
+fn experiment(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
+}
+
+/// A config from `experiments/NAME.toml` with small-budget overrides.
+fn config(name: &str, overrides: &[&str]) -> ExperimentConfig {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    ExperimentConfig::load(&experiment(name), "quick", &o).expect("config")
+}
+
+fn train_bin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_train")).env_clear().args(args).output().expect("run train")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Probe rows for comparing learners: the first observations of a few train-mode resets.
+fn probes(name: &str) -> (Vec<f32>, Vec<f32>) {
+    let mut env = env::make(name, &Default::default()).unwrap();
+    let (mut obs, mut goals) = (Vec::new(), Vec::new());
+    for i in 0..8 {
+        let o = env.reset(Mode::Train, &mut rng(99, i));
+        obs.extend(o.obs);
+        goals.extend(o.desired_goal);
+    }
+    (obs, goals)
+}
+
+fn greedy(agent: &dyn Agent, obs: &[f32], goals: &[f32]) -> Vec<landmark::rollout::ActionValue> {
+    agent.act(obs, goals, false, &mut rng(0, 0)).unwrap()
+}
+
+fn assert_same_learner(a: &dyn Agent, b: &dyn Agent, env_name: &str) {
+    let (obs, goals) = probes(env_name);
+    assert_eq!(greedy(a, &obs, &goals), greedy(b, &obs, &goals), "greedy actions differ");
+    assert_eq!(a.values(&obs, &goals), b.values(&obs, &goals), "values differ");
+}
+
+#[test]
+fn checkpoints_restore_actions_and_values_exactly() {
+    for (name, env_name) in [("reach2d", "reach2d"), ("fourroom", "fourroom")] {
+        let tmp = tempfile::tempdir().unwrap();
+        let run = tmp.path().join("run");
+        let cfg = config(name, &["train.episodes=8", "train.warmup_episodes=1", "train.updates_per_episode=5", "train.checkpoint_every=4", "train.eval_every=4", "train.eval_episodes=2"]);
+        let mut t = Trainer::open(&cfg, &run, false).unwrap();
+        t.run(None, &ProgressBar::hidden()).unwrap();
+        let (episode, ckpt) = train::latest_checkpoint(&run).unwrap();
+        assert_eq!(episode, 8);
+        let env = env::make(env_name, &Default::default()).unwrap();
+        let loaded = train::load_agent(&cfg, env.as_ref(), Some(&ckpt)).unwrap();
+        assert_same_learner(t.agent(), loaded.as_ref(), env_name);
+        // A fresh learner is different, so the comparison can fail.
+        let fresh = train::load_agent(&cfg, env.as_ref(), None).unwrap();
+        let (obs, goals) = probes(env_name);
+        assert_ne!(fresh.values(&obs, &goals), loaded.values(&obs, &goals));
+    }
+}
+
+fn small_reach(extra: &[&str]) -> ExperimentConfig {
+    let mut o = vec![
+        "train.episodes=12",
+        "train.warmup_episodes=2",
+        "train.updates_per_episode=10",
+        "train.checkpoint_every=4",
+        "train.eval_every=4",
+        "train.eval_episodes=3",
+        "train.threads=1",
+    ];
+    o.extend_from_slice(extra);
+    config("reach2d", &o)
+}
+
+fn replay_of(run: &Path) -> Vec<Episode> {
+    replay::read_replay(&replay::replay_dir(run)).unwrap().1
+}
+
+/// Metrics without wall-clock time, which legitimately differs between runs.
+fn metrics_of(run: &Path) -> Vec<(u64, u64, String, String, u64)> {
+    let log = MetricsLog::read(&run.join("metrics.parquet")).unwrap();
+    log.rows()
+        .iter()
+        .map(|r| (r.env_steps, r.episode, r.phase.as_str().to_string(), r.metric.clone(), r.value.to_bits()))
+        .collect()
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, split) = (tmp.path().join("whole"), tmp.path().join("split"));
+    let cfg = small_reach(&[]);
+    let mut a = Trainer::open(&cfg, &whole, false).unwrap();
+    let done = a.run(None, &ProgressBar::hidden()).unwrap();
+
+    // Stop after 6 episodes: the last checkpoint is at 4, episodes 5-6 exist only in memory,
+    // as after a kill. The resumed run must redo them exactly once.
+    let mut b = Trainer::open(&cfg, &split, false).unwrap();
+    b.run(Some(6), &ProgressBar::hidden()).unwrap();
+    drop(b);
+    let mut c = Trainer::open(&cfg, &split, true).unwrap();
+    assert_eq!(c.progress().episode, 4, "resumes from the checkpoint at episode 4");
+    let resumed = c.run(None, &ProgressBar::hidden()).unwrap();
+
+    assert_eq!(resumed.progress.episode, done.progress.episode);
+    assert_eq!(resumed.progress.env_steps, done.progress.env_steps);
+    assert_eq!(resumed.progress.updates, done.progress.updates);
+    assert_eq!(replay_of(&split), replay_of(&whole), "replay contents");
+    assert_eq!(c.store().len(), a.store().len());
+    assert_eq!(metrics_of(&split), metrics_of(&whole), "metrics");
+    assert_same_learner(a.agent(), c.agent(), "reach2d");
+}
+
+#[test]
+fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, killed) = (tmp.path().join("whole"), tmp.path().join("killed"));
+    let cfg = experiment("reach2d");
+    let sets = ["train.episodes=40", "train.updates_per_episode=20", "train.checkpoint_every=5", "train.eval_every=10", "train.eval_episodes=2"];
+    let args = |out: &Path, resume: bool| {
+        let mut v = vec!["--config".to_string(), cfg.to_str().unwrap().to_string(), "--out".into(), out.to_str().unwrap().into()];
+        for s in sets {
+            v.push("--set".into());
+            v.push(s.into());
+        }
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    let run = |out: &Path, resume: bool| {
+        let a = args(out, resume);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        train_bin(&a)
+    };
+    let out = run(&whole, false);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let a = args(&killed, false);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_train"))
+        .env_clear()
+        .env("LANDMARK_LOG", "warn")
+        .args(&a)
+        .spawn()
+        .unwrap();
+    // Kill -9 once the second checkpoint exists and before the run ends.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        if train::checkpoints(&killed).unwrap().len() >= 2 || Instant::now() > deadline {
+            break;
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let out = run(&killed, true);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(replay_of(&killed), replay_of(&whole));
+    assert_eq!(metrics_of(&killed), metrics_of(&whole));
+    let (pk, pw) = (
+        train::read_progress(&train::latest_checkpoint(&killed).unwrap().1).unwrap(),
+        train::read_progress(&train::latest_checkpoint(&whole).unwrap().1).unwrap(),
+    );
+    assert_eq!((pk.episode, pk.env_steps, pk.updates), (pw.episode, pw.env_steps, pw.updates));
+}
+
+#[test]
+fn a_non_finite_loss_stops_the_run_and_keeps_the_last_good_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let cfg = small_reach(&[]);
+    let mut t = Trainer::open(&cfg, &run, false).unwrap();
+    t.run(Some(4), &ProgressBar::hidden()).unwrap();
+    let (_, good) = train::latest_checkpoint(&run).unwrap();
+
+    // Poison the learner: save it, set every tensor to NaN, load it back.
+    let poisoned = tmp.path().join("poisoned");
+    std::fs::create_dir_all(&poisoned).unwrap();
+    t.agent().save(&poisoned).unwrap();
+    let file = poisoned.join("agent.pt");
+    let mut saved = tensors::load(&file).unwrap();
+    for v in saved.values_mut() {
+        if v.kind() == tch::Kind::Float {
+            *v = v.full_like(f64::NAN);
+        }
+    }
+    tensors::save(&saved, &file).unwrap();
+    t.agent_mut().load(&poisoned).unwrap();
+
+    let err = t.run(None, &ProgressBar::hidden()).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, landmark::Error::NonFinite(_)), "{msg}");
+    assert!(msg.contains("last good checkpoint") && msg.contains(good.to_str().unwrap()), "{msg}");
+    // The last good checkpoint is intact and still the latest.
+    assert_eq!(train::latest_checkpoint(&run).unwrap().1, good);
+    let env = env::make("reach2d", &Default::default()).unwrap();
+    let restored = train::load_agent(&cfg, env.as_ref(), Some(&good)).unwrap();
+    let (obs, goals) = probes("reach2d");
+    assert!(restored.values(&obs, &goals).iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn bad_configs_and_runs_exit_2_naming_the_problem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = experiment("reach2d");
+    let c = cfg.to_str().unwrap();
+    let out_dir = tmp.path().join("run");
+    let o = out_dir.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "train.gamma=1.5"], "train.gamma"),
+        (&["--set", "train.gama=0.9"], "train.gama"),
+        (&["--set", "ddpg.actor_lr=-1"], "ddpg.actor_lr"),
+        (&["--set", "her.relabel_prob=2"], "her.relabel_prob"),
+        (&["--set", "env=moon"], "moon"),
+        (&["--set", "algo=dqn"], "algo"),
+        (&["--resume"], "config.toml"),
+    ];
+    for (extra, needle) in cases {
+        let mut args = vec!["--config", c, "--out", o];
+        args.extend_from_slice(extra);
+        let out = train_bin(&args);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(needle), "{extra:?}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    }
+    let bad_file = tmp.path().join("bad.toml");
+    std::fs::write(&bad_file, "env = \"reach2d\"\nalgo = \"ddpg\"\n[train]\nepisodes = 5\nwarp = 9\n").unwrap();
+    let out = train_bin(&["--config", bad_file.to_str().unwrap(), "--out", o]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("warp") && stderr(&out).contains("bad.toml"), "{}", stderr(&out));
+    let missing = train_bin(&["--config", "no/such.toml", "--out", o]);
+    assert_eq!(missing.status.code(), Some(2), "{}", stderr(&missing));
+
+    // A finished run is not overwritten.
+    let ok = train_bin(&["--config", c, "--out", o, "--set", "train.episodes=2", "--set", "train.warmup_episodes=5"]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let again = train_bin(&["--config", c, "--out", o, "--set", "train.episodes=2", "--set", "train.warmup_episodes=5"]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+}
+
+#[test]
+fn distances_come_from_values() {
+    let cfg = config("fourroom", &[]);
+    let env = env::make("fourroom", &Default::default()).unwrap();
+    let a = train::load_agent(&cfg, env.as_ref(), None).unwrap();
+    let (obs, goals) = probes("fourroom");
+    let mut v = a.values(&obs, &goals);
+    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV);
+    agent::values_to_distances(&mut v, a.gamma(), landmark::config::DistanceKind::NegV);
+    assert_eq!(d, v);
+    assert!(d.iter().all(|x| *x >= 0.0));
+}
+
+/// Train `name`'s config on a small instance and return the final evaluation.
+fn learn(name: &str, sets: &[&str]) -> train::TrainSummary {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(name, sets);
+    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+    t.run(None, &ProgressBar::hidden()).unwrap()
+}
+
+#[test]
+fn her_dqn_learns_an_open_grid() {
+    let s = learn(
+        "fourroom",
+        &[
+            "env=grid-open",
+            "train.episodes=120",
+            "train.updates_per_episode=40",
+            "train.eval_every=120",
+            "train.eval_episodes=50",
+            "dqn.epsilon_decay_episodes=30",
+            "her.future_window=30",
+        ],
+    );
+    // Random pairs in a 7×7 room within 30 steps: a random walk manages about a fifth.
+    assert!(s.success_rate >= 0.9, "grid-open success {}", s.success_rate);
+}
+
+#[test]
+fn her_ddpg_learns_an_open_plane() {
+    let s = learn(
+        "reach2d",
+        &[
+            "env=plane-open",
+            "train.episodes=60",
+            "train.updates_per_episode=20",
+            "train.eval_every=60",
+            "train.eval_episodes=50",
+            "ddpg.hidden=[64, 64]",
+            "her.future_window=20",
+        ],
+    );
+    assert!(s.success_rate_train_mode >= 0.8, "plane-open train-mode success {}", s.success_rate_train_mode);
+    assert!(s.success_rate >= 0.8, "plane-open corner-to-corner success {}", s.success_rate);
+}
