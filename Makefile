@@ -17,10 +17,11 @@ test: setup
 reproduce: build
 	@bash scripts/reproduce.sh $(PROFILE)
 
-# Benchmarks (see BENCHMARKS.md). bench-python installs a full torch (2.7 GB) in .venv-bench:
+# Benchmarks (see BENCHMARKS.md), built with the optimised dev profile (`cargo bench` would
+# build a second, release profile). bench-python installs a full torch (2.7 GB) in .venv-bench:
 # the lean libtorch of .venv cannot be imported from Python.
 bench: setup
-	$(CARGO) bench --bench ddpg_update -- 2
+	$(CARGO) test --bench ddpg_update -- 2
 
 bench-python:
 	@test -x .venv-bench/bin/python || (python3 -m venv .venv-bench && .venv-bench/bin/pip install -q torch==2.11.0)

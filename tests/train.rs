@@ -59,7 +59,17 @@ fn checkpoints_restore_actions_and_values_exactly() {
     for (name, env_name) in [("reach2d", "reach2d"), ("fourroom", "fourroom")] {
         let tmp = tempfile::tempdir().unwrap();
         let run = tmp.path().join("run");
-        let cfg = config(name, &["train.episodes=8", "train.warmup_episodes=1", "train.updates_per_episode=5", "train.checkpoint_every=4", "train.eval_every=4", "train.eval_episodes=2"]);
+        let cfg = config(
+            name,
+            &[
+                "train.episodes=8",
+                "train.warmup_episodes=1",
+                "train.updates_per_episode=5",
+                "train.checkpoint_every=4",
+                "train.eval_every=4",
+                "train.eval_episodes=2",
+            ],
+        );
         let mut t = Trainer::open(&cfg, &run, false).unwrap();
         t.run(None, &ProgressBar::hidden()).unwrap();
         let (episode, ckpt) = train::latest_checkpoint(&run).unwrap();
@@ -132,9 +142,20 @@ fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let (whole, killed) = (tmp.path().join("whole"), tmp.path().join("killed"));
     let cfg = experiment("reach2d");
-    let sets = ["train.episodes=40", "train.updates_per_episode=20", "train.checkpoint_every=5", "train.eval_every=10", "train.eval_episodes=2"];
+    let sets = [
+        "train.episodes=40",
+        "train.updates_per_episode=20",
+        "train.checkpoint_every=5",
+        "train.eval_every=10",
+        "train.eval_episodes=2",
+    ];
     let args = |out: &Path, resume: bool| {
-        let mut v = vec!["--config".to_string(), cfg.to_str().unwrap().to_string(), "--out".into(), out.to_str().unwrap().into()];
+        let mut v = vec![
+            "--config".to_string(),
+            cfg.to_str().unwrap().to_string(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ];
         for s in sets {
             v.push("--set".into());
             v.push(s.into());
@@ -243,7 +264,8 @@ fn bad_configs_and_runs_exit_2_naming_the_problem() {
         assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
     }
     let bad_file = tmp.path().join("bad.toml");
-    std::fs::write(&bad_file, "env = \"reach2d\"\nalgo = \"ddpg\"\n[train]\nepisodes = 5\nwarp = 9\n").unwrap();
+    std::fs::write(&bad_file, "env = \"reach2d\"\nalgo = \"ddpg\"\n[train]\nepisodes = 5\nwarp = 9\n")
+        .unwrap();
     let out = train_bin(&["--config", bad_file.to_str().unwrap(), "--out", o]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("warp") && stderr(&out).contains("bad.toml"), "{}", stderr(&out));
@@ -251,9 +273,27 @@ fn bad_configs_and_runs_exit_2_naming_the_problem() {
     assert_eq!(missing.status.code(), Some(2), "{}", stderr(&missing));
 
     // A finished run is not overwritten.
-    let ok = train_bin(&["--config", c, "--out", o, "--set", "train.episodes=2", "--set", "train.warmup_episodes=5"]);
+    let ok = train_bin(&[
+        "--config",
+        c,
+        "--out",
+        o,
+        "--set",
+        "train.episodes=2",
+        "--set",
+        "train.warmup_episodes=5",
+    ]);
     assert!(ok.status.success(), "{}", stderr(&ok));
-    let again = train_bin(&["--config", c, "--out", o, "--set", "train.episodes=2", "--set", "train.warmup_episodes=5"]);
+    let again = train_bin(&[
+        "--config",
+        c,
+        "--out",
+        o,
+        "--set",
+        "train.episodes=2",
+        "--set",
+        "train.warmup_episodes=5",
+    ]);
     assert_eq!(again.status.code(), Some(2));
     assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
 }
@@ -265,7 +305,7 @@ fn distances_come_from_values() {
     let a = train::load_agent(&cfg, env.as_ref(), None).unwrap();
     let (obs, goals) = probes("fourroom");
     let mut v = a.values(&obs, &goals);
-    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV);
+    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV).unwrap();
     agent::values_to_distances(&mut v, a.gamma(), landmark::config::DistanceKind::NegV);
     assert_eq!(d, v);
     assert!(d.iter().all(|x| *x >= 0.0));

@@ -156,6 +156,115 @@ impl Default for DqnConfig {
     }
 }
 
+/// How landmarks are picked from the candidates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampler {
+    /// Farthest point sampling (the paper's choice).
+    #[default]
+    Fps,
+    /// Uniformly random candidates (the ablation).
+    Uniform,
+}
+
+/// All-pairs shortest paths over the landmark graph.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShortestPathKind {
+    /// Exact Floyd–Warshall.
+    #[default]
+    Exact,
+    /// The authors' softmax-weighted min-plus iteration (`soft_rounds`, `soft_temperature`).
+    Soft,
+}
+
+/// How the next subgoal is chosen among the landmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SubgoalKind {
+    /// `argmin_i d(s, l_i) + D(l_i, g)` (the paper).
+    #[default]
+    Argmin,
+    /// Sampled with probabilities `softmax(−score / subgoal_temperature)` (the authors' code).
+    Softmax,
+}
+
+/// The landmark map and planner (`[planner]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Use the planner at all (training exploration and test-mode evaluation).
+    pub enabled: bool,
+    /// Landmarks in the map.
+    pub landmarks: usize,
+    /// Replay states drawn uniformly as candidates before sampling landmarks.
+    pub candidates: usize,
+    /// Edge clip threshold τ in steps: estimated distances above it are not trusted.
+    pub tau: f64,
+    /// Landmark sampler.
+    pub sampler: Sampler,
+    /// Keep each landmark's best incoming edge even above τ, as the authors do.
+    pub best_incoming: bool,
+    /// Shortest-path algorithm.
+    pub shortest_path: ShortestPathKind,
+    /// Rounds of the soft min-plus iteration.
+    pub soft_rounds: u32,
+    /// Temperature of the soft min-plus iteration.
+    pub soft_temperature: f64,
+    /// Subgoal rule.
+    pub subgoal: SubgoalKind,
+    /// Temperature of softmax subgoal sampling.
+    pub subgoal_temperature: f64,
+    /// Training episodes between map rebuilds.
+    pub refresh_every: u64,
+    /// Fraction of training episodes driven by the planner once warm.
+    pub plan_prob: f64,
+    /// Training episodes before the planner drives any.
+    pub warmup_episodes: u64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            enabled: false,
+            landmarks: 100,
+            candidates: 1000,
+            tau: 5.0,
+            sampler: Sampler::Fps,
+            best_incoming: true,
+            shortest_path: ShortestPathKind::Exact,
+            soft_rounds: 20,
+            soft_temperature: 0.9,
+            subgoal: SubgoalKind::Argmin,
+            subgoal_temperature: 1.0,
+            refresh_every: 1,
+            plan_prob: 0.5,
+            warmup_episodes: 20,
+        }
+    }
+}
+
+impl PlannerConfig {
+    fn check(&self) -> Check {
+        at_least("planner.landmarks", self.landmarks as u64, 2)?;
+        if self.candidates < self.landmarks {
+            return Err(Invalid::across(
+                &["planner.candidates", "planner.landmarks"],
+                format!(
+                    "`planner.candidates` = {} is out of range; it must be at least `planner.landmarks` = {}",
+                    self.candidates, self.landmarks
+                ),
+            ));
+        }
+        in_range("planner.tau", self.tau, Interval::Positive)?;
+        at_least("planner.soft_rounds", self.soft_rounds.into(), 1)?;
+        in_range("planner.soft_temperature", self.soft_temperature, Interval::Positive)?;
+        in_range("planner.subgoal_temperature", self.subgoal_temperature, Interval::Positive)?;
+        at_least("planner.refresh_every", self.refresh_every, 1)?;
+        in_range("planner.plan_prob", self.plan_prob, Interval::Probability)
+    }
+}
+
 /// The training loop's budget and schedule (`[train]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -240,6 +349,9 @@ pub struct ExperimentConfig {
     /// Budget and schedule.
     #[serde(default)]
     pub train: TrainConfig,
+    /// The landmark map and planner.
+    #[serde(default)]
+    pub planner: PlannerConfig,
 }
 
 fn default_seeds() -> Vec<u64> {
@@ -262,6 +374,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         dqn: Some(DqnConfig::default()),
         her: HerConfig::default(),
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
+        planner: PlannerConfig::default(),
     };
     Table::try_from(&full).expect("the default config serialises to TOML")
 });
@@ -440,7 +553,8 @@ impl ExperimentConfig {
             Algo::Dqn => self.dqn().check()?,
         }
         self.her.validate().map_err(|e| Invalid::new("her", e.to_string()))?;
-        self.train.check()
+        self.train.check()?;
+        self.planner.check()
     }
 }
 
@@ -1158,6 +1272,25 @@ episodes = 30
         bad.train.batch_size = 0;
         assert!(bad.save_resolved(&dir.path().join("bad")).is_err());
         assert!(!dir.path().join("bad").join(RESOLVED_FILE).exists());
+    }
+
+    #[test]
+    fn shipped_experiment_files_load_under_both_profiles() {
+        let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments");
+        let mut files = fs::read_dir(&folder)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect::<Vec<_>>();
+        files.sort();
+        let dir = tempfile::tempdir().unwrap();
+        for path in &files {
+            let quick = ExperimentConfig::load(path, "quick", &[]).unwrap();
+            let paper = ExperimentConfig::load(path, "paper", &[]).unwrap();
+            assert!(paper.train.episodes >= quick.train.episodes, "{}", path.display());
+            quick.save_resolved(dir.path()).unwrap();
+            assert_eq!(ExperimentConfig::load_resolved(dir.path()).unwrap(), quick, "{}", path.display());
+        }
     }
 
     #[test]

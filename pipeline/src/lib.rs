@@ -15,6 +15,8 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod evaluate;
+pub mod map;
 pub mod metrics;
 pub mod replay;
 pub mod rng;

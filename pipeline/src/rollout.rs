@@ -143,7 +143,8 @@ mod tests {
             .zip(&ids)
             .map(|(env, &id)| {
                 let space = env.spec().action.clone();
-                run_episode(env.as_mut(), Mode::Train, id, &mut rng(5, id), |o, r| Ok(one(o, r, &space))).unwrap()
+                run_episode(env.as_mut(), Mode::Train, id, &mut rng(5, id), |o, r| Ok(one(o, r, &space)))
+                    .unwrap()
             })
             .collect();
         for threads in [1, 2, 3] {
@@ -156,7 +157,12 @@ mod tests {
                 .install(|| {
                     run_episodes_parallel(&mut batch, Mode::Train, &ids, &mut rngs, |obs, rngs| {
                         calls += 1;
-                        Ok(obs.iter().zip(rngs.iter_mut()).zip(&spaces).map(|((o, r), s)| one(o, r, s)).collect())
+                        Ok(obs
+                            .iter()
+                            .zip(rngs.iter_mut())
+                            .zip(&spaces)
+                            .map(|((o, r), s)| one(o, r, s))
+                            .collect())
                     })
                 })
                 .unwrap();
@@ -173,7 +179,9 @@ mod tests {
             Err(crate::Error::NonFinite("action".into()))
         });
         assert!(out.is_err());
-        assert!(run_episodes_parallel(&mut [], Mode::Test, &[], &mut [], |_, _| Ok(vec![])).unwrap().is_empty());
+        assert!(
+            run_episodes_parallel(&mut [], Mode::Test, &[], &mut [], |_, _| Ok(vec![])).unwrap().is_empty()
+        );
     }
 
     #[test]

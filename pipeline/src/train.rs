@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::ProgressBar;
+use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{self, Agent};
@@ -15,6 +16,7 @@ use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::{Outcome, run_until_success, success_rate};
+use crate::map::planner::{Planner, build_map};
 use crate::metrics::{self, MetricsLog, Phase};
 use crate::replay::{self, Episode, HerSampler, ReplaySpec, ReplayStore, ReplayWriter};
 use crate::rng::{Rng, rng};
@@ -25,6 +27,9 @@ const STREAM_TRAIN: u64 = 1 << 60;
 const STREAM_SAMPLE: u64 = 2 << 60;
 const STREAM_EVAL_TEST: u64 = 3 << 60;
 const STREAM_EVAL_TRAIN: u64 = 4 << 60;
+const STREAM_PLAN: u64 = 5 << 60;
+const STREAM_MAP: u64 = 6 << 60;
+const STREAM_EVAL_MAP: u64 = 7 << 60;
 
 const CHECKPOINTS: &str = "checkpoints";
 const TRAINER_FILE: &str = "trainer.json";
@@ -85,7 +90,11 @@ pub fn checkpoints(run: &Path) -> Result<Vec<(u64, PathBuf)>> {
 /// The most recent complete checkpoint of `run`.
 pub fn latest_checkpoint(run: &Path) -> Result<(u64, PathBuf)> {
     checkpoints(run)?.pop().ok_or_else(|| {
-        Error::input(format!("{} has no checkpoint (looked in {}/)", run.display(), run.join(CHECKPOINTS).display()))
+        Error::input(format!(
+            "{} has no checkpoint (looked in {}/)",
+            run.display(),
+            run.join(CHECKPOINTS).display()
+        ))
     })
 }
 
@@ -97,13 +106,63 @@ pub fn read_progress(ckpt: &Path) -> Result<Progress> {
 }
 
 /// Build the learner of `config` for `env` and, when `ckpt` is given, load its state.
-pub fn load_agent(config: &ExperimentConfig, env: &dyn GoalEnv, ckpt: Option<&Path>) -> Result<Box<dyn Agent>> {
+pub fn load_agent(
+    config: &ExperimentConfig,
+    env: &dyn GoalEnv,
+    ckpt: Option<&Path>,
+) -> Result<Box<dyn Agent>> {
     let device = agent::parse_device(&config.train.device)?;
     let mut agent = agent::build(config, env.spec(), device, config.train.seed)?;
     if let Some(dir) = ckpt {
         agent.load(dir)?;
     }
     Ok(agent)
+}
+
+/// The replay a run's learner was trained on, in a [`ReplayStore`] of the config's capacity:
+/// `train.warm_start`'s episodes (if set), then the run's own shards with index below `shards`
+/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on).
+/// Fails with [`Error::Input`] when no episode at all is found.
+pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -> Result<ReplayStore> {
+    let env = env::make(&config.env, &config.env_config)?;
+    let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), config.train.replay_capacity)?;
+    if let Some(warm) = &config.train.warm_start {
+        let (warm_spec, episodes) = replay::read_replay(&replay::replay_dir(Path::new(warm)))?;
+        warm_spec.check_env(env.spec())?;
+        for e in episodes {
+            store.push(e)?;
+        }
+    }
+    let dir = replay::replay_dir(run);
+    for (index, path) in replay::list_shards(&dir)? {
+        if shards.is_some_and(|n| index >= n) {
+            continue;
+        }
+        let (spec, episodes) = replay::read_shard(&path)?;
+        spec.check_env(env.spec())?;
+        for e in episodes {
+            store.push(e)?;
+        }
+    }
+    if store.is_empty() {
+        return Err(Error::input(format!(
+            "{} holds no replay (looked in {}/); train the run first",
+            run.display(),
+            dir.display()
+        )));
+    }
+    Ok(store)
+}
+
+/// One test-mode episode driven by `planner` with the deterministic policy (as the trainer's
+/// planned evaluation runs them).
+pub(crate) fn planned_test_outcome(
+    env: &mut dyn GoalEnv,
+    r: &mut Rng,
+    agent: &dyn Agent,
+    planner: &mut Planner,
+) -> Result<Outcome> {
+    planned_outcome(env, r, agent, planner, &mut PlanTimings::default())
 }
 
 /// A training run in progress.
@@ -121,6 +180,28 @@ pub struct Trainer {
     /// Train-episode successes and losses since the last evaluation.
     window: Window,
     last_eval: (f64, f64),
+    /// Mean critic and actor losses over the last evaluation window.
+    last_losses: (f64, f64),
+    /// The exploration planner and the episode its map was built at.
+    planner: Option<(Planner, u64)>,
+    /// Planner timings since the last evaluation: (refresh ms, per-goal ms, per-step ms) sums
+    /// and counts.
+    timings: PlanTimings,
+}
+
+#[derive(Default)]
+struct PlanTimings {
+    refresh: (f64, u64),
+    goal: (f64, u64),
+    step: (f64, u64),
+}
+
+fn mean((sum, n): (f64, u64)) -> f64 {
+    if n > 0 { sum / n as f64 } else { f64::NAN }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
 }
 
 #[derive(Default)]
@@ -206,6 +287,9 @@ impl Trainer {
             progress,
             window: Window::default(),
             last_eval: (0.0, 0.0),
+            last_losses: (f64::NAN, f64::NAN),
+            planner: None,
+            timings: PlanTimings::default(),
         })
     }
 
@@ -245,8 +329,12 @@ impl Trainer {
             if e % self.config.train.eval_every == 0 || e == total {
                 self.evaluate()?;
                 bar.set_message(format!(
-                    "steps {} test {:.2} train-mode {:.2}",
-                    self.progress.env_steps, self.last_eval.0, self.last_eval.1
+                    "steps {} test {:.2} train-mode {:.2} critic {:.3} actor {:.3}",
+                    self.progress.env_steps,
+                    self.last_eval.0,
+                    self.last_eval.1,
+                    self.last_losses.0,
+                    self.last_losses.1
                 ));
             }
             if e % self.config.train.checkpoint_every == 0 || e == total {
@@ -266,11 +354,24 @@ impl Trainer {
 
     fn train_episode(&mut self) -> Result<()> {
         let id = self.progress.episode;
+        let plan = self.config.planner.enabled
+            && id >= self.config.planner.warmup_episodes
+            && rng(self.config.train.seed, STREAM_PLAN | id).random_bool(self.config.planner.plan_prob);
+        if plan {
+            self.refresh_planner(id)?;
+        }
         let mut r = rng(self.config.train.seed, STREAM_TRAIN | id);
         let agent = self.agent.as_ref();
-        let episode = run_episode(self.env.as_mut(), Mode::Train, id, &mut r, |obs, r| {
-            Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0))
-        })
+        let env_ptr: &mut dyn GoalEnv = self.env.as_mut();
+        let episode = match self.planner.as_mut().filter(|_| plan) {
+            Some((planner, _)) => {
+                let timings = &mut self.timings;
+                planned_episode(env_ptr, Mode::Train, id, &mut r, agent, planner, true, timings)
+            }
+            None => run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
+                Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0))
+            }),
+        }
         .map_err(|e| self.stopped(e))?;
         self.agent.observe(&episode);
         self.progress.env_steps += episode.len() as u64;
@@ -283,8 +384,12 @@ impl Trainer {
         if self.progress.episode > self.config.train.warmup_episodes {
             let mut r = rng(self.config.train.seed, STREAM_SAMPLE | self.progress.episode);
             for _ in 0..self.config.train.updates_per_episode {
-                let batch =
-                    self.sampler.sample(&self.store, self.env.as_ref(), self.config.train.batch_size, &mut r)?;
+                let batch = self.sampler.sample(
+                    &self.store,
+                    self.env.as_ref(),
+                    self.config.train.batch_size,
+                    &mut r,
+                )?;
                 let losses = self.agent.update(&batch).map_err(|e| self.stopped(e))?;
                 self.window.critic.0 += losses.critic;
                 self.window.critic.1 += 1;
@@ -295,6 +400,26 @@ impl Trainer {
                 self.progress.updates += 1;
             }
         }
+        Ok(())
+    }
+
+    /// Rebuild the exploration map when it is missing or `refresh_every` episodes old.
+    fn refresh_planner(&mut self, episode: u64) -> Result<()> {
+        let every = self.config.planner.refresh_every;
+        if self.planner.as_ref().is_some_and(|(_, built)| episode < built + every) {
+            return Ok(());
+        }
+        let mut r = rng(self.config.train.seed, STREAM_MAP | episode);
+        let t = Instant::now();
+        let map =
+            build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &mut r)
+                .map_err(|e| self.stopped(e))?;
+        self.timings.refresh.0 += ms(t);
+        self.timings.refresh.1 += 1;
+        self.planner = Some((
+            Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta),
+            episode,
+        ));
         Ok(())
     }
 
@@ -318,16 +443,23 @@ impl Trainer {
         let n = self.config.train.eval_episodes as u64;
         let test = self.eval_episodes(Mode::Test, STREAM_EVAL_TEST, n)?;
         let train = self.eval_episodes(Mode::Train, STREAM_EVAL_TRAIN, n)?;
+        let planned = if self.config.planner.enabled { Some(self.eval_planned(n)?) } else { None };
         let (p, w) = (&self.progress, &mut self.window);
         let row = |m: &mut MetricsLog, phase, name: &str, value: f64| {
             m.record(p.env_steps, p.episode, p.wall_s, phase, name, value);
         };
-        let (test_rate, train_rate) = (success_rate(&test), success_rate(&train));
+        let (plain_rate, train_rate) = (success_rate(&test), success_rate(&train));
+        let test_rate = planned.as_deref().map_or(plain_rate, success_rate);
         row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE, test_rate);
-        row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE_NO_PLANNER, test_rate);
+        row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE_NO_PLANNER, plain_rate);
         row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE_TRAIN_MODE, train_rate);
         if w.episodes > 0 {
-            row(&mut self.metrics, Phase::Train, metrics::SUCCESS_RATE, w.successes as f64 / w.episodes as f64);
+            row(
+                &mut self.metrics,
+                Phase::Train,
+                metrics::SUCCESS_RATE,
+                w.successes as f64 / w.episodes as f64,
+            );
         }
         if w.critic.1 > 0 {
             row(&mut self.metrics, Phase::Train, metrics::CRITIC_LOSS, w.critic.0 / w.critic.1 as f64);
@@ -335,7 +467,18 @@ impl Trainer {
         if w.actor.1 > 0 {
             row(&mut self.metrics, Phase::Train, metrics::ACTOR_LOSS, w.actor.0 / w.actor.1 as f64);
         }
+        self.last_losses = (mean(w.critic), mean(w.actor));
         *w = Window::default();
+        let t = std::mem::take(&mut self.timings);
+        for (name, v) in [
+            (metrics::PLANNER_REFRESH_MS, t.refresh),
+            (metrics::PLANNER_GOAL_MS, t.goal),
+            (metrics::PLANNER_STEP_MS, t.step),
+        ] {
+            if v.1 > 0 {
+                row(&mut self.metrics, Phase::Map, name, mean(v));
+            }
+        }
         self.last_eval = (test_rate, train_rate);
         tracing::info!(
             episode = p.episode,
@@ -343,6 +486,27 @@ impl Trainer {
             "eval: test success {test_rate:.2}, train-mode success {train_rate:.2}"
         );
         Ok(())
+    }
+
+    /// Test-mode episodes driven by a planner over a map built now from the whole replay.
+    fn eval_planned(&mut self, n: u64) -> Result<Vec<Outcome>> {
+        let mut r = rng(self.config.train.seed, STREAM_EVAL_MAP | self.progress.episode);
+        let t = Instant::now();
+        let map =
+            build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &mut r)
+                .map_err(|e| self.stopped(e))?;
+        self.timings.refresh.0 += ms(t);
+        self.timings.refresh.1 += 1;
+        let mut planner =
+            Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta);
+        let agent = self.agent.as_ref();
+        let mut out = Vec::new();
+        for i in 0..n {
+            let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
+            let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
+            out.push(o.map_err(|e| self.stopped(e))?);
+        }
+        Ok(out)
     }
 
     fn eval_episodes(&mut self, mode: Mode, stream: u64, n: u64) -> Result<Vec<Outcome>> {
@@ -385,4 +549,53 @@ impl Trainer {
         }
         Ok(())
     }
+}
+
+/// The policy of a planned episode: plan for the episode's goal when it is first seen, then
+/// act towards the planner's subgoal at every step.
+fn planned_policy<'a>(
+    agent: &'a dyn Agent,
+    planner: &'a mut Planner,
+    explore: bool,
+    timings: &'a mut PlanTimings,
+) -> impl FnMut(&crate::env::Observation, &mut Rng) -> Result<crate::rollout::ActionValue> + 'a {
+    let mut goal: Option<Vec<f32>> = None;
+    move |obs, r| {
+        if goal.as_deref() != Some(obs.desired_goal.as_slice()) {
+            let t = Instant::now();
+            planner.set_goal(agent, &obs.desired_goal)?;
+            timings.goal.0 += ms(t);
+            timings.goal.1 += 1;
+            goal = Some(obs.desired_goal.clone());
+        }
+        let t = Instant::now();
+        let sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
+        timings.step.0 += ms(t);
+        timings.step.1 += 1;
+        Ok(agent.act(&obs.obs, &sub, explore, r)?.remove(0))
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn planned_episode(
+    env: &mut dyn GoalEnv,
+    mode: Mode,
+    id: u64,
+    r: &mut Rng,
+    agent: &dyn Agent,
+    planner: &mut Planner,
+    explore: bool,
+    timings: &mut PlanTimings,
+) -> Result<Episode> {
+    run_episode(env, mode, id, r, planned_policy(agent, planner, explore, timings))
+}
+
+fn planned_outcome(
+    env: &mut dyn GoalEnv,
+    r: &mut Rng,
+    agent: &dyn Agent,
+    planner: &mut Planner,
+    timings: &mut PlanTimings,
+) -> Result<Outcome> {
+    run_until_success(env, Mode::Test, r, planned_policy(agent, planner, false, timings))
 }

@@ -91,7 +91,11 @@ impl Adam {
         let fetch = |key: &str, like: &Tensor| -> Result<Tensor, String> {
             let t = state.get(key).ok_or_else(|| format!("optimiser state lacks `{key}`"))?;
             if t.size() != like.size() {
-                return Err(format!("optimiser state `{key}` has shape {:?}, expected {:?}", t.size(), like.size()));
+                return Err(format!(
+                    "optimiser state `{key}` has shape {:?}, expected {:?}",
+                    t.size(),
+                    like.size()
+                ));
             }
             Ok(t.to_kind(Kind::Float).to_device(like.device()))
         };

@@ -55,7 +55,10 @@ impl Ddpg {
     /// A freshly initialised learner for an env with continuous actions.
     pub fn new(cfg: &DdpgConfig, spec: &EnvSpec, gamma: f64, device: Device) -> Result<Self> {
         let ActionSpace::Continuous(bounds) = &spec.action else {
-            return Err(Error::input(format!("DDPG needs continuous actions; `{}` has discrete ones", spec.name)));
+            return Err(Error::input(format!(
+                "DDPG needs continuous actions; `{}` has discrete ones",
+                spec.name
+            )));
         };
         let (obs_dim, goal_dim, action_dim) = (spec.obs_dim(), spec.goal_dim(), bounds.dim());
         let (od, gd, ad) = (obs_dim as i64, goal_dim as i64, action_dim as i64);
@@ -132,11 +135,13 @@ impl Ddpg {
 
     /// Unit box → env action.
     fn from_unit(&self, unit: &[f32]) -> Vec<f32> {
-        unit.iter().enumerate().map(|(i, u)| {
-            let (lo, hi) = (self.low[i % self.action_dim], self.high[i % self.action_dim]);
-            lo + (u.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
-        })
-        .collect()
+        unit.iter()
+            .enumerate()
+            .map(|(i, u)| {
+                let (lo, hi) = (self.low[i % self.action_dim], self.high[i % self.action_dim]);
+                lo + (u.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
+            })
+            .collect()
     }
 
     /// The greedy policy's actions in the unit box, `n × action_dim`.
@@ -180,7 +185,11 @@ impl Agent for Ddpg {
                 }
             }
         }
-        Ok(self.from_unit(&unit).chunks_exact(self.action_dim).map(|a| ActionValue::Continuous(a.to_vec())).collect())
+        Ok(self
+            .from_unit(&unit)
+            .chunks_exact(self.action_dim)
+            .map(|a| ActionValue::Continuous(a.to_vec()))
+            .collect())
     }
 
     fn update(&mut self, batch: &Batch) -> Result<Losses> {

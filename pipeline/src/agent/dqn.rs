@@ -45,7 +45,10 @@ impl Dqn {
     /// A freshly initialised learner for an env with discrete actions.
     pub fn new(cfg: &DqnConfig, spec: &EnvSpec, gamma: f64, device: Device) -> Result<Self> {
         let ActionSpace::Discrete(n_actions) = spec.action else {
-            return Err(Error::input(format!("DQN needs discrete actions; `{}` has continuous ones", spec.name)));
+            return Err(Error::input(format!(
+                "DQN needs discrete actions; `{}` has continuous ones",
+                spec.name
+            )));
         };
         let (obs_dim, goal_dim) = (spec.obs_dim(), spec.goal_dim());
         let input = (obs_dim + goal_dim) as i64;

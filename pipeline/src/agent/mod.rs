@@ -80,7 +80,8 @@ fn load_parts<T: serde::de::DeserializeOwned>(
     let tensors = tensors::load(&dir.join(TENSORS_FILE))?;
     let path = dir.join(STATE_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let state = serde_json::from_str(&text).map_err(|e| Error::table(&path, format!("not an agent state: {e}")))?;
+    let state =
+        serde_json::from_str(&text).map_err(|e| Error::table(&path, format!("not an agent state: {e}")))?;
     Ok((tensors, state))
 }
 
@@ -112,7 +113,10 @@ pub fn parse_device(name: &str) -> Result<Device> {
     }
     let Device::Cuda(i) = device else { unreachable!("only CUDA devices reach here") };
     if i >= tch::Cuda::device_count() as usize {
-        return Err(Error::input(format!("device `{name}`: only {} CUDA devices", tch::Cuda::device_count())));
+        return Err(Error::input(format!(
+            "device `{name}`: only {} CUDA devices",
+            tch::Cuda::device_count()
+        )));
     }
     Ok(device)
 }
@@ -153,11 +157,12 @@ pub fn values_to_distances(values: &mut [f32], gamma: f64, kind: DistanceKind) {
     }
 }
 
-/// Batched distance estimates `d(s, g)` from a learner's values.
-pub fn distances(agent: &dyn Agent, obs: &[f32], goals: &[f32], kind: DistanceKind) -> Vec<f32> {
-    let mut v = agent.values(obs, goals);
+/// Batched distance estimates `d(s, g)` from a learner's values; non-finite values (a
+/// diverged network) are an error.
+pub fn distances(agent: &dyn Agent, obs: &[f32], goals: &[f32], kind: DistanceKind) -> Result<Vec<f32>> {
+    let mut v = finite(agent.values(obs, goals), "the value network")?;
     values_to_distances(&mut v, agent.gamma(), kind);
-    v
+    Ok(v)
 }
 
 /// Build the learner a config asks for, for an env with `spec`, on `device`. Network weights

@@ -43,7 +43,8 @@ pub fn import(saved: &BTreeMap<String, Tensor>, prefix: &str, vs: &nn::VarStore)
     tch::no_grad(|| {
         for (name, mut t) in vars {
             let key = format!("{prefix}.{name}");
-            let s = saved.get(&key).ok_or_else(|| Error::input(format!("checkpoint lacks tensor `{key}`")))?;
+            let s =
+                saved.get(&key).ok_or_else(|| Error::input(format!("checkpoint lacks tensor `{key}`")))?;
             if s.size() != t.size() {
                 return Err(Error::input(format!(
                     "checkpoint tensor `{key}` has shape {:?}, the network needs {:?}",

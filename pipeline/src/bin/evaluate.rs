@@ -1,8 +1,9 @@
-//! `evaluate`: test-mode episodes with and without the planner (issue 4).
+//! `evaluate`: test-mode episodes with and without the planner, written as `RUN/eval.parquet`.
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use landmark::evaluate::{PlannerSetting, evaluate, write_eval};
 
 /// Evaluate a trained run in the env's test setting.
 #[derive(Parser)]
@@ -20,6 +21,19 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let _ = Args::parse();
-    landmark::cli::not_yet("evaluate", 4)
+    let args = Args::parse();
+    landmark::cli::run(|| {
+        let setting = PlannerSetting::parse(&args.planner)?;
+        let report = evaluate(&args.run, setting, args.episodes)?;
+        let path = write_eval(&args.run, &report)?;
+        for &planner in setting.settings() {
+            if let Some(rate) = report.success_rate(planner) {
+                let n = report.rows.iter().filter(|r| r.planner == planner).count();
+                let name = if planner { "with planner" } else { "without planner" };
+                println!("success rate {name}: {rate:.3} over {n} episode(s)");
+            }
+        }
+        println!("wrote {}", path.display());
+        Ok(())
+    })
 }

@@ -188,7 +188,8 @@ impl Acrobot {
     /// The env with `config`'s reward kind.
     pub fn new(config: &EnvConfig) -> Self {
         let (v1, v2) = (MAX_VEL_1 as f32, MAX_VEL_2 as f32);
-        let space = BoxSpace { low: vec![-1.0, -1.0, -1.0, -1.0, -v1, -v2], high: vec![1.0, 1.0, 1.0, 1.0, v1, v2] };
+        let space =
+            BoxSpace { low: vec![-1.0, -1.0, -1.0, -1.0, -v1, -v2], high: vec![1.0, 1.0, 1.0, 1.0, v1, v2] };
         let spec = EnvSpec {
             name: "acrobot".to_string(),
             observation: space.clone(),
@@ -254,7 +255,12 @@ impl GoalEnv for Acrobot {
         self.state = next_state(self.state, f64::from(torque[0]));
         let observation = self.observe();
         let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
-        Step { reward: self.compute_reward(ag, g), is_success: self.is_success(ag, g), truncated, observation }
+        Step {
+            reward: self.compute_reward(ag, g),
+            is_success: self.is_success(ag, g),
+            truncated,
+            observation,
+        }
     }
 }
 
@@ -301,7 +307,8 @@ mod tests {
         let k2 = f(add(s0, k1, DT / 2.0));
         let k3 = f(add(s0, k2, DT / 2.0));
         let k4 = f(add(s0, k3, DT));
-        let expected: State = std::array::from_fn(|i| s0[i] + DT / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        let expected: State =
+            std::array::from_fn(|i| s0[i] + DT / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         let got = next_state(s0, 1.0);
         for i in 0..4 {
             assert!(close(got[i], expected[i]), "{got:?} vs {expected:?}");
@@ -369,7 +376,8 @@ mod tests {
         // From rest-like starts the swing-ups nearly always cross within the horizon.
         let crossed = (0..300).filter(|_| swing_up_goal(random_start(&mut r), None).is_some()).count();
         assert!(crossed > 270, "{crossed} of 300 noise-free swing-ups crossed");
-        let crossed = (0..300).filter(|_| swing_up_goal(random_start(&mut r), Some(&mut r.clone())).is_some()).count();
+        let crossed =
+            (0..300).filter(|_| swing_up_goal(random_start(&mut r), Some(&mut r.clone())).is_some()).count();
         assert!(crossed > 270, "{crossed} of 300 noisy swing-ups crossed");
         assert_eq!(env.test_pairs().len(), TEST_GOALS);
     }

@@ -447,7 +447,8 @@ mod tests {
         // Symmetric and obeying the triangle inequality on random free points.
         let mut r = rng(4, 0);
         for _ in 0..200 {
-            let (a, b, c) = (m.arena().sample_free(&mut r), m.arena().sample_free(&mut r), m.arena().sample_free(&mut r));
+            let (a, b, c) =
+                (m.arena().sample_free(&mut r), m.arena().sample_free(&mut r), m.arena().sample_free(&mut r));
             let (ab, ba) = (m.shortest_path(a, b), m.shortest_path(b, a));
             assert!((ab - ba).abs() < 1e-3);
             assert!(ab <= m.shortest_path(a, c) + m.shortest_path(c, b) + 1e-3);
@@ -502,7 +503,10 @@ mod tests {
             assert!(m.shortest_path([0.0, 0.0], m.cell_center(c)).is_finite(), "{c:?} unreachable");
         }
         let neighbours = |(i, j): Cell| {
-            [(i + 1, j), (i.wrapping_sub(1), j), (i, j + 1), (i, j.wrapping_sub(1))].into_iter().filter(|&n| !l.is_wall(n)).count()
+            [(i + 1, j), (i.wrapping_sub(1), j), (i, j + 1), (i, j.wrapping_sub(1))]
+                .into_iter()
+                .filter(|&n| !l.is_wall(n))
+                .count()
         };
         let dead_ends = l.free_cells().filter(|&c| neighbours(c) == 1).count();
         assert_eq!(dead_ends, 3);

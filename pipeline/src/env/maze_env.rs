@@ -18,9 +18,7 @@ use rand_distr::StandardNormal;
 use super::geometry::{Arena, Point};
 use super::maze::Maze;
 use super::sim::{Assets, Clock, Sim, clipped_action, compile_xml, object_id};
-use super::{
-    ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
-};
+use super::{ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 use mujoco_rs::prelude::*;
@@ -71,12 +69,24 @@ pub struct MazeTask {
 impl MazeTask {
     /// PointMaze: U-maze at scale 4 (12×12), horizons 200 / 500, δ 2.5.
     pub fn pointmaze() -> Self {
-        MazeTask { name: "pointmaze", maze: Maze::u_maze(4.0), train_horizon: 200, test_horizon: 500, delta: 2.5 }
+        MazeTask {
+            name: "pointmaze",
+            maze: Maze::u_maze(4.0),
+            train_horizon: 200,
+            test_horizon: 500,
+            delta: 2.5,
+        }
     }
 
     /// AntMaze: U-maze at scale 4, horizons 200 / 500, δ 2.5.
     pub fn antmaze() -> Self {
-        MazeTask { name: "antmaze", maze: Maze::u_maze(4.0), train_horizon: 200, test_horizon: 500, delta: 2.5 }
+        MazeTask {
+            name: "antmaze",
+            maze: Maze::u_maze(4.0),
+            train_horizon: 200,
+            test_horizon: 500,
+            delta: 2.5,
+        }
     }
 
     /// Large AntMaze: U-maze at scale 8 (24×24), horizons 500 / 500, δ 5.
@@ -251,7 +261,12 @@ impl<A: MazeAgent> GoalEnv for MazeEnv<A> {
         self.agent.act(&self.action);
         let observation = self.observe();
         let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
-        Step { reward: self.compute_reward(ag, g), is_success: self.is_success(ag, g), truncated, observation }
+        Step {
+            reward: self.compute_reward(ag, g),
+            is_success: self.is_success(ag, g),
+            truncated,
+            observation,
+        }
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {
@@ -336,7 +351,10 @@ impl MazeAgent for PointAgent {
     const OBS_DIM: usize = 7;
 
     fn action_space(&self) -> ActionSpace {
-        ActionSpace::Continuous(BoxSpace { low: vec![-1.0, -POINT_MAX_TURN], high: vec![1.0, POINT_MAX_TURN] })
+        ActionSpace::Continuous(BoxSpace {
+            low: vec![-1.0, -POINT_MAX_TURN],
+            high: vec![1.0, POINT_MAX_TURN],
+        })
     }
 
     fn place(&mut self, at: Point, rng: &mut Rng) {
@@ -390,13 +408,16 @@ impl AntAgent {
         if ant.matches("</worldbody>").count() != 1 {
             return Err(Error::Other(format!("{ANT_ASSET} does not have exactly one </worldbody>")));
         }
-        let xml = ant.replacen("</worldbody>", &format!("{}</worldbody>", maze.walls_mjcf(0.5 * maze.scale())), 1);
+        let xml =
+            ant.replacen("</worldbody>", &format!("{}</worldbody>", maze.walls_mjcf(0.5 * maze.scale())), 1);
         let sim = compile_xml(&xml, "ant maze")?;
         let m = sim.model();
         object_id(m, MjtObjBase::mjOBJ_BODY, "torso")?;
         let (nq, nv, nu) = (m.ffi().nq, m.ffi().nv, m.ffi().nu);
         if (nq, nv, nu) != (15, 14, 8) {
-            return Err(Error::Other(format!("{ANT_ASSET}: expected nq 15, nv 14, nu 8, found {nq}, {nv}, {nu}")));
+            return Err(Error::Other(format!(
+                "{ANT_ASSET}: expected nq 15, nv 14, nu 8, found {nq}, {nv}, {nu}"
+            )));
         }
         Ok(AntAgent { sim })
     }
@@ -492,7 +513,10 @@ mod tests {
         let s = p.spec();
         assert_eq!((s.name.as_str(), s.obs_dim(), s.goal_dim(), s.action.dim()), ("pointmaze", 7, 2, 2));
         assert_eq!((s.train_horizon, s.test_horizon, s.delta), (200, 500, 2.5));
-        assert_eq!(s.action, ActionSpace::Continuous(BoxSpace { low: vec![-1.0, -0.25], high: vec![1.0, 0.25] }));
+        assert_eq!(
+            s.action,
+            ActionSpace::Continuous(BoxSpace { low: vec![-1.0, -0.25], high: vec![1.0, 0.25] })
+        );
         assert_eq!(s.goal, BoxSpace { low: vec![-6.0, -6.0], high: vec![14.0, 14.0] });
         let expected = [
             ("antmaze", 200, 500, 2.5, [0.0, 8.0]),
@@ -503,7 +527,10 @@ mod tests {
             let env = make(name, &EnvConfig { reward: RewardKind::Dense }).unwrap();
             let s = env.spec();
             assert_eq!((s.name.as_str(), s.obs_dim(), s.goal_dim(), s.action.dim()), (name, 30, 2, 8));
-            assert_eq!((s.train_horizon, s.test_horizon, s.delta, s.reward), (train, test, delta, RewardKind::Dense));
+            assert_eq!(
+                (s.train_horizon, s.test_horizon, s.delta, s.reward),
+                (train, test, delta, RewardKind::Dense)
+            );
             assert_eq!(s.action, ActionSpace::Continuous(BoxSpace::uniform(8, -1.0, 1.0)));
             assert!(env.oracle().is_some());
             let mut env = env;
@@ -554,7 +581,8 @@ mod tests {
 
     #[test]
     fn deterministic_under_a_seed() {
-        for make_env in [|| Box::new(point()) as Box<dyn GoalEnv>, || Box::new(ant(MazeTask::antmaze())) as _] {
+        for make_env in [|| Box::new(point()) as Box<dyn GoalEnv>, || Box::new(ant(MazeTask::antmaze())) as _]
+        {
             let run = |seed: u64| {
                 let mut env = make_env();
                 let mut r = rng(seed, 0);

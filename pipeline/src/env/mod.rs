@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::rng::Rng;
 
 pub mod acrobot;
+pub mod fetch;
 pub mod fourroom;
 pub mod geometry;
 pub mod grid;
@@ -248,6 +249,8 @@ pub const NAMES: &[&str] = &[
     "antmaze-large",
     "antmaze-complex",
     "acrobot",
+    "fetch-reach-blocked",
+    "fetch-push",
 ];
 
 /// Build the env registered under `name`.
@@ -261,10 +264,17 @@ pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
         "antmaze-large" => ant(maze_env::MazeTask::antmaze_large(), config),
         "antmaze-complex" => ant(maze_env::MazeTask::antmaze_complex(), config),
         "acrobot" => Ok(Box::new(acrobot::Acrobot::new(config))),
+        "fetch-reach-blocked" => fetch(fetch::FetchTask::reach_blocked(), config),
+        "fetch-push" => fetch(fetch::FetchTask::push(), config),
         "grid-open" => Ok(Box::new(grid::GridWorld::open(config))),
         "plane-open" => Ok(Box::new(plane::Reach2d::open(config))),
         _ => Err(Error::input(format!("unknown env `{name}`; known envs: {}", NAMES.join(", ")))),
     }
+}
+
+/// A Fetch env with the models from the default assets folder.
+fn fetch(task: fetch::FetchTask, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
+    Ok(Box::new(fetch::Fetch::with_assets(task, &sim::Assets::from_env()?, config)?))
 }
 
 /// An AntMaze env with the ant from the default assets folder.

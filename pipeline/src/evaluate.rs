@@ -1,0 +1,209 @@
+//! The `evaluate` stage: test-mode episodes of a trained run's latest learner, with the
+//! deterministic policy alone and/or driven by the planner over the map in `RUN/map/`, written
+//! as `RUN/eval.parquet` (DESIGN §7, schema `eval/1`).
+//!
+//! Episode `i` of either setting resets from the same RNG stream, so both settings see the same
+//! starts and goals.
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, BooleanArray, Float32Array, UInt8Array, UInt32Array, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+
+use crate::config::ExperimentConfig;
+use crate::env::{self, Mode};
+use crate::error::{Error, Result};
+use crate::eval::run_until_success;
+use crate::map::planner::Planner;
+use crate::map::tables;
+use crate::rng::rng;
+use crate::table::{self, TableMeta, vector_array, vector_field};
+use crate::train;
+
+/// Schema version of `eval.parquet`.
+pub const SCHEMA: &str = "eval/1";
+
+/// File name of the table inside a run folder.
+pub const FILE: &str = "eval.parquet";
+
+/// RNG stream family of the `evaluate` stage's episodes (high bits, as in `train`).
+const STREAM_EVALUATE: u64 = 9 << 60;
+
+/// Which settings to evaluate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlannerSetting {
+    /// With the planner only.
+    On,
+    /// Without the planner only.
+    Off,
+    /// Both, without first.
+    Both,
+}
+
+impl PlannerSetting {
+    /// Parse `on`, `off` or `both`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "on" => Ok(PlannerSetting::On),
+            "off" => Ok(PlannerSetting::Off),
+            "both" => Ok(PlannerSetting::Both),
+            other => {
+                Err(Error::input(format!("unknown planner setting `{other}`; expected on, off or both")))
+            }
+        }
+    }
+
+    /// The `planner` values to run, in order.
+    pub fn settings(self) -> &'static [bool] {
+        match self {
+            PlannerSetting::On => &[true],
+            PlannerSetting::Off => &[false],
+            PlannerSetting::Both => &[false, true],
+        }
+    }
+}
+
+/// One row of `eval.parquet`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalRow {
+    /// Episode index within its setting (its reset stream).
+    pub episode: u64,
+    /// Whether the planner drove the episode.
+    pub planner: bool,
+    /// The achieved goal at the start.
+    pub start: Vec<f32>,
+    /// The episode's goal.
+    pub goal: Vec<f32>,
+    /// Whether the goal was reached within the horizon.
+    pub success: bool,
+    /// Steps taken (to the first success, or the horizon).
+    pub steps: u32,
+    /// Goal distance at the last step.
+    pub final_distance: f32,
+    /// The env oracle's distance from start to goal, where the env has an oracle.
+    pub oracle_distance: Option<f32>,
+    /// Difficulty level of the start-goal pair (not assigned yet).
+    pub level: Option<u8>,
+    /// Env steps the evaluated learner was trained for.
+    pub trained_env_steps: u64,
+}
+
+/// What [`evaluate`] ran.
+#[derive(Clone, Debug)]
+pub struct EvalReport {
+    /// One row per episode, settings in the order run.
+    pub rows: Vec<EvalRow>,
+    /// The env name.
+    pub env: String,
+    /// The goal length.
+    pub goal_dim: usize,
+}
+
+impl EvalReport {
+    /// Success rate of the rows with `planner` (None when there are none).
+    pub fn success_rate(&self, planner: bool) -> Option<f64> {
+        let rows: Vec<&EvalRow> = self.rows.iter().filter(|r| r.planner == planner).collect();
+        if rows.is_empty() {
+            return None;
+        }
+        Some(rows.iter().filter(|r| r.success).count() as f64 / rows.len() as f64)
+    }
+}
+
+/// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
+/// per setting in `setting`. With the planner, the map comes from `RUN/map/` (see
+/// [`tables::read_map`]; `build-map` must have run) and the planner uses the settings it was
+/// built with.
+pub fn evaluate(run: &Path, setting: PlannerSetting, episodes: Option<u32>) -> Result<EvalReport> {
+    let config = ExperimentConfig::load_resolved(run)?;
+    tch::set_num_threads(config.train.threads as i32);
+    let mut env = env::make(&config.env, &config.env_config)?;
+    let (_, ckpt) = train::latest_checkpoint(run)?;
+    let progress = train::read_progress(&ckpt)?;
+    let mut planner = if setting.settings().contains(&true) {
+        let cfg = tables::map_planner_config(run, &config.planner)?;
+        let map = tables::read_map(run, &cfg)?;
+        let spec = env.spec();
+        if map.obs_dim != spec.obs_dim() || map.goal_dim != spec.goal_dim() {
+            return Err(Error::table(
+                tables::landmarks_path(run),
+                format!(
+                    "map has obs_dim {} and goal_dim {}, but env `{}` has {} and {}",
+                    map.obs_dim,
+                    map.goal_dim,
+                    config.env,
+                    spec.obs_dim(),
+                    spec.goal_dim()
+                ),
+            ));
+        }
+        Some(Planner::new(map, &cfg, config.distance, spec.delta))
+    } else {
+        None
+    };
+    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
+    let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
+    let mut rows = Vec::new();
+    for &with_planner in setting.settings() {
+        for i in 0..n {
+            let mut r = rng(config.train.seed, STREAM_EVALUATE | i);
+            let outcome = match planner.as_mut().filter(|_| with_planner) {
+                Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
+                None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
+                    Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
+                })?,
+            };
+            let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
+            rows.push(EvalRow {
+                episode: i,
+                planner: with_planner,
+                start: outcome.start,
+                goal: outcome.goal,
+                success: outcome.success,
+                steps: outcome.steps,
+                final_distance: outcome.final_distance,
+                oracle_distance,
+                level: None,
+                trained_env_steps: progress.env_steps,
+            });
+        }
+    }
+    Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
+}
+
+/// Write `report` as `RUN/eval.parquet`, atomically replacing any older file.
+pub fn write_eval(run: &Path, report: &EvalReport) -> Result<PathBuf> {
+    let rows = &report.rows;
+    let gd = report.goal_dim;
+    let flat =
+        |f: fn(&EvalRow) -> &[f32]| -> Vec<f32> { rows.iter().flat_map(|r| f(r).iter().copied()).collect() };
+    let schema = Arc::new(Schema::new(vec![
+        Field::new("episode", DataType::UInt64, false),
+        Field::new("planner", DataType::Boolean, false),
+        vector_field("start", gd),
+        vector_field("goal", gd),
+        Field::new("success", DataType::Boolean, false),
+        Field::new("steps", DataType::UInt32, false),
+        Field::new("final_distance", DataType::Float32, false),
+        Field::new("oracle_distance", DataType::Float32, true),
+        Field::new("level", DataType::UInt8, true),
+        Field::new("trained_env_steps", DataType::UInt64, false),
+    ]));
+    let columns: Vec<ArrayRef> = vec![
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.episode))),
+        Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(r.planner)))),
+        Arc::new(vector_array(&flat(|r| &r.start), gd)),
+        Arc::new(vector_array(&flat(|r| &r.goal), gd)),
+        Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(r.success)))),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.steps))),
+        Arc::new(Float32Array::from_iter_values(rows.iter().map(|r| r.final_distance))),
+        Arc::new(Float32Array::from_iter(rows.iter().map(|r| r.oracle_distance))),
+        Arc::new(UInt8Array::from_iter(rows.iter().map(|r| r.level))),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
+    ];
+    let batch = RecordBatch::try_new(schema, columns)
+        .map_err(|e| Error::Other(format!("cannot assemble the eval table: {e}")))?;
+    let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
+    table::write_table(&run.join(FILE), &batch, &meta)
+}

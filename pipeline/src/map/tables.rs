@@ -1,0 +1,371 @@
+//! The map tables of a run (DESIGN §7) under `RUN/map/`: `landmarks.parquet` (the landmarks and
+//! where they came from), `edges.parquet` (all `k²` network estimates and whether each survived
+//! the τ clip) and `distances.parquet` (shortest paths over the kept edges, with next hops).
+//!
+//! Every file carries `landmark.env`, `obs_dim`, `goal_dim`, `k` and the planner settings the
+//! map was built with (`tau`, `sampler`, `shortest_path`, ...). [`read_map`] rebuilds a
+//! [`LandmarkMap`] from the landmarks and edges and recomputes the shortest paths;
+//! [`build_run_map`] is the `build-map` stage.
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow::array::{Array, ArrayRef, BooleanArray, Float32Array, UInt32Array, UInt64Array};
+use arrow::datatypes::{DataType, Field, Float32Type, Schema, UInt32Type, UInt64Type};
+use arrow::record_batch::RecordBatch;
+
+use crate::config::{ExperimentConfig, PlannerConfig, Sampler, ShortestPathKind};
+use crate::env;
+use crate::error::{Error, Result};
+use crate::rng::rng;
+use crate::table::{self, ColumnType, TableFile, TableMeta, vector_array, vector_field};
+use crate::train;
+
+use super::graph::{GraphSummary, Weights};
+use super::planner::{LandmarkMap, build_map, shortest_path_method};
+
+/// Schema version of `landmarks.parquet`.
+pub const LANDMARKS_SCHEMA: &str = "landmarks/1";
+/// Schema version of `edges.parquet`.
+pub const EDGES_SCHEMA: &str = "edges/1";
+/// Schema version of `distances.parquet`.
+pub const DISTANCES_SCHEMA: &str = "distances/1";
+
+/// RNG stream family of the `build-map` stage (high bits, as in `train`).
+const STREAM_BUILD_MAP: u64 = 8 << 60;
+
+/// The map folder of a run: `RUN/map`.
+pub fn map_dir(run: &Path) -> PathBuf {
+    run.join("map")
+}
+
+/// `RUN/map/landmarks.parquet`.
+pub fn landmarks_path(run: &Path) -> PathBuf {
+    map_dir(run).join("landmarks.parquet")
+}
+
+/// `RUN/map/edges.parquet`.
+pub fn edges_path(run: &Path) -> PathBuf {
+    map_dir(run).join("edges.parquet")
+}
+
+/// `RUN/map/distances.parquet`.
+pub fn distances_path(run: &Path) -> PathBuf {
+    map_dir(run).join("distances.parquet")
+}
+
+fn sampler_name(s: Sampler) -> &'static str {
+    match s {
+        Sampler::Fps => "fps",
+        Sampler::Uniform => "uniform",
+    }
+}
+
+fn shortest_path_name(s: ShortestPathKind) -> &'static str {
+    match s {
+        ShortestPathKind::Exact => "exact",
+        ShortestPathKind::Soft => "soft",
+    }
+}
+
+/// Parse a sampler name as the `--sampler` flag and the tables spell it (`fps`, `uniform`).
+pub fn parse_sampler(s: &str) -> Result<Sampler> {
+    match s {
+        "fps" => Ok(Sampler::Fps),
+        "uniform" => Ok(Sampler::Uniform),
+        other => Err(Error::input(format!("unknown sampler `{other}`; expected fps or uniform"))),
+    }
+}
+
+fn meta(schema: &str, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> TableMeta {
+    TableMeta::new(schema, env_name)
+        .with("obs_dim", map.obs_dim)
+        .with("goal_dim", map.goal_dim)
+        .with("k", map.k)
+        .with("tau", cfg.tau)
+        .with("sampler", sampler_name(cfg.sampler))
+        .with("candidates", cfg.candidates)
+        .with("best_incoming", cfg.best_incoming)
+        .with("shortest_path", shortest_path_name(cfg.shortest_path))
+        .with("soft_rounds", cfg.soft_rounds)
+        .with("soft_temperature", cfg.soft_temperature)
+}
+
+fn u32_index(i: usize) -> u32 {
+    u32::try_from(i).expect("landmark index fits in u32")
+}
+
+/// Write the three map tables of `map` (built with `cfg` on env `env_name`) under `RUN/map/`,
+/// each atomically replacing any older file.
+pub fn write_map(run: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> Result<()> {
+    let k = map.k;
+    let batch = |fields: Vec<Field>, columns: Vec<ArrayRef>| {
+        RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
+            .map_err(|e| Error::Other(format!("cannot assemble a map table: {e}")))
+    };
+
+    let landmarks = batch(
+        vec![
+            Field::new("landmark", DataType::UInt32, false),
+            vector_field("obs", map.obs_dim),
+            vector_field("achieved_goal", map.goal_dim),
+            Field::new("episode", DataType::UInt64, false),
+            Field::new("t", DataType::UInt32, false),
+        ],
+        vec![
+            Arc::new(UInt32Array::from_iter_values((0..k).map(u32_index))),
+            Arc::new(vector_array(&map.obs, map.obs_dim)),
+            Arc::new(vector_array(&map.goals, map.goal_dim)),
+            Arc::new(UInt64Array::from_iter_values(map.sources.iter().map(|s| s.0))),
+            Arc::new(UInt32Array::from_iter_values(map.sources.iter().map(|s| s.1))),
+        ],
+    )?;
+
+    let pairs = || (0..k).flat_map(move |i| (0..k).map(move |j| (i, j)));
+    let src = || Arc::new(UInt32Array::from_iter_values(pairs().map(|(i, _)| u32_index(i))));
+    let dst = || Arc::new(UInt32Array::from_iter_values(pairs().map(|(_, j)| u32_index(j))));
+    let edges = batch(
+        vec![
+            Field::new("src", DataType::UInt32, false),
+            Field::new("dst", DataType::UInt32, false),
+            Field::new("distance", DataType::Float32, false),
+            Field::new("kept", DataType::Boolean, false),
+        ],
+        vec![
+            src(),
+            dst(),
+            Arc::new(Float32Array::from_iter_values(pairs().map(|(i, j)| map.estimates.get(i, j)))),
+            Arc::new(BooleanArray::from_iter(pairs().map(|(i, j)| Some(map.kept.get(i, j).is_finite())))),
+        ],
+    )?;
+
+    let distances = batch(
+        vec![
+            Field::new("src", DataType::UInt32, false),
+            Field::new("dst", DataType::UInt32, false),
+            Field::new("distance", DataType::Float32, false),
+            Field::new("next_hop", DataType::UInt32, true),
+        ],
+        vec![
+            src(),
+            dst(),
+            Arc::new(Float32Array::from_iter_values(pairs().map(|(i, j)| map.paths.distance(i, j)))),
+            Arc::new(UInt32Array::from_iter(pairs().map(|(i, j)| map.paths.next_hop(i, j).map(u32_index)))),
+        ],
+    )?;
+
+    table::write_table(&landmarks_path(run), &landmarks, &meta(LANDMARKS_SCHEMA, env_name, map, cfg))?;
+    table::write_table(&edges_path(run), &edges, &meta(EDGES_SCHEMA, env_name, map, cfg))?;
+    table::write_table(&distances_path(run), &distances, &meta(DISTANCES_SCHEMA, env_name, map, cfg))?;
+    Ok(())
+}
+
+fn open(path: &Path, schema: &str) -> Result<TableFile> {
+    if !path.exists() {
+        return Err(Error::input(format!(
+            "{} does not exist; run `build-map --run RUN` first",
+            path.display()
+        )));
+    }
+    TableFile::open(path, schema)
+}
+
+/// `cfg` with the map settings recorded in `RUN/map/landmarks.parquet` (landmarks, candidates,
+/// tau, sampler, best_incoming, shortest_path and its soft parameters): the settings a planner
+/// over that map should use.
+pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConfig> {
+    let file = open(&landmarks_path(run), LANDMARKS_SCHEMA)?;
+    let mut out = cfg.clone();
+    out.landmarks = file.meta_parse("k")?;
+    out.candidates = file.meta_parse("candidates")?;
+    out.tau = file.meta_parse("tau")?;
+    out.sampler =
+        parse_sampler(file.meta_str("sampler")?).map_err(|e| Error::table(file.path(), e.to_string()))?;
+    out.best_incoming = file.meta_parse("best_incoming")?;
+    out.shortest_path = match file.meta_str("shortest_path")? {
+        "exact" => ShortestPathKind::Exact,
+        "soft" => ShortestPathKind::Soft,
+        other => return Err(Error::table(file.path(), format!("unknown shortest_path `{other}`"))),
+    };
+    out.soft_rounds = file.meta_parse("soft_rounds")?;
+    out.soft_temperature = file.meta_parse("soft_temperature")?;
+    Ok(out)
+}
+
+/// Check that a pair table holds every `(src, dst)` of `0..k` exactly once; returns each row's
+/// row-major position `src · k + dst`.
+fn pair_positions(path: &Path, src: &[u32], dst: &[u32], k: usize) -> Result<Vec<usize>> {
+    if src.len() != k * k {
+        return Err(Error::table(path, format!("holds {} rows, expected {k}² = {}", src.len(), k * k)));
+    }
+    let mut seen = vec![false; k * k];
+    let mut out = Vec::with_capacity(k * k);
+    for (row, (&s, &d)) in src.iter().zip(dst).enumerate() {
+        let (s, d) = (s as usize, d as usize);
+        if s >= k || d >= k {
+            return Err(Error::table(path, format!("row {row}: pair ({s}, {d}) is outside 0..{k}")));
+        }
+        let p = s * k + d;
+        if std::mem::replace(&mut seen[p], true) {
+            return Err(Error::table(path, format!("row {row}: pair ({s}, {d}) appears twice")));
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+fn no_nan(path: &Path, column: &str, values: &[f32]) -> Result<()> {
+    match values.iter().position(|v| v.is_nan()) {
+        None => Ok(()),
+        Some(row) => {
+            Err(Error::NonFinite(format!("column `{column}` of {} holds NaN at row {row}", path.display())))
+        }
+    }
+}
+
+/// Read the map of `run` from `RUN/map/`: landmarks and edge estimates from the tables, the kept
+/// graph from the `kept` flags, shortest paths recomputed with `cfg`'s method (see
+/// [`map_planner_config`] for the settings the map was built with). The three files must agree
+/// on `k` and the shapes, hold landmark ids `0..k` and all `k²` pairs. A missing file is an
+/// [`Error::Input`] asking to run `build-map` first.
+pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
+    let lpath = landmarks_path(run);
+    let file = open(&lpath, LANDMARKS_SCHEMA)?;
+    let (env_name, od, gd, k) = (
+        file.meta().env().to_string(),
+        file.meta_parse::<usize>("obs_dim")?,
+        file.meta_parse::<usize>("goal_dim")?,
+        file.meta_parse::<usize>("k")?,
+    );
+    let t = file.read(&[
+        ("landmark", ColumnType::Exact(DataType::UInt32)),
+        ("obs", ColumnType::vector(od)),
+        ("achieved_goal", ColumnType::vector(gd)),
+        ("episode", ColumnType::Exact(DataType::UInt64)),
+        ("t", ColumnType::Exact(DataType::UInt32)),
+    ])?;
+    let ids = t.primitive::<UInt32Type>("landmark")?;
+    if ids.len() != k || ids.iter().enumerate().any(|(i, &id)| id as usize != i) {
+        return Err(Error::table(&lpath, format!("landmark ids are not 0..{k} in order")));
+    }
+    let obs = t.vectors("obs", od)?;
+    let goals = t.vectors("achieved_goal", gd)?;
+    let sources =
+        t.primitive::<UInt64Type>("episode")?.into_iter().zip(t.primitive::<UInt32Type>("t")?).collect();
+
+    let check_same = |f: &TableFile| -> Result<()> {
+        if f.meta().env() != env_name
+            || f.meta_parse::<usize>("k")? != k
+            || f.meta_parse::<usize>("obs_dim")? != od
+            || f.meta_parse::<usize>("goal_dim")? != gd
+        {
+            return Err(Error::table(
+                f.path(),
+                format!("does not match {} (env, k, obs_dim or goal_dim differ)", lpath.display()),
+            ));
+        }
+        Ok(())
+    };
+
+    let epath = edges_path(run);
+    let file = open(&epath, EDGES_SCHEMA)?;
+    check_same(&file)?;
+    let t = file.read(&[
+        ("src", ColumnType::Exact(DataType::UInt32)),
+        ("dst", ColumnType::Exact(DataType::UInt32)),
+        ("distance", ColumnType::Exact(DataType::Float32)),
+        ("kept", ColumnType::Exact(DataType::Boolean)),
+    ])?;
+    let pos =
+        pair_positions(&epath, &t.primitive::<UInt32Type>("src")?, &t.primitive::<UInt32Type>("dst")?, k)?;
+    let dist = t.primitive::<Float32Type>("distance")?;
+    no_nan(&epath, "distance", &dist)?;
+    let kept_flags = t.bools("kept")?;
+    let mut est = vec![0.0; k * k];
+    let mut kept = vec![f32::INFINITY; k * k];
+    for (row, &p) in pos.iter().enumerate() {
+        est[p] = dist[row];
+        if kept_flags[row] {
+            kept[p] = dist[row];
+        }
+    }
+    let estimates = Weights::from_row_major(k, &est)?;
+    let kept = Weights::from_row_major(k, &kept)?;
+
+    let dpath = distances_path(run);
+    let file = open(&dpath, DISTANCES_SCHEMA)?;
+    check_same(&file)?;
+    let t = file.read(&[
+        ("src", ColumnType::Exact(DataType::UInt32)),
+        ("dst", ColumnType::Exact(DataType::UInt32)),
+        ("distance", ColumnType::Exact(DataType::Float32)),
+        ("next_hop", ColumnType::Exact(DataType::UInt32)),
+    ])?;
+    pair_positions(&dpath, &t.primitive::<UInt32Type>("src")?, &t.primitive::<UInt32Type>("dst")?, k)?;
+    let column = t.column("distance")?;
+    let values = column
+        .as_any()
+        .downcast_ref::<Float32Array>()
+        .ok_or_else(|| Error::table(&dpath, "column `distance` is not Float32"))?;
+    if values.null_count() > 0 {
+        return Err(Error::table(&dpath, "column `distance` holds null values"));
+    }
+    no_nan(&dpath, "distance", values.values())?;
+
+    let paths = kept.shortest_paths(shortest_path_method(cfg));
+    Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
+}
+
+/// Flag overrides of the `build-map` stage for the run config's `[planner]` table.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MapOverrides {
+    /// Number of landmarks (`--landmarks`).
+    pub landmarks: Option<usize>,
+    /// Edge clip threshold τ (`--tau`).
+    pub tau: Option<f64>,
+    /// Landmark sampler (`--sampler`).
+    pub sampler: Option<Sampler>,
+}
+
+/// What the `build-map` stage made.
+#[derive(Clone, Debug)]
+pub struct BuiltMap {
+    /// The map written to `RUN/map/`.
+    pub map: LandmarkMap,
+    /// The planner settings it was built with.
+    pub planner: PlannerConfig,
+    /// Counts of the kept graph.
+    pub summary: GraphSummary,
+}
+
+/// The `build-map` stage: load the run's resolved config, latest checkpoint's learner and replay
+/// (as far as the checkpoint covers it, plus `train.warm_start`), build the map with the
+/// `[planner]` settings after `overrides`, and write the map tables under `RUN/map/`.
+pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
+    let mut config = ExperimentConfig::load_resolved(run)?;
+    if let Some(k) = overrides.landmarks {
+        if k == 0 {
+            return Err(Error::input("--landmarks must be at least 1"));
+        }
+        config.planner.landmarks = k;
+    }
+    if let Some(tau) = overrides.tau {
+        if !(tau >= 0.0) {
+            return Err(Error::input(format!("--tau {tau} must be ≥ 0")));
+        }
+        config.planner.tau = tau;
+    }
+    if let Some(s) = overrides.sampler {
+        config.planner.sampler = s;
+    }
+    tch::set_num_threads(config.train.threads as i32);
+    let env = env::make(&config.env, &config.env_config)?;
+    let (_, ckpt) = train::latest_checkpoint(run)?;
+    let progress = train::read_progress(&ckpt)?;
+    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
+    let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
+    let mut r = rng(config.train.seed, STREAM_BUILD_MAP);
+    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &mut r)?;
+    write_map(run, &config.env, &map, &config.planner)?;
+    let summary = GraphSummary::new(&map.kept, &map.paths);
+    Ok(BuiltMap { map, planner: config.planner, summary })
+}

@@ -1,0 +1,245 @@
+//! The `build-map` and `evaluate` stages: the map tables round-trip to the map that was built,
+//! the eval table has one row per episode and setting, and missing inputs exit 2 with a message.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use arrow::array::{Array, Float32Array, UInt32Array};
+use arrow::datatypes::{DataType, UInt32Type, UInt64Type};
+use indicatif::ProgressBar;
+use landmark::config::ExperimentConfig;
+use landmark::evaluate;
+use landmark::map::planner::LandmarkMap;
+use landmark::map::tables::{self, MapOverrides};
+use landmark::table::{ColumnType, TableFile};
+use landmark::train::{self, Trainer};
+
+fn experiment(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
+}
+
+/// A config from `experiments/NAME.toml` with small-budget overrides.
+fn config(name: &str, overrides: &[&str]) -> ExperimentConfig {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    ExperimentConfig::load(&experiment(name), "quick", &o).expect("config")
+}
+
+fn tiny() -> ExperimentConfig {
+    config(
+        "reach2d",
+        &[
+            "env=plane-open",
+            "ddpg.hidden=[32, 32]",
+            "train.episodes=6",
+            "train.warmup_episodes=1",
+            "train.updates_per_episode=3",
+            "train.batch_size=32",
+            "train.eval_every=6",
+            "train.eval_episodes=2",
+            "train.checkpoint_every=6",
+            "planner.landmarks=20",
+            "planner.candidates=100",
+        ],
+    )
+}
+
+fn bin(exe: &str, args: &[&str]) -> Output {
+    Command::new(exe).env_clear().args(args).output().expect("run stage binary")
+}
+
+fn build_map_bin(args: &[&str]) -> Output {
+    bin(env!("CARGO_BIN_EXE_build-map"), args)
+}
+
+fn evaluate_bin(args: &[&str]) -> Output {
+    bin(env!("CARGO_BIN_EXE_evaluate"), args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_exit(o: &Output, code: i32, needle: &str) {
+    assert_eq!(o.status.code(), Some(code), "stderr: {}", stderr(o));
+    assert!(stderr(o).contains(needle), "expected `{needle}` in stderr: {}", stderr(o));
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn assert_same_map(a: &LandmarkMap, b: &LandmarkMap) {
+    assert_eq!((a.k, a.obs_dim, a.goal_dim), (b.k, b.obs_dim, b.goal_dim));
+    assert_eq!(bits(&a.obs), bits(&b.obs), "landmark observations differ");
+    assert_eq!(bits(&a.goals), bits(&b.goals), "landmark goals differ");
+    assert_eq!(a.sources, b.sources);
+    for i in 0..a.k {
+        for j in 0..a.k {
+            assert_eq!(a.estimates.get(i, j).to_bits(), b.estimates.get(i, j).to_bits(), "estimate {i}→{j}");
+            assert_eq!(a.kept.get(i, j).to_bits(), b.kept.get(i, j).to_bits(), "kept {i}→{j}");
+            assert_eq!(a.paths.distance(i, j).to_bits(), b.paths.distance(i, j).to_bits(), "path {i}→{j}");
+            assert_eq!(a.paths.next_hop(i, j), b.paths.next_hop(i, j), "next hop {i}→{j}");
+        }
+    }
+}
+
+fn check_meta(file: &TableFile, k: usize, obs_dim: usize, goal_dim: usize, tau: f64) {
+    let m = file.meta();
+    assert_eq!(m.env(), "plane-open");
+    assert_eq!(file.meta_parse::<usize>("k").unwrap(), k);
+    assert_eq!(file.meta_parse::<usize>("obs_dim").unwrap(), obs_dim);
+    assert_eq!(file.meta_parse::<usize>("goal_dim").unwrap(), goal_dim);
+    assert_eq!(file.meta_parse::<f64>("tau").unwrap(), tau);
+    assert_eq!(m.get("sampler"), Some("uniform"));
+    assert_eq!(m.get("shortest_path"), Some("exact"));
+}
+
+#[test]
+fn build_map_and_evaluate_write_consistent_tables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let cfg = tiny();
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let r = run.to_str().unwrap();
+
+    // Before build-map: the planned setting needs the map, the plain one does not.
+    let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
+    assert_exit(&o, 2, "build-map");
+    let o = evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "2"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+
+    let o = build_map_bin(&["--run", r, "--landmarks", "12", "--tau", "3.5", "--sampler", "uniform"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("12 landmarks") && out.contains("kept edges"), "{out}");
+    assert!(out.contains("strongly connected") && out.contains("unreachable"), "{out}");
+
+    // The tables: columns, types, metadata.
+    let (k, od, gd) = (12, 4, 2);
+    let f = TableFile::open(&tables::landmarks_path(&run), tables::LANDMARKS_SCHEMA).unwrap();
+    let od_found = f.meta_parse::<usize>("obs_dim").unwrap();
+    assert!(od_found >= gd, "obs_dim {od_found}");
+    let od = if od_found != od { od_found } else { od };
+    check_meta(&f, k, od, gd, 3.5);
+    let t = f
+        .read(&[
+            ("landmark", ColumnType::Exact(DataType::UInt32)),
+            ("obs", ColumnType::vector(od)),
+            ("achieved_goal", ColumnType::vector(gd)),
+            ("episode", ColumnType::Exact(DataType::UInt64)),
+            ("t", ColumnType::Exact(DataType::UInt32)),
+        ])
+        .unwrap();
+    assert_eq!(t.primitive::<UInt32Type>("landmark").unwrap(), (0..k as u32).collect::<Vec<_>>());
+    assert!(t.primitive::<UInt64Type>("episode").unwrap().iter().all(|e| *e < 6));
+
+    let f = TableFile::open(&tables::edges_path(&run), tables::EDGES_SCHEMA).unwrap();
+    check_meta(&f, k, od, gd, 3.5);
+    let edges = f
+        .read(&[
+            ("src", ColumnType::Exact(DataType::UInt32)),
+            ("dst", ColumnType::Exact(DataType::UInt32)),
+            ("distance", ColumnType::Exact(DataType::Float32)),
+            ("kept", ColumnType::Exact(DataType::Boolean)),
+        ])
+        .unwrap();
+    assert_eq!(edges.num_rows(), k * k);
+
+    let f = TableFile::open(&tables::distances_path(&run), tables::DISTANCES_SCHEMA).unwrap();
+    check_meta(&f, k, od, gd, 3.5);
+    let dist = f
+        .read(&[
+            ("src", ColumnType::Exact(DataType::UInt32)),
+            ("dst", ColumnType::Exact(DataType::UInt32)),
+            ("distance", ColumnType::Exact(DataType::Float32)),
+            ("next_hop", ColumnType::Exact(DataType::UInt32)),
+        ])
+        .unwrap();
+    assert_eq!(dist.num_rows(), k * k);
+    assert!(dist.batch().schema().field_with_name("next_hop").unwrap().is_nullable());
+
+    // read_map gives back the map the binary built, which equals the library's own build.
+    let planner = tables::map_planner_config(&run, &cfg.planner).unwrap();
+    assert_eq!((planner.landmarks, planner.tau), (k, 3.5));
+    let read = tables::read_map(&run, &planner).unwrap();
+    let overrides =
+        MapOverrides { landmarks: Some(k), tau: Some(3.5), sampler: Some(landmark::config::Sampler::Uniform) };
+    let built = tables::build_run_map(&run, &overrides).unwrap();
+    assert_same_map(&built.map, &read);
+    assert_same_map(&built.map, &tables::read_map(&run, &planner).unwrap());
+    // The distances table is the in-memory graph's shortest paths.
+    let d = dist.column("distance").unwrap().as_any().downcast_ref::<Float32Array>().unwrap().clone();
+    let hops = dist.column("next_hop").unwrap().as_any().downcast_ref::<UInt32Array>().unwrap().clone();
+    let (src, dst) = (dist.primitive::<UInt32Type>("src").unwrap(), dist.primitive::<UInt32Type>("dst").unwrap());
+    for row in 0..k * k {
+        let (i, j) = (src[row] as usize, dst[row] as usize);
+        assert_eq!(d.value(row).to_bits(), read.paths.distance(i, j).to_bits());
+        let hop = if hops.is_null(row) { None } else { Some(hops.value(row) as usize) };
+        assert_eq!(hop, read.paths.next_hop(i, j));
+    }
+
+    // evaluate: N rows per setting.
+    let o = evaluate_bin(&["--run", r, "--episodes", "3"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("with planner") && out.contains("without planner"), "{out}");
+    let f = TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap();
+    assert_eq!(f.meta().env(), "plane-open");
+    let e = f
+        .read(&[
+            ("episode", ColumnType::Exact(DataType::UInt64)),
+            ("planner", ColumnType::Exact(DataType::Boolean)),
+            ("start", ColumnType::vector(gd)),
+            ("goal", ColumnType::vector(gd)),
+            ("success", ColumnType::Exact(DataType::Boolean)),
+            ("steps", ColumnType::Exact(DataType::UInt32)),
+            ("final_distance", ColumnType::Exact(DataType::Float32)),
+            ("oracle_distance", ColumnType::Exact(DataType::Float32)),
+            ("level", ColumnType::Exact(DataType::UInt8)),
+            ("trained_env_steps", ColumnType::Exact(DataType::UInt64)),
+        ])
+        .unwrap();
+    assert_eq!(e.num_rows(), 6);
+    let planner_flags = e.bools("planner").unwrap();
+    assert_eq!(planner_flags.iter().filter(|p| **p).count(), 3);
+    assert_eq!(e.primitive::<UInt64Type>("episode").unwrap(), vec![0, 1, 2, 0, 1, 2]);
+    let progress = train::read_progress(&train::latest_checkpoint(&run).unwrap().1).unwrap();
+    assert!(e.primitive::<UInt64Type>("trained_env_steps").unwrap().iter().all(|s| *s == progress.env_steps));
+    assert_eq!(e.column("level").unwrap().null_count(), 6);
+    // Both settings see the same starts and goals.
+    let goals = e.vectors("goal", gd).unwrap();
+    assert_eq!(bits(&goals[..3 * gd]), bits(&goals[3 * gd..]));
+    let o = evaluate_bin(&["--run", r, "--planner", "on"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let n = TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap().num_rows();
+    assert_eq!(n, cfg.train.eval_episodes as usize);
+
+    // A map whose files disagree is rejected.
+    std::fs::remove_file(tables::distances_path(&run)).unwrap();
+    let o = evaluate_bin(&["--run", r, "--planner", "on"]);
+    assert_exit(&o, 2, "build-map");
+
+    // Without the replay, build-map has nothing to sample landmarks from.
+    std::fs::remove_dir_all(run.join("replay")).unwrap();
+    let o = build_map_bin(&["--run", r]);
+    assert_exit(&o, 2, "replay");
+}
+
+#[test]
+fn missing_config_or_checkpoint_exits_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("empty");
+    std::fs::create_dir_all(&run).unwrap();
+    let r = run.to_str().unwrap();
+    let o = build_map_bin(&["--run", r]);
+    assert_exit(&o, 2, "config.toml");
+    let o = evaluate_bin(&["--run", r]);
+    assert_exit(&o, 2, "config.toml");
+
+    tiny().save_resolved(&run).unwrap();
+    let o = build_map_bin(&["--run", r]);
+    assert_exit(&o, 2, "no checkpoint");
+    let o = evaluate_bin(&["--run", r, "--planner", "off"]);
+    assert_exit(&o, 2, "no checkpoint");
+    let o = build_map_bin(&["--run", r, "--landmarks", "0"]);
+    assert_exit(&o, 2, "--landmarks");
+}
