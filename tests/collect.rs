@@ -218,7 +218,7 @@ fn a_corrupt_shard_is_reported_not_panicked_on() {
 
 #[test]
 fn stages_not_built_yet_say_so_with_exit_1() {
-    let out = bin("train").args(["--config", "x.toml", "--out", "R"]).output().unwrap();
+    let out = bin("ablate").args(["--run", "R", "--taus", "2", "--landmarks", "10"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("not built yet"));
     // Their flags are parsed already: a bad one is a usage error.

@@ -114,11 +114,9 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert!(out.contains("strongly connected") && out.contains("unreachable"), "{out}");
 
     // The tables: columns, types, metadata.
-    let (k, od, gd) = (12, 4, 2);
+    let spec = landmark::env::make(&cfg.env, &cfg.env_config).unwrap().spec().clone();
+    let (k, od, gd) = (12, spec.obs_dim(), spec.goal_dim());
     let f = TableFile::open(&tables::landmarks_path(&run), tables::LANDMARKS_SCHEMA).unwrap();
-    let od_found = f.meta_parse::<usize>("obs_dim").unwrap();
-    assert!(od_found >= gd, "obs_dim {od_found}");
-    let od = if od_found != od { od_found } else { od };
     check_meta(&f, k, od, gd, 3.5);
     let t = f
         .read(&[
@@ -161,15 +159,19 @@ fn build_map_and_evaluate_write_consistent_tables() {
     let planner = tables::map_planner_config(&run, &cfg.planner).unwrap();
     assert_eq!((planner.landmarks, planner.tau), (k, 3.5));
     let read = tables::read_map(&run, &planner).unwrap();
-    let overrides =
-        MapOverrides { landmarks: Some(k), tau: Some(3.5), sampler: Some(landmark::config::Sampler::Uniform) };
+    let overrides = MapOverrides {
+        landmarks: Some(k),
+        tau: Some(3.5),
+        sampler: Some(landmark::config::Sampler::Uniform),
+    };
     let built = tables::build_run_map(&run, &overrides).unwrap();
     assert_same_map(&built.map, &read);
     assert_same_map(&built.map, &tables::read_map(&run, &planner).unwrap());
     // The distances table is the in-memory graph's shortest paths.
     let d = dist.column("distance").unwrap().as_any().downcast_ref::<Float32Array>().unwrap().clone();
     let hops = dist.column("next_hop").unwrap().as_any().downcast_ref::<UInt32Array>().unwrap().clone();
-    let (src, dst) = (dist.primitive::<UInt32Type>("src").unwrap(), dist.primitive::<UInt32Type>("dst").unwrap());
+    let (src, dst) =
+        (dist.primitive::<UInt32Type>("src").unwrap(), dist.primitive::<UInt32Type>("dst").unwrap());
     for row in 0..k * k {
         let (i, j) = (src[row] as usize, dst[row] as usize);
         assert_eq!(d.value(row).to_bits(), read.paths.distance(i, j).to_bits());
@@ -213,7 +215,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     let n = TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap().num_rows();
     assert_eq!(n, cfg.train.eval_episodes as usize);
 
-    // A map whose files disagree is rejected.
+    // A map with a file missing is rejected, pointing at build-map.
     std::fs::remove_file(tables::distances_path(&run)).unwrap();
     let o = evaluate_bin(&["--run", r, "--planner", "on"]);
     assert_exit(&o, 2, "build-map");

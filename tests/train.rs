@@ -102,11 +102,12 @@ fn replay_of(run: &Path) -> Vec<Episode> {
     replay::read_replay(&replay::replay_dir(run)).unwrap().1
 }
 
-/// Metrics without wall-clock time, which legitimately differs between runs.
+/// Metrics without wall-clock time and planner timings, which legitimately differ between runs.
 fn metrics_of(run: &Path) -> Vec<(u64, u64, String, String, u64)> {
     let log = MetricsLog::read(&run.join("metrics.parquet")).unwrap();
     log.rows()
         .iter()
+        .filter(|r| !r.metric.ends_with("_ms"))
         .map(|r| (r.env_steps, r.episode, r.phase.as_str().to_string(), r.metric.clone(), r.value.to_bits()))
         .collect()
 }
@@ -343,6 +344,7 @@ fn her_ddpg_learns_an_open_plane() {
         "reach2d",
         &[
             "env=plane-open",
+            "planner.enabled=false",
             "train.episodes=60",
             "train.updates_per_episode=20",
             "train.eval_every=60",

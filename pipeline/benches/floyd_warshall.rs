@@ -56,13 +56,13 @@ fn cell(ms: Option<f64>) -> String {
 fn main() {
     let pool = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool");
     let (one, two) = (pool(1), pool(2));
-    let soft = ShortestPath::Soft { rounds: 20, temperature: 1.0 / 0.9 };
+    let soft = ShortestPath::AUTHORS_SOFT;
     let mut last_naive = None;
     let mut last_soft = None;
     println!(
-        "| N | FW 1 thread (ms) | FW 2 threads (ms) | relaxations/ns (1 thread) | naive Vec<Vec> (ms) | soft 20 rounds, 2 threads (ms) |"
+        "| N | FW 1 thread (ms) | FW 2 threads (ms) | relaxations/ns (1 thread) | naive Vec<Vec> (ms) | soft 1 thread (ms) | soft 2 threads (ms) |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     for n in SIZES {
         let mut r = landmark::rng::rng(n as u64, 0);
         let w = Weights::from_fn(n, |_, _| r.random_range(1.0f32..100.0)).expect("weights");
@@ -87,12 +87,19 @@ fn main() {
             ms
         });
         let soft_ms = affordable(last_soft, n).then(|| {
-            let (ms, _) = time(1, || two.install(|| w.shortest_paths(soft)));
-            last_soft = Some((n, ms));
-            ms
+            let (ms1, _) = time(1, || one.install(|| w.shortest_paths(soft)));
+            let (ms2, _) = time(1, || two.install(|| w.shortest_paths(soft)));
+            last_soft = Some((n, ms1.min(ms2)));
+            (ms1, ms2)
         });
         let rate = (n as f64).powi(3) / (fw1 * 1e6);
-        println!("| {n} | {fw1:.1} | {fw2:.1} | {rate:.2} | {} | {} |", cell(naive_ms), cell(soft_ms));
+        let (soft1, soft2) = (soft_ms.map(|s| s.0), soft_ms.map(|s| s.1));
+        println!(
+            "| {n} | {fw1:.1} | {fw2:.1} | {rate:.2} | {} | {} | {} |",
+            cell(naive_ms),
+            cell(soft1),
+            cell(soft2)
+        );
     }
 
     // A map as the planner sees it: landmarks spread over a plane, distance ∝ Euclidean, τ

@@ -151,7 +151,8 @@ pub fn values_to_distances(values: &mut [f32], gamma: f64, kind: DistanceKind) {
             DistanceKind::NegV => -x,
             DistanceKind::DiscountInverse => {
                 let inner = 1.0 + (1.0 - gamma) * x;
-                if inner <= 0.0 { f64::INFINITY } else { inner.ln() / gamma.ln() }
+                // Within rounding of the floor counts as the floor: 1 − γ is inexact in binary.
+                if inner <= 4.0 * f64::EPSILON { f64::INFINITY } else { inner.ln() / gamma.ln() }
             }
         } as f32;
     }

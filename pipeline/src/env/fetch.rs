@@ -296,6 +296,11 @@ impl Fetch {
         })
     }
 
+    /// The simulation (e.g. to time raw physics steps on the same model).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
     /// The settled grip position, centre of the goal distribution.
     pub fn initial_grip(&self) -> [f64; 3] {
         self.settled.grip
@@ -614,11 +619,13 @@ mod tests {
     fn matches_gymnasium_robotics_step_for_step() {
         // Observations of gymnasium-robotics 1.4.2 (FetchReach-v4, FetchPush-v4 with the block
         // put at (1.2, 0.6)) on MuJoCo 3.17 after five actions (sin t, cos t, 0.2·t − 0.5, 0.3).
-        let reach = [1.3808983, 0.733037, 0.5169241, 0.0, 0.0, -0.0200337, -0.0142712, 0.0076186, 0.0003236, 0.0006716];
+        let reach = [
+            1.3808983, 0.733037, 0.5169241, 0.0, 0.0, -0.0200337, -0.0142712, 0.0076186, 0.0003236, 0.0006716,
+        ];
         let push = [
-            1.3902037, 0.7146949, 0.4320813, 1.2, 0.6, 0.4248922, -0.1902037, -0.1146949, -0.0071891, 0.0, 0.0, 0.0,
-            0.0, 0.0, 0.0199981, 0.0142232, -0.0076529, 0.0, 0.0, 0.0, -0.0199981, -0.0142232, 0.0076529, 0.0038889,
-            0.0026946,
+            1.3902037, 0.7146949, 0.4320813, 1.2, 0.6, 0.4248922, -0.1902037, -0.1146949, -0.0071891, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0199981, 0.0142232, -0.0076529, 0.0, 0.0, 0.0, -0.0199981, -0.0142232,
+            0.0076529, 0.0038889, 0.0026946,
         ];
         let cases: [(FetchTask, Option<[f64; 2]>, &[f32]); 2] = [
             (FetchTask { blocks: Vec::new(), ..FetchTask::reach_blocked() }, None, &reach),

@@ -321,6 +321,11 @@ impl PointAgent {
         Ok(PointAgent { sim: compile_xml(&xml, "pointmaze")?, space: maze.free_space(Self::CLEARANCE) })
     }
 
+    /// The simulation (e.g. to time raw physics steps on the same model).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
     /// Move the centre from `p` by `d` in the clearance space: stop at the first contact, then
     /// spend what is left of the move along each axis separately (sliding along the wall).
     fn slide(&self, p: Point, d: Point) -> Point {
@@ -420,6 +425,11 @@ impl AntAgent {
             )));
         }
         Ok(AntAgent { sim })
+    }
+
+    /// The simulation (e.g. to time raw physics steps on the same model).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
     }
 }
 

@@ -430,8 +430,9 @@ fn floyd_warshall(w: &Mat<f32>) -> ShortestPaths {
 
 /// One column of a Floyd–Warshall step: `dj[i] ← min(dj[i], dk[i] + dj[k])`, taking `k`'s next
 /// hop where the path through `k` is strictly shorter (strict, so zero-weight cycles never
-/// replace a hop).
-#[inline]
+/// replace a hop). Out of line, like [`soft_column`], so both the serial and the rayon paths
+/// run the same vectorised loop.
+#[inline(never)]
 fn relax_column(dj: &mut [f32], hj: &mut [u32], dk: &[f32], hk: &[u32], k: usize) {
     let s = dj[k];
     if s == f32::INFINITY {
@@ -469,52 +470,66 @@ fn soft_min_plus(w: &Mat<f32>, rounds: u32, temperature: f32) -> Mat<f32> {
 fn soft_square(old: &Mat<f32>, new: &mut Mat<f32>, inv_t: f32) {
     let n = old.nrows();
     let cols: Vec<&[f32]> = (0..n).map(|k| old.col_as_slice(k)).collect();
-    // exp(−87) is about the smallest normal f32; weights below it are taken as 0.
-    let cutoff = 87.0 / inv_t;
-    let column = |j: usize, out: &mut [f32], sum: &mut [f32], acc: &mut [f32]| {
-        let dj = cols[j];
-        out.fill(f32::INFINITY);
-        for (k, &s) in dj.iter().enumerate() {
-            if s == f32::INFINITY {
-                continue;
-            }
-            for (o, &a) in out.iter_mut().zip(cols[k]) {
-                let c = a + s;
-                *o = if c < *o { c } else { *o };
-            }
-        }
-        sum.fill(0.0);
-        acc.fill(0.0);
-        for (k, &s) in dj.iter().enumerate() {
-            if s == f32::INFINITY {
-                continue;
-            }
-            for (((e_sum, e_acc), &m), &a) in sum.iter_mut().zip(acc.iter_mut()).zip(out.iter()).zip(cols[k])
-            {
-                let gap = (a + s) - m;
-                // Also false for NaN (∞ − ∞ where nothing is reachable) and for gap = ∞.
-                let live = gap <= cutoff;
-                let e = exp_nonpositive(-gap.min(cutoff) * inv_t);
-                *e_sum += if live { e } else { 0.0 };
-                *e_acc += if live { e * gap } else { 0.0 };
-            }
-        }
-        for ((o, &e_sum), &e_acc) in out.iter_mut().zip(sum.iter()).zip(acc.iter()) {
-            if o.is_finite() {
-                *o += e_acc / e_sum;
-            }
-        }
-    };
     let mut out_cols = columns_mut(new);
     if parallel(n) {
-        out_cols.par_iter_mut().enumerate().for_each_init(
-            || (vec![0.0f32; n], vec![0.0f32; n]),
-            |(sum, acc), (j, out)| column(j, out, sum, acc),
-        );
+        let chunk = PARALLEL_MIN_WORK.div_ceil(n * n).max(1);
+        out_cols.par_chunks_mut(chunk).enumerate().for_each(|(c, outs)| {
+            let mut scratch = vec![0.0f32; 2 * n];
+            for (jj, out) in outs.iter_mut().enumerate() {
+                soft_column(&cols, c * chunk + jj, out, &mut scratch, inv_t);
+            }
+        });
     } else {
-        let (mut sum, mut acc) = (vec![0.0f32; n], vec![0.0f32; n]);
+        let mut scratch = vec![0.0f32; 2 * n];
         for (j, out) in out_cols.iter_mut().enumerate() {
-            column(j, out, &mut sum, &mut acc);
+            soft_column(&cols, j, out, &mut scratch, inv_t);
+        }
+    }
+}
+
+/// Column `j` of a soft squaring of the matrix whose columns are `cols`, into `out`; `scratch`
+/// holds `2n` floats. Kept out of line: inlined into rayon's closures the loops lost their
+/// vectorisation (3× the CPU time).
+#[inline(never)]
+fn soft_column(cols: &[&[f32]], j: usize, out: &mut [f32], scratch: &mut [f32], inv_t: f32) {
+    let n = cols.len();
+    let dj = cols[j];
+    let out = &mut out[..n];
+    let (sum, acc) = scratch.split_at_mut(n);
+    let acc = &mut acc[..n];
+    // exp(−87) is about the smallest normal f32; weights below it are taken as 0.
+    let cutoff = 87.0 / inv_t;
+    out.fill(f32::INFINITY);
+    for (k, &s) in dj.iter().enumerate() {
+        if s == f32::INFINITY {
+            continue;
+        }
+        let dk = &cols[k][..n];
+        for i in 0..n {
+            let c = dk[i] + s;
+            out[i] = if c < out[i] { c } else { out[i] };
+        }
+    }
+    sum.fill(0.0);
+    acc.fill(0.0);
+    for (k, &s) in dj.iter().enumerate() {
+        if s == f32::INFINITY {
+            continue;
+        }
+        let dk = &cols[k][..n];
+        for i in 0..n {
+            let gap = (dk[i] + s) - out[i];
+            // False for NaN (∞ − ∞ where nothing is reachable) and for gap = ∞, as wanted.
+            let live = ((gap <= cutoff) as u32).wrapping_neg();
+            let g = if gap < cutoff { gap } else { cutoff };
+            let e = f32::from_bits(exp_nonpositive(-g * inv_t).to_bits() & live);
+            sum[i] += e;
+            acc[i] += e * g;
+        }
+    }
+    for i in 0..n {
+        if out[i].is_finite() {
+            out[i] += acc[i] / sum[i];
         }
     }
 }
@@ -536,8 +551,10 @@ fn exp_nonpositive(u: f32) -> f32 {
     let r = (u - n * LN2_HI) - n * LN2_LO;
     let p = 1.0
         + r * (1.0 + r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    let ni = shifted.to_bits() as i32 - SHIFT.to_bits() as i32;
-    p * f32::from_bits(((ni + 127) << 23) as u32)
+    // 2ⁿ from n's two's complement in the low bits. Wrapping arithmetic on purpose: the
+    // profile keeps overflow checks on, and their branches would stop the loop vectorising.
+    let scale = shifted.to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(127) << 23;
+    p * f32::from_bits(scale)
 }
 
 /// Greedy next hops from distances: `argmin_{k ≠ i, w[i][k] < ∞} w[i][k] + D[k][j]`, lowest
@@ -548,44 +565,52 @@ fn greedy_next_hops(w: &Mat<f32>, dist: &Mat<f32>) -> Mat<u32> {
     let w_off = Mat::from_fn(n, n, |i, k| if i == k { f32::INFINITY } else { w[(i, k)] });
     let wcols: Vec<&[f32]> = (0..n).map(|k| w_off.col_as_slice(k)).collect();
     let mut next = Mat::from_fn(n, n, |_, _| NO_HOP);
-    let column = |j: usize, hj: &mut [u32], best: &mut [f32]| {
-        let (hj, best) = (&mut hj[..n], &mut best[..n]);
-        best.fill(f32::INFINITY);
-        for (k, &s) in dist.col_as_slice(j).iter().enumerate() {
-            if s == f32::INFINITY {
-                continue;
-            }
-            let wk = &wcols[k][..n];
-            for i in 0..n {
-                let c = wk[i] + s;
-                let b = best[i];
-                // Bit selects, as in `relax_column`, to keep the loop vectorised.
-                let better = ((c < b) as u32).wrapping_neg();
-                best[i] = f32::from_bits((c.to_bits() & better) | (b.to_bits() & !better));
-                hj[i] = (k as u32 & better) | (hj[i] & !better);
-            }
-        }
-        for (i, h) in hj.iter_mut().enumerate() {
-            if i == j {
-                *h = j as u32;
-            } else if dist[(i, j)] == f32::INFINITY {
-                *h = NO_HOP;
-            }
-        }
-    };
     let mut hcols = columns_mut(&mut next);
     if parallel(n) {
-        hcols
-            .par_iter_mut()
-            .enumerate()
-            .for_each_init(|| vec![0.0f32; n], |best, (j, hj)| column(j, hj, best));
+        let chunk = PARALLEL_MIN_WORK.div_ceil(n * n).max(1);
+        hcols.par_chunks_mut(chunk).enumerate().for_each(|(c, hs)| {
+            let mut best = vec![0.0f32; n];
+            for (jj, hj) in hs.iter_mut().enumerate() {
+                greedy_column(&wcols, dist.col_as_slice(c * chunk + jj), c * chunk + jj, hj, &mut best);
+            }
+        });
     } else {
         let mut best = vec![0.0f32; n];
         for (j, hj) in hcols.iter_mut().enumerate() {
-            column(j, hj, &mut best);
+            greedy_column(&wcols, dist.col_as_slice(j), j, hj, &mut best);
         }
     }
     next
+}
+
+/// Next hops into destination `j` (distance column `dj`) over the off-diagonal weight columns
+/// `wcols`, into `hj`; `best` is scratch. Out of line, like [`soft_column`].
+#[inline(never)]
+fn greedy_column(wcols: &[&[f32]], dj: &[f32], j: usize, hj: &mut [u32], best: &mut [f32]) {
+    let n = wcols.len();
+    let (dj, hj, best) = (&dj[..n], &mut hj[..n], &mut best[..n]);
+    best.fill(f32::INFINITY);
+    for (k, &s) in dj.iter().enumerate() {
+        if s == f32::INFINITY {
+            continue;
+        }
+        let wk = &wcols[k][..n];
+        for i in 0..n {
+            let c = wk[i] + s;
+            let b = best[i];
+            // Bit selects, as in `relax_column`, to keep the loop vectorised.
+            let better = ((c < b) as u32).wrapping_neg();
+            best[i] = f32::from_bits((c.to_bits() & better) | (b.to_bits() & !better));
+            hj[i] = (k as u32 & better) | (hj[i] & !better);
+        }
+    }
+    for i in 0..n {
+        if i == j {
+            hj[i] = j as u32;
+        } else if dj[i] == f32::INFINITY {
+            hj[i] = NO_HOP;
+        }
+    }
 }
 
 #[cfg(test)]

@@ -349,7 +349,7 @@ pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
         config.planner.landmarks = k;
     }
     if let Some(tau) = overrides.tau {
-        if !(tau >= 0.0) {
+        if tau.is_nan() || tau < 0.0 {
             return Err(Error::input(format!("--tau {tau} must be ≥ 0")));
         }
         config.planner.tau = tau;
