@@ -4,14 +4,15 @@
 //! native Acrobot, its RK4 step). Random actions, episodes reset at their horizon (reset costs
 //! are included; they matter for Acrobot, whose reset simulates a swing-up).
 //!
-//! `cargo bench --bench env_throughput [-- SECONDS]` (default 1 s per measurement).
+//! `cargo test --bench env_throughput [-- SECONDS]` (default 1 s per measurement; `cargo test`
+//! builds it with the workspace's optimised dev profile, `cargo bench` would build a release one).
 use std::time::Instant;
 
 use landmark::env::acrobot::{self, Acrobot};
 use landmark::env::fetch::{Fetch, FetchTask};
 use landmark::env::maze_env::{AntMaze, MazeTask, PointMaze};
 use landmark::env::sim::{Assets, Sim};
-use landmark::env::{EnvConfig, GoalEnv, Mode};
+use landmark::env::{Action, EnvConfig, GoalEnv, Mode};
 use landmark::rng::{Rng, rng};
 use landmark::rollout::{ActionValue, random_action, run_episodes_parallel};
 use rand::Rng as _;
@@ -137,8 +138,11 @@ fn main() {
         ("fetch-push", FetchTask::push),
     ] {
         let make = fetch(task);
+        // One step anchors the mocap at the gripper, as every env step does (a reset leaves it
+        // at the origin, where the weld would drag the arm).
         let mut f = make();
         f.reset(Mode::Train, &mut rng(0, 3));
+        f.step(Action::Continuous(&[0.0; 4]));
         let r = raw(secs, f.sim());
         measure(name, 20.0, r, Box::new(f), &|| Box::new(make()));
     }

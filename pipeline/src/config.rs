@@ -209,7 +209,8 @@ pub struct PlannerConfig {
     pub shortest_path: ShortestPathKind,
     /// Rounds of the soft min-plus iteration.
     pub soft_rounds: u32,
-    /// Temperature of the soft min-plus iteration.
+    /// Temperature T of the soft min-plus iteration, in steps (the authors' `heat = 0.9` on
+    /// values is T = 1/0.9).
     pub soft_temperature: f64,
     /// Subgoal rule.
     pub subgoal: SubgoalKind,
@@ -234,7 +235,7 @@ impl Default for PlannerConfig {
             best_incoming: true,
             shortest_path: ShortestPathKind::Exact,
             soft_rounds: 20,
-            soft_temperature: 0.9,
+            soft_temperature: 1.0 / 0.9,
             subgoal: SubgoalKind::Argmin,
             subgoal_temperature: 1.0,
             refresh_every: 1,

@@ -326,7 +326,7 @@ impl Trainer {
             self.train_episode()?;
             self.progress.wall_s = wall_before + started.elapsed().as_secs_f64();
             let e = self.progress.episode;
-            if e % self.config.train.eval_every == 0 || e == total {
+            if e.is_multiple_of(self.config.train.eval_every) || e == total {
                 self.evaluate()?;
                 bar.set_message(format!(
                     "steps {} test {:.2} train-mode {:.2} critic {:.3} actor {:.3}",
@@ -337,7 +337,7 @@ impl Trainer {
                     self.last_losses.1
                 ));
             }
-            if e % self.config.train.checkpoint_every == 0 || e == total {
+            if e.is_multiple_of(self.config.train.checkpoint_every) || e == total {
                 self.checkpoint()?;
             }
             bar.inc(1);

@@ -121,7 +121,7 @@ impl Ddpg {
     }
 
     /// Env action → the actor's unit box `[−1, 1]`.
-    fn to_unit(&self, actions: &[f32]) -> Vec<f32> {
+    fn env_to_unit(&self, actions: &[f32]) -> Vec<f32> {
         let d = self.action_dim;
         actions
             .iter()
@@ -134,7 +134,7 @@ impl Ddpg {
     }
 
     /// Unit box → env action.
-    fn from_unit(&self, unit: &[f32]) -> Vec<f32> {
+    fn unit_to_env(&self, unit: &[f32]) -> Vec<f32> {
         unit.iter()
             .enumerate()
             .map(|(i, u)| {
@@ -186,7 +186,7 @@ impl Agent for Ddpg {
             }
         }
         Ok(self
-            .from_unit(&unit)
+            .unit_to_env(&unit)
             .chunks_exact(self.action_dim)
             .map(|a| ActionValue::Continuous(a.to_vec()))
             .collect())
@@ -198,7 +198,7 @@ impl Agent for Ddpg {
         };
         let x = self.inputs(&batch.obs, &batch.goal);
         let x_next = self.inputs(&batch.next_obs, &batch.goal);
-        let a = rows(&self.to_unit(actions), self.action_dim, self.device);
+        let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
         let target = tch::no_grad(|| {
             let a_next = self.actor_target.forward(&x_next).tanh();
@@ -218,7 +218,7 @@ impl Agent for Ddpg {
         self.actor_opt.backward_step(&actor_loss);
 
         self.state.updates += 1;
-        if self.state.updates % self.cfg.target_update_every as u64 == 0 {
+        if self.state.updates.is_multiple_of(self.cfg.target_update_every as u64) {
             tensors::polyak(&self.actor_target_vs, &self.actor_vs, self.cfg.polyak);
             tensors::polyak(&self.critic_target_vs, &self.critic_vs, self.cfg.polyak);
         }

@@ -149,7 +149,7 @@ impl Agent for Dqn {
         }
         self.opt.backward_step(&loss);
         self.state.updates += 1;
-        if self.state.updates % self.cfg.target_update_every as u64 == 0 {
+        if self.state.updates.is_multiple_of(self.cfg.target_update_every as u64) {
             tensors::polyak(&self.target_vs, &self.q_vs, self.cfg.polyak);
         }
         Ok(Losses { critic, actor: None })

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 
 /// A `[rows, width]` float tensor on `device` from row-major values.
 pub fn rows(values: &[f32], width: usize, device: Device) -> Tensor {
-    let n = if width == 0 { 0 } else { values.len() / width };
+    let n = values.len().checked_div(width).unwrap_or(0);
     Tensor::from_slice(values).reshape([n as i64, width as i64]).to_device(device)
 }
 

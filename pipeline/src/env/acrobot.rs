@@ -59,7 +59,7 @@ pub const TEST_GOALS: usize = 10;
 /// Fraction of uniform random torques in the swing-ups that make train goals.
 pub const GOAL_NOISE: f64 = 0.2;
 /// Seed of the fixed test pairs.
-const TEST_SEED: u64 = 0xAC20_B07;
+const TEST_SEED: u64 = 0x0AC2_0B07;
 
 /// `(θ1, θ2, θ̇1, θ̇2)`.
 pub type State = [f64; 4];

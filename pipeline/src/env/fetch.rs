@@ -548,7 +548,7 @@ mod tests {
         // Blocked fingers stay closed whatever the gripper action.
         assert_eq!(&steps[2].observation.obs[3..5], &[0.0, 0.0]);
         assert!(!steps[2].truncated);
-        assert_eq!(push(&mut e, [0.0; 4], 47).last().unwrap().truncated, true);
+        assert!(push(&mut e, [0.0; 4], 47).last().unwrap().truncated);
     }
 
     #[test]
@@ -627,11 +627,7 @@ mod tests {
             0.0, 0.0, 0.0, 0.0, 0.0199981, 0.0142232, -0.0076529, 0.0, 0.0, 0.0, -0.0199981, -0.0142232,
             0.0076529, 0.0038889, 0.0026946,
         ];
-        let cases: [(FetchTask, Option<[f64; 2]>, &[f32]); 2] = [
-            (FetchTask { blocks: Vec::new(), ..FetchTask::reach_blocked() }, None, &reach),
-            (FetchTask::push(), Some([1.2, 0.6]), &push),
-        ];
-        for (task, object, expected) in cases {
+        let check = |task: FetchTask, object: Option<[f64; 2]>, expected: &[f32]| {
             let mut e = env(task);
             e.reset_to(Mode::Train, object, [0.0; 3]);
             let mut obs = Vec::new();
@@ -642,7 +638,9 @@ mod tests {
             for (i, (got, want)) in obs.iter().zip(expected).enumerate() {
                 assert!((got - want).abs() < 1e-6, "obs[{i}] = {got}, gymnasium-robotics has {want}");
             }
-        }
+        };
+        check(FetchTask { blocks: Vec::new(), ..FetchTask::reach_blocked() }, None, &reach);
+        check(FetchTask::push(), Some([1.2, 0.6]), &push);
     }
 
     #[test]

@@ -166,8 +166,7 @@ mod tests {
     #[test]
     fn bad_xml_is_an_error_not_a_panic() {
         let err = compile_xml("<mujoco><worldbody><geom type='nope'/></worldbody></mujoco>", "test")
-            .err()
-            .expect("invalid model");
+            .expect_err("invalid model");
         assert!(err.to_string().contains("test model"), "{err}");
     }
 }

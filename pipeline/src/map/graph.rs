@@ -30,8 +30,8 @@ pub struct Weights {
 
 impl Weights {
     /// Weights `f(i, j)` for the edge `i → j` of `n` nodes; see [`Weights::from_mat`].
-    pub fn from_fn(n: usize, mut f: impl FnMut(usize, usize) -> f32) -> Result<Self> {
-        Self::from_mat(Mat::from_fn(n, n, |i, j| f(i, j)))
+    pub fn from_fn(n: usize, f: impl FnMut(usize, usize) -> f32) -> Result<Self> {
+        Self::from_mat(Mat::from_fn(n, n, f))
     }
 
     /// Weights from `n × n` distances in row-major order (`distances[i * n + j]` is `i → j`);
@@ -126,8 +126,13 @@ impl Weights {
         Ok(Weights { w })
     }
 
-    /// All-pairs shortest paths by `method`, using the current rayon pool for large graphs.
+    /// All-pairs shortest paths by `method`, using the current rayon pool (for 128 nodes and
+    /// more; smaller graphs run on the calling thread). Panics when `method` fails
+    /// [`ShortestPath::validate`] (a soft temperature that is not `> 0`).
     pub fn shortest_paths(&self, method: ShortestPath) -> ShortestPaths {
+        if let Err(e) = method.validate() {
+            panic!("{e}");
+        }
         match method {
             ShortestPath::Exact => floyd_warshall(&self.w),
             ShortestPath::Soft { rounds, temperature } => {
@@ -173,6 +178,17 @@ pub enum ShortestPath {
 impl ShortestPath {
     /// The authors' setting: 20 rounds, `heat = 0.9` (`T = 1 / 0.9`).
     pub const AUTHORS_SOFT: ShortestPath = ShortestPath::Soft { rounds: 20, temperature: 1.0 / 0.9 };
+
+    /// Fail with [`Error::Input`] unless a soft temperature is `> 0` (finite or not; `rounds`
+    /// may be 0, which leaves the weights as they are).
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            ShortestPath::Soft { temperature, .. } if temperature.is_nan() || temperature <= 0.0 => {
+                Err(Error::input(format!("the soft min-plus temperature must be > 0, not {temperature}")))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 /// All-pairs distances and next hops, `(source, destination)`.
@@ -323,9 +339,9 @@ pub fn strong_components(weights: &Weights) -> Vec<u32> {
         raw[root] = count;
         todo.push(root);
         while let Some(v) = todo.pop() {
-            for u in 0..n {
-                if raw[u] == u32::MAX && weights.is_edge(u, v) {
-                    raw[u] = count;
+            for (u, label) in raw.iter_mut().enumerate() {
+                if *label == u32::MAX && weights.is_edge(u, v) {
+                    *label = count;
                     todo.push(u);
                 }
             }
@@ -453,7 +469,6 @@ fn relax_column(dj: &mut [f32], hj: &mut [u32], dk: &[f32], hk: &[u32], k: usize
 
 /// The soft min-plus of [`ShortestPath::Soft`].
 fn soft_min_plus(w: &Mat<f32>, rounds: u32, temperature: f32) -> Mat<f32> {
-    assert!(temperature > 0.0, "the soft min-plus needs a temperature > 0, not {temperature}");
     let n = w.nrows();
     let mut cur = w.clone();
     let mut new = Mat::from_fn(n, n, |_, _| 0.0f32);
@@ -665,15 +680,15 @@ mod tests {
         let n = w.n();
         for i in 0..n {
             let reference = dijkstra(w, i);
-            for j in 0..n {
+            for (j, &want) in reference.iter().enumerate() {
                 let d = sp.distance(i, j);
                 prop_assert!(
-                    (d == reference[j]) || (d - reference[j]).abs() <= tol * (1.0 + reference[j]),
+                    d == want || (d - want).abs() <= tol * (1.0 + want),
                     "D[{}][{}] = {} but Dijkstra says {}",
                     i,
                     j,
                     d,
-                    reference[j]
+                    want
                 );
                 match sp.path(i, j) {
                     None => prop_assert_eq!(d, INF, "no path rebuilt for {} → {}", i, j),
@@ -784,6 +799,15 @@ mod tests {
         assert!(matches!(Weights::from_row_major(2, &[0.0, f32::NAN, 1.0, 0.0]), Err(Error::NonFinite(_))));
         assert!(matches!(Weights::from_row_major(2, &[0.0; 3]), Err(Error::Input(_))));
         assert!(matches!(Weights::from_mat(Mat::from_fn(2, 3, |_, _| 1.0)), Err(Error::Input(_))));
+        for t in [0.0, -1.0, f32::NAN] {
+            let bad = ShortestPath::Soft { rounds: 2, temperature: t };
+            assert!(matches!(bad.validate(), Err(Error::Input(_))), "temperature {t}");
+            let run = std::panic::catch_unwind(|| w.shortest_paths(bad));
+            assert!(run.is_err(), "temperature {t} was accepted");
+        }
+        assert!(ShortestPath::AUTHORS_SOFT.validate().is_ok() && ShortestPath::Exact.validate().is_ok());
+        let zero_rounds = w.shortest_paths(ShortestPath::Soft { rounds: 0, temperature: 1.0 });
+        assert_eq!(zero_rounds.distance(1, 0), 2.0, "no rounds leave the weights");
         let empty = Weights::from_row_major(0, &[]).unwrap();
         let sp = empty.shortest_paths(ShortestPath::Exact);
         assert_eq!(sp.n(), 0);
