@@ -356,3 +356,26 @@ fn her_ddpg_learns_an_open_plane() {
     assert!(s.success_rate_train_mode >= 0.8, "plane-open train-mode success {}", s.success_rate_train_mode);
     assert!(s.success_rate >= 0.8, "plane-open corner-to-corner success {}", s.success_rate);
 }
+
+#[test]
+fn a_warm_start_preloads_a_collected_replay() {
+    let tmp = tempfile::tempdir().unwrap();
+    let demo = tmp.path().join("demo");
+    let opts = landmark::collect::CollectOptions {
+        env: "reach2d".into(),
+        episodes: 4,
+        seed: 5,
+        out: demo.clone(),
+        append: false,
+        shard_episodes: 100,
+    };
+    landmark::collect::collect(&opts, &ProgressBar::hidden()).unwrap();
+    let warm = format!("train.warm_start=\"{}\"", demo.display());
+    let cfg = small_reach(&[warm.as_str(), "train.episodes=2", "planner.enabled=false"]);
+    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+    assert_eq!(t.store().len(), 4 * 50, "the collected transitions are in the replay before training");
+    t.run(None, &ProgressBar::hidden()).unwrap();
+    assert_eq!(t.store().len(), 6 * 50);
+    // The run's own replay holds only its own episodes.
+    assert_eq!(replay_of(&tmp.path().join("run")).len(), 2);
+}

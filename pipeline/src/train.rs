@@ -119,13 +119,8 @@ pub fn load_agent(
     Ok(agent)
 }
 
-/// The replay a run's learner was trained on, in a [`ReplayStore`] of the config's capacity:
-/// `train.warm_start`'s episodes (if set), then the run's own shards with index below `shards`
-/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on).
-/// Fails with [`Error::Input`] when no episode at all is found.
-pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -> Result<ReplayStore> {
-    let env = env::make(&config.env, &config.env_config)?;
-    let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), config.train.replay_capacity)?;
+/// Push the episodes of `train.warm_start`'s replay (when set) into `store`.
+fn push_warm_start(store: &mut ReplayStore, config: &ExperimentConfig, env: &dyn GoalEnv) -> Result<()> {
     if let Some(warm) = &config.train.warm_start {
         let (warm_spec, episodes) = replay::read_replay(&replay::replay_dir(Path::new(warm)))?;
         warm_spec.check_env(env.spec())?;
@@ -133,6 +128,17 @@ pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -
             store.push(e)?;
         }
     }
+    Ok(())
+}
+
+/// The replay a run's learner was trained on, in a [`ReplayStore`] of the config's capacity:
+/// `train.warm_start`'s episodes (if set), then the run's own shards with index below `shards`
+/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on).
+/// Fails with [`Error::Input`] when no episode at all is found.
+pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -> Result<ReplayStore> {
+    let env = env::make(&config.env, &config.env_config)?;
+    let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), config.train.replay_capacity)?;
+    push_warm_start(&mut store, config, env.as_ref())?;
     let dir = replay::replay_dir(run);
     for (index, path) in replay::list_shards(&dir)? {
         if shards.is_some_and(|n| index >= n) {
@@ -221,13 +227,7 @@ impl Trainer {
         let env = env::make(&config.env, &config.env_config)?;
         let spec = ReplaySpec::from_env(env.spec());
         let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;
-        if let Some(warm) = &config.train.warm_start {
-            let (warm_spec, episodes) = replay::read_replay(&replay::replay_dir(Path::new(warm)))?;
-            warm_spec.check_env(env.spec())?;
-            for e in episodes {
-                store.push(e)?;
-            }
-        }
+        push_warm_start(&mut store, config, env.as_ref())?;
         let replay_dir = replay::replay_dir(run);
         let (progress, ckpt, metrics) = if resume {
             let saved = ExperimentConfig::load_resolved(run)?;
