@@ -448,12 +448,10 @@ impl MazeAgent for AntAgent {
 
     fn place(&mut self, at: Point, rng: &mut Rng) {
         self.sim.reset();
-        for (i, q) in self.sim.qpos_mut().iter_mut().enumerate() {
-            let noise = rng.random_range(-ANT_RESET_NOISE..ANT_RESET_NOISE);
-            *q = match i {
-                0 | 1 => f64::from(at[i]),
-                _ => *q + noise,
-            };
+        let qpos = self.sim.qpos_mut();
+        qpos[..2].copy_from_slice(&[f64::from(at[0]), f64::from(at[1])]);
+        for q in &mut qpos[2..] {
+            *q += rng.random_range(-ANT_RESET_NOISE..ANT_RESET_NOISE);
         }
         for v in self.sim.qvel_mut() {
             *v = ANT_RESET_NOISE * rng.sample::<f64, _>(StandardNormal);

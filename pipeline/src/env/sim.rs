@@ -164,6 +164,23 @@ mod tests {
     }
 
     #[test]
+    fn every_registered_env_builds_resets_and_steps() {
+        for &name in crate::env::NAMES {
+            let mut env = crate::env::make(name, &crate::env::EnvConfig::default()).unwrap();
+            assert_eq!(env.spec().name, name);
+            let mut r = crate::rng::rng(0, 0);
+            for mode in [Mode::Train, Mode::Test] {
+                let o = env.reset(mode, &mut r);
+                assert_eq!(o.obs.len(), env.spec().obs_dim(), "{name}");
+                let a = crate::rollout::random_action(&env.spec().action, &mut r);
+                let s = env.step(a.as_action());
+                assert_eq!(s.observation.desired_goal, o.desired_goal, "{name}");
+                assert!(s.observation.obs.iter().all(|v| v.is_finite()), "{name}");
+            }
+        }
+    }
+
+    #[test]
     fn bad_xml_is_an_error_not_a_panic() {
         let err = compile_xml("<mujoco><worldbody><geom type='nope'/></worldbody></mujoco>", "test")
             .expect_err("invalid model");
