@@ -169,6 +169,10 @@ pub fn distances(agent: &dyn Agent, obs: &[f32], goals: &[f32], kind: DistanceKi
 /// Build the learner a config asks for, for an env with `spec`, on `device`. Network weights
 /// are initialised from `seed` (libtorch's generator, seeded here).
 pub fn build(config: &ExperimentConfig, spec: &EnvSpec, device: Device, seed: u64) -> Result<Box<dyn Agent>> {
+    // libtorch's generator is process-wide: hold the lock from seeding to the last initialised
+    // weight, so learners built on other threads at the same time cannot interleave draws.
+    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = INIT.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     tch::manual_seed(seed as i64);
     match config.algo {
         Algo::Ddpg => Ok(Box::new(ddpg::Ddpg::new(config.ddpg(), spec, config.train.gamma, device)?)),
