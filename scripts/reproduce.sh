@@ -12,7 +12,7 @@ esac
 bin="${CARGO_TARGET_DIR:-target}/debug"
 seeds=(1 2 3)
 
-for exp in fourroom reach2d push2d; do
+for exp in fourroom reach2d push2d pointmaze; do
   for seed in "${seeds[@]}"; do
     run="runs/$profile/$exp/seed-$seed"
     args=(--config "experiments/$exp.toml" --profile "$profile" --set "train.seed=$seed" --out "$run")
