@@ -409,18 +409,20 @@ impl Trainer {
         if self.planner.as_ref().is_some_and(|(_, built)| episode < built + every) {
             return Ok(());
         }
-        let mut r = rng(self.config.train.seed, STREAM_MAP | episode);
+        self.planner = Some((self.fresh_planner(STREAM_MAP | episode)?, episode));
+        Ok(())
+    }
+
+    /// A planner over a map of the whole replay built now from RNG stream `stream`, timed.
+    fn fresh_planner(&mut self, stream: u64) -> Result<Planner> {
+        let mut r = rng(self.config.train.seed, stream);
         let t = Instant::now();
         let map =
             build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &mut r)
                 .map_err(|e| self.stopped(e))?;
         self.timings.refresh.0 += ms(t);
         self.timings.refresh.1 += 1;
-        self.planner = Some((
-            Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta),
-            episode,
-        ));
-        Ok(())
+        Ok(Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta))
     }
 
     /// Say where the last good state is when training has to stop.
@@ -490,15 +492,7 @@ impl Trainer {
 
     /// Test-mode episodes driven by a planner over a map built now from the whole replay.
     fn eval_planned(&mut self, n: u64) -> Result<Vec<Outcome>> {
-        let mut r = rng(self.config.train.seed, STREAM_EVAL_MAP | self.progress.episode);
-        let t = Instant::now();
-        let map =
-            build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &mut r)
-                .map_err(|e| self.stopped(e))?;
-        self.timings.refresh.0 += ms(t);
-        self.timings.refresh.1 += 1;
-        let mut planner =
-            Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta);
+        let mut planner = self.fresh_planner(STREAM_EVAL_MAP | self.progress.episode)?;
         let agent = self.agent.as_ref();
         let mut out = Vec::new();
         for i in 0..n {

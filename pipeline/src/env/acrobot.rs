@@ -253,14 +253,7 @@ impl GoalEnv for Acrobot {
         clipped_action(&self.spec, action, &mut torque);
         let truncated = self.clock.tick(&self.spec);
         self.state = next_state(self.state, f64::from(torque[0]));
-        let observation = self.observe();
-        let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
-        Step {
-            reward: self.compute_reward(ag, g),
-            is_success: self.is_success(ag, g),
-            truncated,
-            observation,
-        }
+        Step::scored(self, self.observe(), truncated)
     }
 }
 

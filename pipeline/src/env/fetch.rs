@@ -425,14 +425,7 @@ impl GoalEnv for Fetch {
             self.sim.qpos_mut()[q] = 0.0;
         }
         self.sim.forward();
-        let observation = self.observe();
-        let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
-        Step {
-            reward: self.compute_reward(ag, g),
-            is_success: self.is_success(ag, g),
-            truncated,
-            observation,
-        }
+        Step::scored(self, self.observe(), truncated)
     }
 }
 

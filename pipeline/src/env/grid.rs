@@ -322,13 +322,8 @@ impl GoalEnv for GridWorld {
         let mode = self.mode.expect("step called before reset");
         self.pos = self.layout().next_cell(self.pos, a);
         self.steps += 1;
-        let observation = self.observe();
-        Step {
-            reward: self.compute_reward(&observation.achieved_goal, &observation.desired_goal),
-            is_success: self.is_success(&observation.achieved_goal, &observation.desired_goal),
-            truncated: self.steps >= self.spec.horizon(mode),
-            observation,
-        }
+        let truncated = self.steps >= self.spec.horizon(mode);
+        Step::scored(self, self.observe(), truncated)
     }
 
     /// Euclidean distance between the decoded cells (in cells); vectors that do not decode

@@ -259,14 +259,7 @@ impl<A: MazeAgent> GoalEnv for MazeEnv<A> {
         clipped_action(&self.spec, action, &mut self.action);
         let truncated = self.clock.tick(&self.spec);
         self.agent.act(&self.action);
-        let observation = self.observe();
-        let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
-        Step {
-            reward: self.compute_reward(ag, g),
-            is_success: self.is_success(ag, g),
-            truncated,
-            observation,
-        }
+        Step::scored(self, self.observe(), truncated)
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {

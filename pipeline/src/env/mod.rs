@@ -166,6 +166,15 @@ pub struct Step {
     pub truncated: bool,
 }
 
+impl Step {
+    /// The step that ends at `observation`, with reward and success scored by `env` from the
+    /// observation's achieved and desired goals.
+    pub fn scored<E: GoalEnv + ?Sized>(env: &E, observation: Observation, truncated: bool) -> Step {
+        let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
+        Step { reward: env.compute_reward(ag, g), is_success: env.is_success(ag, g), truncated, observation }
+    }
+}
+
 /// Ground-truth distances in goal space, for evaluation (MDE, difficulty levels) and tests.
 pub trait DistanceOracle: Send + Sync {
     /// Shortest feasible distance from goal-space point `from` to `to` (`f32::INFINITY` when
