@@ -46,13 +46,6 @@ pub fn progress(len: u64, unit: &str) -> ProgressBar {
     bar
 }
 
-/// The message and exit code (1) of a stage whose issue has not landed yet.
-pub fn not_yet(stage: &str, issue: u32) -> ExitCode {
-    init_tracing();
-    eprintln!("error: `{stage}` is not built yet (tracked in issue {issue}); see README.md, \"Status\"");
-    ExitCode::from(1)
-}
-
 /// Size rayon's global pool to `threads` (libtorch's own pool is set by the trainer). Only the
 /// first call in a process takes effect, which is what a binary wants.
 pub fn set_threads(threads: u32) {

@@ -205,6 +205,11 @@ pub struct PlannerConfig {
     pub sampler: Sampler,
     /// Keep each landmark's best incoming edge even above τ, as the authors do.
     pub best_incoming: bool,
+    /// Least cost, in steps, of a move to a landmark (or goal) the agent is not already within δ
+    /// of. The learned distance counts steps until *within δ*, so it is ≈ 0 between landmarks
+    /// closer than δ plus one step; summed along a path such zeros made every landmark look a
+    /// step from every goal (measured on reach2d: `D(l, g)` ≈ 0.7 for all landmarks).
+    pub min_edge: f64,
     /// Shortest-path algorithm.
     pub shortest_path: ShortestPathKind,
     /// Rounds of the soft min-plus iteration.
@@ -233,6 +238,7 @@ impl Default for PlannerConfig {
             tau: 5.0,
             sampler: Sampler::Fps,
             best_incoming: true,
+            min_edge: 1.0,
             shortest_path: ShortestPathKind::Exact,
             soft_rounds: 20,
             soft_temperature: 1.0 / 0.9,
@@ -258,6 +264,7 @@ impl PlannerConfig {
             ));
         }
         in_range("planner.tau", self.tau, Interval::Positive)?;
+        in_range("planner.min_edge", self.min_edge, Interval::NonNegative)?;
         at_least("planner.soft_rounds", self.soft_rounds.into(), 1)?;
         in_range("planner.soft_temperature", self.soft_temperature, Interval::Positive)?;
         in_range("planner.subgoal_temperature", self.subgoal_temperature, Interval::Positive)?;

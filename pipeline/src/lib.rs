@@ -8,6 +8,7 @@
 //! `src/bin/` is a thin shell over these modules, and stages talk only through Parquet tables.
 #![warn(missing_docs)]
 
+pub mod ablate;
 pub mod agent;
 pub mod cli;
 pub mod collect;

@@ -16,6 +16,7 @@ use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::{Outcome, run_until_success, success_rate};
+use crate::map::accuracy::{Accuracy, distance_accuracy};
 use crate::map::planner::{Planner, build_map};
 use crate::metrics::{self, MetricsLog, Phase};
 use crate::replay::{self, Episode, HerSampler, ReplaySpec, ReplayStore, ReplayWriter};
@@ -30,6 +31,11 @@ const STREAM_EVAL_TRAIN: u64 = 4 << 60;
 const STREAM_PLAN: u64 = 5 << 60;
 const STREAM_MAP: u64 = 6 << 60;
 const STREAM_EVAL_MAP: u64 = 7 << 60;
+// 8 and 9 are build-map's and evaluate's; 10 is ablate's.
+const STREAM_ACCURACY: u64 = 11 << 60;
+
+/// Goals × states per goal of the distance-accuracy pairs measured at each evaluation.
+const ACCURACY_PAIRS: (usize, usize) = (20, 10);
 
 const CHECKPOINTS: &str = "checkpoints";
 const TRAINER_FILE: &str = "trainer.json";
@@ -445,11 +451,25 @@ impl Trainer {
         let n = self.config.train.eval_episodes as u64;
         let test = self.eval_episodes(Mode::Test, STREAM_EVAL_TEST, n)?;
         let train = self.eval_episodes(Mode::Train, STREAM_EVAL_TRAIN, n)?;
-        let planned = if self.config.planner.enabled { Some(self.eval_planned(n)?) } else { None };
+        let (planned, accuracy) = match self.config.planner.enabled {
+            true => {
+                let (outcomes, accuracy) = self.eval_planned(n)?;
+                (Some(outcomes), accuracy)
+            }
+            false => (None, None),
+        };
         let (p, w) = (&self.progress, &mut self.window);
         let row = |m: &mut MetricsLog, phase, name: &str, value: f64| {
             m.record(p.env_steps, p.episode, p.wall_s, phase, name, value);
         };
+        if let Some(a) = accuracy {
+            row(&mut self.metrics, Phase::Eval, metrics::MDE_NETWORK, a.mde_network);
+            row(&mut self.metrics, Phase::Eval, metrics::MAX_DISTANCE_NETWORK, a.max_distance_network);
+            if let (Some(mde), Some(max)) = (a.mde, a.max_distance) {
+                row(&mut self.metrics, Phase::Eval, metrics::MDE, mde);
+                row(&mut self.metrics, Phase::Eval, metrics::MAX_DISTANCE, max);
+            }
+        }
         let (plain_rate, train_rate) = (success_rate(&test), success_rate(&train));
         let test_rate = planned.as_deref().map_or(plain_rate, success_rate);
         row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE, test_rate);
@@ -490,8 +510,9 @@ impl Trainer {
         Ok(())
     }
 
-    /// Test-mode episodes driven by a planner over a map built now from the whole replay.
-    fn eval_planned(&mut self, n: u64) -> Result<Vec<Outcome>> {
+    /// Test-mode episodes driven by a planner over a map built now from the whole replay, and,
+    /// where the env has an oracle, that planner's and the network's distance accuracy.
+    fn eval_planned(&mut self, n: u64) -> Result<(Vec<Outcome>, Option<Accuracy>)> {
         let mut planner = self.fresh_planner(STREAM_EVAL_MAP | self.progress.episode)?;
         let agent = self.agent.as_ref();
         let mut out = Vec::new();
@@ -500,7 +521,17 @@ impl Trainer {
             let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
             out.push(o.map_err(|e| self.stopped(e))?);
         }
-        Ok(out)
+        let accuracy = match self.env.oracle() {
+            Some(oracle) => {
+                let mut r = rng(self.config.train.seed, STREAM_ACCURACY | self.progress.episode);
+                let (goals, per_goal) = ACCURACY_PAIRS;
+                let kind = self.config.distance;
+                distance_accuracy(&mut planner, agent, &self.store, oracle, kind, goals, per_goal, &mut r)
+                    .map_err(|e| self.stopped(e))?
+            }
+            None => None,
+        };
+        Ok((out, accuracy))
     }
 
     fn eval_episodes(&mut self, mode: Mode, stream: u64, n: u64) -> Result<Vec<Outcome>> {

@@ -1,8 +1,11 @@
-//! `ablate`: evaluate a trained checkpoint over a τ × landmarks × sampler grid (issue 6).
+//! `ablate`: evaluate a trained run over a τ × landmarks × sampler × seed grid of planner
+//! settings without retraining, into `RUN/ablation.parquet` (resumable, shardable).
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use landmark::ablate::{Grid, Shard, ablate};
+use landmark::map::tables::{parse_sampler, sampler_name};
 
 /// Sweep the planner's settings over a trained run without retraining.
 #[derive(Parser)]
@@ -11,21 +14,47 @@ struct Args {
     /// Run folder.
     #[arg(long)]
     run: PathBuf,
-    /// Clip thresholds τ, comma separated.
-    #[arg(long, value_delimiter = ',')]
+    /// Clip thresholds τ (steps), comma separated.
+    #[arg(long, value_delimiter = ',', required = true)]
     taus: Vec<f32>,
     /// Landmark counts, comma separated.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', required = true)]
     landmarks: Vec<u32>,
     /// Samplers, comma separated.
-    #[arg(long, value_delimiter = ',', value_parser = ["fps", "uniform"])]
+    #[arg(long, value_delimiter = ',', value_parser = ["fps", "uniform"], default_value = "fps")]
     samplers: Vec<String>,
-    /// Seeds, comma separated.
-    #[arg(long, value_delimiter = ',')]
+    /// Seeds of the landmark draws and episode resets, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
     seeds: Vec<u64>,
+    /// Test episodes per cell (default: the run's `train.eval_episodes`).
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Run only part i of n of the grid (1-based), into `RUN/ablation-i-of-n.parquet`.
+    #[arg(long)]
+    shard: Option<String>,
 }
 
 fn main() -> ExitCode {
-    let _ = Args::parse();
-    landmark::cli::not_yet("ablate", 6)
+    let args = Args::parse();
+    landmark::cli::run(|| {
+        let samplers = args.samplers.iter().map(|s| parse_sampler(s)).collect::<landmark::Result<_>>()?;
+        let grid = Grid { taus: args.taus, landmarks: args.landmarks, samplers, seeds: args.seeds };
+        let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+        let bar = landmark::cli::progress(grid.cells().len() as u64 / shard.map_or(1, |s| s.count as u64), "cells");
+        let report = ablate(&args.run, &grid, shard, args.episodes, |row| {
+            bar.inc(1);
+            tracing::info!(
+                tau = row.cell.tau,
+                landmarks = row.cell.landmarks,
+                sampler = sampler_name(row.cell.sampler),
+                seed = row.cell.seed,
+                "success {:.2}, mean steps {:.1}",
+                row.success_rate,
+                row.mean_steps
+            );
+        })?;
+        bar.finish_and_clear();
+        println!("{} cell(s) run, {} in the table; wrote {}", report.ran, report.rows.len(), report.path.display());
+        Ok(())
+    })
 }

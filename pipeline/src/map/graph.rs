@@ -93,6 +93,19 @@ impl Weights {
         (0..self.n()).map(|j| self.w.col_as_slice(j).iter().filter(|x| x.is_finite()).count() - 1).sum()
     }
 
+    /// These weights with every edge between distinct nodes raised to at least `floor`.
+    pub fn with_floor(&self, floor: f32) -> Weights {
+        let mut w = self.w.clone();
+        for j in 0..w.ncols() {
+            for (i, x) in w.col_as_slice_mut(j).iter_mut().enumerate() {
+                if i != j {
+                    *x = x.max(floor);
+                }
+            }
+        }
+        Weights { w }
+    }
+
     /// The τ clip: every edge longer than `tau` becomes `+∞` (the diagonal stays 0).
     ///
     /// With `keep_best_incoming`, each node also keeps its shortest incoming edge(s) when

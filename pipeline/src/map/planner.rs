@@ -102,9 +102,16 @@ pub fn build_map(
     }
     let d = distances(agent, &pair_obs, &pair_goal, kind)?;
     let estimates = Weights::from_row_major(k, &d)?;
-    let kept = estimates.clip(cfg.tau as f32, cfg.best_incoming)?;
-    let paths = kept.shortest_paths(shortest_path_method(cfg));
+    let (kept, paths) = connect(&estimates, cfg)?;
     Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
+}
+
+/// The graph a planner trusts from landmark distance `estimates`: edges raised to `min_edge`,
+/// clipped at τ (keeping best incoming edges if asked), and its shortest paths.
+pub fn connect(estimates: &Weights, cfg: &PlannerConfig) -> Result<(Weights, ShortestPaths)> {
+    let kept = estimates.with_floor(cfg.min_edge as f32).clip(cfg.tau as f32, cfg.best_incoming)?;
+    let paths = kept.shortest_paths(shortest_path_method(cfg));
+    Ok((kept, paths))
 }
 
 /// Plans subgoals for one goal at a time over a [`LandmarkMap`].
@@ -136,19 +143,30 @@ impl Planner {
         &self.to_goal
     }
 
-    /// Edges longer than τ are not trusted, except, with `best_incoming`, the shortest one (as
-    /// the authors keep each node's best incoming edge): without it a goal or a state beyond τ
-    /// of every landmark would have no route at all.
+    /// Edges longer than τ are not trusted, except the shortest one when nothing is within τ: a
+    /// goal or a state beyond τ of every landmark is linked to its nearest landmark, so an
+    /// unmapped goal is approached through the map's frontier instead of straight through walls.
+    /// (The graph itself keeps long edges only with `best_incoming`.)
     fn trust_limit(&self, d: &[f32]) -> f32 {
-        let tau = self.cfg.tau as f32;
-        if self.cfg.best_incoming { tau.max(d.iter().copied().fold(f32::INFINITY, f32::min)) } else { tau }
+        (self.cfg.tau as f32).max(d.iter().copied().fold(f32::INFINITY, f32::min))
+    }
+
+    /// Raise `d(l_i, target)` to `min_edge` for landmarks not within δ of `target`.
+    fn floor_unreached(&self, d: &mut [f32], target: &[f32]) {
+        let floor = self.cfg.min_edge as f32;
+        for (i, x) in d.iter_mut().enumerate() {
+            if euclidean(self.map.goal(i), target) > self.delta {
+                *x = x.max(floor);
+            }
+        }
     }
 
     /// Start planning for `goal`: one batched call for `d(l_j, g)` and an `O(k²)` min-plus.
     pub fn set_goal(&mut self, agent: &dyn Agent, goal: &[f32]) -> Result<()> {
         let k = self.map.k;
         let goals: Vec<f32> = goal.iter().copied().cycle().take(k * goal.len()).collect();
-        let d = distances(agent, &self.map.obs, &goals, self.kind)?;
+        let mut d = distances(agent, &self.map.obs, &goals, self.kind)?;
+        self.floor_unreached(&mut d, goal);
         let limit = self.trust_limit(&d);
         let last: Vec<f32> = d.iter().map(|x| if *x <= limit { *x } else { f32::INFINITY }).collect();
         self.to_goal = self.map.paths.min_plus_column(&last);
@@ -156,10 +174,34 @@ impl Planner {
         Ok(())
     }
 
+    /// One batched call for `d(s, l_i)` (all landmarks) and `d(s, g)` (the last entry).
+    fn from_state(&self, agent: &dyn Agent, obs: &[f32]) -> Result<Vec<f32>> {
+        let k = self.map.k;
+        let rows_obs: Vec<f32> = obs.iter().copied().cycle().take((k + 1) * obs.len()).collect();
+        let mut rows_goal = self.map.goals.clone();
+        rows_goal.extend_from_slice(&self.goal);
+        distances(agent, &rows_obs, &rows_goal, self.kind)
+    }
+
+    /// Route scores `d(s, l_i) + D(l_i, g)` over trusted edges `d(s, l_i)` (see `trust_limit`),
+    /// `+∞` elsewhere. A landmark already reached (within δ of `achieved`) costs 0 to reach, or
+    /// with `skip_reached` is left out.
+    fn scores(&self, d: &[f32], achieved: &[f32], skip_reached: bool) -> Vec<f32> {
+        let first: Vec<f32> = (0..self.map.k)
+            .map(|i| match euclidean(achieved, self.map.goal(i)) <= self.delta {
+                true if skip_reached => f32::INFINITY,
+                true => 0.0,
+                false => d[i].max(self.cfg.min_edge as f32),
+            })
+            .collect();
+        let limit = self.trust_limit(&first);
+        first.iter().zip(&self.to_goal).map(|(d, g)| if *d <= limit { d + g } else { f32::INFINITY }).collect()
+    }
+
     /// The goal to pursue from observation `obs` (achieved goal `achieved`): the episode's
     /// goal when `d(s, g) ≤ τ` or no landmark leads there, else the landmark minimising
-    /// `d(s, l_i) + D(l_i, g)` over trusted edges `d(s, l_i)` (see `trust_limit`) among
-    /// those not already reached.
+    /// `d(s, l_i) + D(l_i, g)` among those not already reached (landmarks already reached would
+    /// hold the agent in place).
     pub fn subgoal(
         &self,
         agent: &dyn Agent,
@@ -167,27 +209,11 @@ impl Planner {
         achieved: &[f32],
         rng: &mut Rng,
     ) -> Result<Vec<f32>> {
-        let (k, gd) = (self.map.k, self.map.goal_dim);
-        let rows_obs: Vec<f32> = obs.iter().copied().cycle().take((k + 1) * obs.len()).collect();
-        let mut rows_goal = self.map.goals.clone();
-        rows_goal.extend_from_slice(&self.goal);
-        let d = distances(agent, &rows_obs, &rows_goal, self.kind)?;
-        if d[k] <= self.cfg.tau as f32 {
+        let d = self.from_state(agent, obs)?;
+        if d[self.map.k] <= self.cfg.tau as f32 {
             return Ok(self.goal.clone());
         }
-        // Landmarks already reached would hold the agent in place: leave them out.
-        let open: Vec<f32> = (0..k)
-            .map(|i| {
-                let reached = euclidean(achieved, &self.map.goals[i * gd..(i + 1) * gd]) <= self.delta;
-                if reached { f32::INFINITY } else { d[i] }
-            })
-            .collect();
-        let limit = self.trust_limit(&open);
-        let scores: Vec<f32> = open
-            .iter()
-            .zip(&self.to_goal)
-            .map(|(d, g)| if *d <= limit { d + g } else { f32::INFINITY })
-            .collect();
+        let scores = self.scores(&d, achieved, true);
         let choice = match self.cfg.subgoal {
             SubgoalKind::Argmin => argmin(&scores),
             SubgoalKind::Softmax => softmax_sample(&scores, self.cfg.subgoal_temperature as f32, rng),
@@ -196,6 +222,17 @@ impl Planner {
             Some(i) => self.map.goal(i).to_vec(),
             None => self.goal.clone(),
         })
+    }
+
+    /// The planner's estimate of the steps from `obs` to the current goal: `d(s, g)` when it is
+    /// within τ, else the best route through the map (`+∞` when there is none).
+    pub fn distance(&self, agent: &dyn Agent, obs: &[f32], achieved: &[f32]) -> Result<f32> {
+        let d = self.from_state(agent, obs)?;
+        let direct = d[self.map.k];
+        if direct <= self.cfg.tau as f32 {
+            return Ok(direct);
+        }
+        Ok(self.scores(&d, achieved, false).into_iter().fold(f32::INFINITY, f32::min))
     }
 }
 
@@ -233,4 +270,147 @@ fn softmax_sample(scores: &[f32], temperature: f32, rng: &mut Rng) -> Option<usi
         }
     }
     Some(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::agent::Losses;
+    use crate::replay::{Batch, Episode};
+    use crate::rollout::ActionValue;
+
+    /// A learner whose value is minus a known distance between the observation (a point in the
+    /// plane, equal to its achieved goal) and the goal: no learning involved.
+    struct KnownDistance(fn(&[f32], &[f32]) -> f32);
+
+    impl Agent for KnownDistance {
+        fn act(&self, _: &[f32], _: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
+            unreachable!("the planner never acts")
+        }
+        fn update(&mut self, _: &Batch) -> Result<Losses> {
+            unreachable!("the planner never trains")
+        }
+        fn observe(&mut self, _: &Episode) {}
+        fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+            obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| -(self.0)(s, g)).collect()
+        }
+        fn gamma(&self) -> f64 {
+            1.0
+        }
+        fn save(&self, _: &Path) -> Result<()> {
+            unreachable!("the planner never saves")
+        }
+        fn load(&mut self, _: &Path) -> Result<()> {
+            unreachable!("the planner never loads")
+        }
+    }
+
+    /// Euclidean, plus 10 for crossing the wall `y = 1, x < 1.5` (which blocks the direct way
+    /// from the bottom-left to the top-left corner of a 2 × 2 square).
+    fn walled(a: &[f32], b: &[f32]) -> f32 {
+        let straight = euclidean(a, b);
+        let crosses = (a[1] - 1.0) * (b[1] - 1.0) < 0.0 && {
+            let x = a[0] + (b[0] - a[0]) * (1.0 - a[1]) / (b[1] - a[1]);
+            x < 1.5
+        };
+        if crosses { straight + 10.0 } else { straight }
+    }
+
+    /// The map over landmarks at `points` (plane points, `x, y` pairs) under `agent`'s distance.
+    fn map_of(points: &[f32], agent: &dyn Agent, cfg: &PlannerConfig) -> LandmarkMap {
+        let k = points.len() / 2;
+        let at = |i: usize| &points[2 * i..2 * i + 2];
+        let estimates = Weights::from_fn(k, |i, j| -agent.values(at(i), at(j))[0]).unwrap();
+        let (kept, paths) = connect(&estimates, cfg).unwrap();
+        let (obs, goals, sources) = (points.to_vec(), points.to_vec(), vec![(0, 0); k]);
+        LandmarkMap { k, obs_dim: 2, goal_dim: 2, obs, goals, sources, estimates, kept, paths }
+    }
+
+    /// Landmarks at the corners A (0,0), C (2,0), D (2,2), B (0,2), in that order.
+    fn square_map(agent: &dyn Agent, tau: f32) -> (LandmarkMap, PlannerConfig) {
+        let cfg = PlannerConfig { tau: tau as f64, best_incoming: false, ..PlannerConfig::default() };
+        (map_of(&[0.0, 0.0, 2.0, 0.0, 2.0, 2.0, 0.0, 2.0], agent, &cfg), cfg)
+    }
+
+    fn plan(planner: &Planner, agent: &dyn Agent, at: [f32; 2]) -> Vec<f32> {
+        planner.subgoal(agent, &at, &at, &mut crate::rng::rng(1, 0)).unwrap()
+    }
+
+    #[test]
+    fn subgoals_go_around_the_wall() {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        // D(l, g) by hand: A 6 (A→C→D→B), C 4, D 2, B 0.
+        assert_eq!(planner.to_goal(), &[6.0, 4.0, 2.0, 0.0]);
+        // At A (reached, so left out): C is the only trusted landmark (D is 2.83 > τ away).
+        assert_eq!(plan(&planner, &agent, [0.0, 0.0]), vec![2.0, 0.0]);
+        // At C: D (2 + 2) beats B, which is behind the wall.
+        assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+        // Within τ of the goal: straight for it.
+        assert_eq!(plan(&planner, &agent, [2.0, 2.0]), vec![0.0, 2.0]);
+        // Half-way from A to C: D, now within τ (√5 + 2), beats C (1 + 4) and A (1 + 6).
+        assert_eq!(plan(&planner, &agent, [1.0, 0.0]), vec![2.0, 2.0]);
+        // The planned distances: through the map from A (a landmark already reached costs 0)
+        // and from half-way; direct within τ.
+        let dist = |at: [f32; 2]| planner.distance(&agent, &at, &at).unwrap();
+        assert_eq!(dist([0.0, 0.0]), 6.0);
+        assert_eq!(dist([1.0, 0.0]), 5f32.sqrt() + 2.0);
+        assert_eq!(dist([2.0, 2.0]), 2.0);
+    }
+
+    #[test]
+    fn an_unmapped_goal_is_approached_through_its_nearest_landmark() {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        // (2, 6) is 4 from D, more than τ from every landmark: D is its only trusted link.
+        planner.set_goal(&agent, &[2.0, 6.0]).unwrap();
+        assert_eq!(planner.to_goal(), &[8.0, 6.0, 4.0, 6.0]);
+        assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+        // A state beyond τ of every landmark heads for its nearest one.
+        assert_eq!(plan(&planner, &agent, [2.0, -3.0]), vec![2.0, 0.0]);
+    }
+
+    /// Steps until within 1.5 of the goal, as a critic trained with a success radius learns it.
+    fn until_within(a: &[f32], b: &[f32]) -> f32 {
+        (euclidean(a, b) - 1.5).max(0.0)
+    }
+
+    #[test]
+    fn the_least_edge_cost_stops_zero_distance_chains() {
+        let agent = KnownDistance(until_within);
+        let line: Vec<f32> = (0..6).flat_map(|i| [i as f32, 0.0]).collect();
+        let goal = [5.0, 0.0];
+        let to_goal = |min_edge: f64| {
+            let cfg = PlannerConfig { tau: 2.0, best_incoming: false, min_edge, ..PlannerConfig::default() };
+            let mut planner = Planner::new(map_of(&line, &agent, &cfg), &cfg, DistanceKind::NegV, 0.1);
+            planner.set_goal(&agent, &goal).unwrap();
+            planner.to_goal().to_vec()
+        };
+        // Without a floor, hops of length ≤ 1.5 are free: every landmark looks 0 from the goal.
+        assert_eq!(to_goal(0.0), vec![0.0; 6]);
+        // With it, by hand: from 0, a hop of 3 costs 1.5 and any shorter one 1; two hops reach 5
+        // (0 → 2 → 5: 1 + 1.5, or 0 → 3 → 5: 1.5 + 1).
+        assert_eq!(to_goal(1.0), vec![2.5, 2.0, 1.5, 1.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn softmax_subgoals_follow_the_scores() {
+        let scores = [3.0, f32::INFINITY, 1.0, 2.0];
+        let mut r = crate::rng::rng(7, 0);
+        let mut counts = [0usize; 4];
+        for _ in 0..4000 {
+            counts[softmax_sample(&scores, 1.0, &mut r).unwrap()] += 1;
+        }
+        assert_eq!(counts[1], 0, "an infinite score is never drawn");
+        // exp(−0) : exp(−1) : exp(−2) = 0.665 : 0.245 : 0.090.
+        assert!((counts[2] as f64 / 4000.0 - 0.665).abs() < 0.03, "{counts:?}");
+        assert!((counts[0] as f64 / 4000.0 - 0.090).abs() < 0.02, "{counts:?}");
+        assert_eq!(argmin(&scores), Some(2));
+        assert_eq!(argmin(&[f32::INFINITY; 3]), None);
+    }
 }

@@ -53,7 +53,8 @@ pub fn distances_path(run: &Path) -> PathBuf {
     map_dir(run).join("distances.parquet")
 }
 
-fn sampler_name(s: Sampler) -> &'static str {
+/// The name of a sampler in tables and flags (`fps`, `uniform`).
+pub fn sampler_name(s: Sampler) -> &'static str {
     match s {
         Sampler::Fps => "fps",
         Sampler::Uniform => "uniform",
@@ -85,6 +86,7 @@ fn meta(schema: &str, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) ->
         .with("sampler", sampler_name(cfg.sampler))
         .with("candidates", cfg.candidates)
         .with("best_incoming", cfg.best_incoming)
+        .with("min_edge", cfg.min_edge)
         .with("shortest_path", shortest_path_name(cfg.shortest_path))
         .with("soft_rounds", cfg.soft_rounds)
         .with("soft_temperature", cfg.soft_temperature)
@@ -170,7 +172,7 @@ fn open(path: &Path, schema: &str) -> Result<TableFile> {
 }
 
 /// `cfg` with the map settings recorded in `RUN/map/landmarks.parquet` (landmarks, candidates,
-/// tau, sampler, best_incoming, shortest_path and its soft parameters): the settings a planner
+/// tau, sampler, best_incoming, min_edge, shortest_path and its soft parameters): the settings a planner
 /// over that map should use.
 pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConfig> {
     let file = open(&landmarks_path(run), LANDMARKS_SCHEMA)?;
@@ -181,6 +183,7 @@ pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConf
     out.sampler =
         parse_sampler(file.meta_str("sampler")?).map_err(|e| Error::table(file.path(), e.to_string()))?;
     out.best_incoming = file.meta_parse("best_incoming")?;
+    out.min_edge = file.meta_parse("min_edge")?;
     out.shortest_path = match file.meta_str("shortest_path")? {
         "exact" => ShortestPathKind::Exact,
         "soft" => ShortestPathKind::Soft,

@@ -1,0 +1,387 @@
+//! The `ablate` stage: evaluate a trained run's latest learner with the planner over a grid of
+//! planner settings (τ × landmarks × sampler × seed), without retraining, into
+//! `RUN/ablation.parquet` (DESIGN §7, schema `ablation/1`).
+//!
+//! Each cell builds its own map from the run's replay (landmark draws from the cell's seed) and
+//! runs test-mode episodes whose resets depend on the seed only, so every setting of one seed
+//! faces the same starts and goals. Cells are written as they finish, so an interrupted sweep
+//! resumes where it stopped; `--shard i/n` takes every n-th cell, writing
+//! `RUN/ablation-i-of-n.parquet`, and a later unsharded call merges the shard files it finds
+//! (cells already done are never redone).
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, Float32Array, Float64Array, StringArray, UInt32Array, UInt64Array};
+use arrow::datatypes::{DataType, Field, Float32Type, Float64Type, Schema, UInt32Type, UInt64Type};
+use arrow::record_batch::RecordBatch;
+
+use crate::config::{ExperimentConfig, Sampler};
+use crate::env;
+use crate::error::{Error, Result};
+use crate::map::planner::{Planner, build_map};
+use crate::map::tables::{parse_sampler, sampler_name};
+use crate::rng::rng;
+use crate::table::{self, ColumnType, TableFile, TableMeta};
+use crate::train;
+
+/// Schema version of `ablation.parquet`.
+pub const SCHEMA: &str = "ablation/1";
+
+/// File name of the (merged) table inside a run folder.
+pub const FILE: &str = "ablation.parquet";
+
+/// RNG stream families of the stage: map building, and episode resets.
+const STREAM_ABLATE_MAP: u64 = 10 << 60;
+const STREAM_ABLATE_EPISODES: u64 = (10 << 60) | (1 << 40);
+
+/// One point of the grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    /// Edge clip threshold τ.
+    pub tau: f32,
+    /// Number of landmarks.
+    pub landmarks: u32,
+    /// Landmark sampler.
+    pub sampler: Sampler,
+    /// Seed of the landmark draws and of the episode resets.
+    pub seed: u64,
+}
+
+/// The grid to sweep: every combination, τ varying slowest and the seed fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Clip thresholds.
+    pub taus: Vec<f32>,
+    /// Landmark counts.
+    pub landmarks: Vec<u32>,
+    /// Samplers.
+    pub samplers: Vec<Sampler>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+}
+
+impl Grid {
+    /// Check that every axis is non-empty and every value usable.
+    pub fn validate(&self) -> Result<()> {
+        for (name, empty) in [
+            ("--taus", self.taus.is_empty()),
+            ("--landmarks", self.landmarks.is_empty()),
+            ("--samplers", self.samplers.is_empty()),
+            ("--seeds", self.seeds.is_empty()),
+        ] {
+            if empty {
+                return Err(Error::input(format!("{name} needs at least one value")));
+            }
+        }
+        if let Some(t) = self.taus.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+            return Err(Error::input(format!("--taus: {t} is not a positive finite threshold")));
+        }
+        if let Some(k) = self.landmarks.iter().find(|k| **k < 2) {
+            return Err(Error::input(format!("--landmarks: {k} is too few (at least 2)")));
+        }
+        Ok(())
+    }
+
+    /// Every cell, in sweep order.
+    pub fn cells(&self) -> Vec<Cell> {
+        let mut out = Vec::new();
+        for &tau in &self.taus {
+            for &landmarks in &self.landmarks {
+                for &sampler in &self.samplers {
+                    for &seed in &self.seeds {
+                        out.push(Cell { tau, landmarks, sampler, seed });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Part `index` (1-based) of `count` equal interleaved parts of a grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// Which part, `1..=count`.
+    pub index: u32,
+    /// How many parts.
+    pub count: u32,
+}
+
+impl Shard {
+    /// Parse `i/n` with `1 ≤ i ≤ n`.
+    pub fn parse(s: &str) -> Result<Shard> {
+        let bad = || Error::input(format!("--shard `{s}`: expected i/n with 1 ≤ i ≤ n, e.g. 2/4"));
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether the cell at position `i` of the sweep order belongs to this shard.
+    pub fn holds(&self, i: usize) -> bool {
+        i % self.count as usize == (self.index - 1) as usize
+    }
+}
+
+/// One row of `ablation.parquet`: a cell's outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AblationRow {
+    /// The grid point.
+    pub cell: Cell,
+    /// Test episodes run.
+    pub episodes: u32,
+    /// Fraction of them that reached the goal.
+    pub success_rate: f64,
+    /// Mean steps per episode (to the first success, or the horizon).
+    pub mean_steps: f64,
+    /// Env steps the evaluated learner was trained for.
+    pub trained_env_steps: u64,
+}
+
+/// Where a sweep (or one shard of it) writes its table.
+pub fn table_path(run: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => run.join(FILE),
+        Some(s) => run.join(format!("ablation-{}-of-{}.parquet", s.index, s.count)),
+    }
+}
+
+/// The shard tables present in `run`.
+fn shard_tables(run: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let entries = std::fs::read_dir(run).map_err(|e| Error::io(run, e))?;
+    for entry in entries {
+        let path = entry.map_err(|e| Error::io(run, e))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if name.starts_with("ablation-") && name.ends_with(".parquet") && name.contains("-of-") {
+            out.push(path);
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Read an ablation table.
+pub fn read_rows(path: &Path) -> Result<Vec<AblationRow>> {
+    let t = TableFile::open(path, SCHEMA)?.read(&[
+        ("tau", ColumnType::Exact(DataType::Float32)),
+        ("n_landmarks", ColumnType::Exact(DataType::UInt32)),
+        ("sampler", ColumnType::Exact(DataType::Utf8)),
+        ("seed", ColumnType::Exact(DataType::UInt64)),
+        ("episodes", ColumnType::Exact(DataType::UInt32)),
+        ("success_rate", ColumnType::Exact(DataType::Float64)),
+        ("mean_steps", ColumnType::Exact(DataType::Float64)),
+        ("trained_env_steps", ColumnType::Exact(DataType::UInt64)),
+    ])?;
+    let taus = t.primitive::<Float32Type>("tau")?;
+    let ks = t.primitive::<UInt32Type>("n_landmarks")?;
+    let samplers = t.strings("sampler")?;
+    let seeds = t.primitive::<UInt64Type>("seed")?;
+    let episodes = t.primitive::<UInt32Type>("episodes")?;
+    let rates = t.primitive::<Float64Type>("success_rate")?;
+    let steps = t.primitive::<Float64Type>("mean_steps")?;
+    let trained = t.primitive::<UInt64Type>("trained_env_steps")?;
+    let mut rows = Vec::with_capacity(taus.len());
+    for i in 0..taus.len() {
+        let sampler = parse_sampler(&samplers[i]).map_err(|e| Error::table(path, e.to_string()))?;
+        if !(rates[i].is_finite() && steps[i].is_finite() && taus[i].is_finite()) {
+            return Err(Error::table(path, format!("row {i} holds a non-finite value")));
+        }
+        rows.push(AblationRow {
+            cell: Cell { tau: taus[i], landmarks: ks[i], sampler, seed: seeds[i] },
+            episodes: episodes[i],
+            success_rate: rates[i],
+            mean_steps: steps[i],
+            trained_env_steps: trained[i],
+        });
+    }
+    Ok(rows)
+}
+
+/// Write `rows` as an ablation table at `path` (atomically).
+pub fn write_rows(path: &Path, env_name: &str, rows: &[AblationRow]) -> Result<()> {
+    let schema = Arc::new(Schema::new(vec![
+        Field::new("tau", DataType::Float32, false),
+        Field::new("n_landmarks", DataType::UInt32, false),
+        Field::new("sampler", DataType::Utf8, false),
+        Field::new("seed", DataType::UInt64, false),
+        Field::new("episodes", DataType::UInt32, false),
+        Field::new("success_rate", DataType::Float64, false),
+        Field::new("mean_steps", DataType::Float64, false),
+        Field::new("trained_env_steps", DataType::UInt64, false),
+    ]));
+    let columns: Vec<ArrayRef> = vec![
+        Arc::new(Float32Array::from_iter_values(rows.iter().map(|r| r.cell.tau))),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.cell.landmarks))),
+        Arc::new(StringArray::from_iter_values(rows.iter().map(|r| sampler_name(r.cell.sampler)))),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.cell.seed))),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.episodes))),
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.success_rate))),
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.mean_steps))),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
+    ];
+    let batch = RecordBatch::try_new(schema, columns).map_err(|e| Error::Other(e.to_string()))?;
+    table::write_table(path, &batch, &TableMeta::new(SCHEMA, env_name))?;
+    Ok(())
+}
+
+/// What [`ablate`] did.
+#[derive(Clone, Debug)]
+pub struct AblationReport {
+    /// Every row of the written table (cells found done and cells run now), in sweep order.
+    pub rows: Vec<AblationRow>,
+    /// Cells run by this call.
+    pub ran: usize,
+    /// The table written.
+    pub path: PathBuf,
+}
+
+/// Sweep `grid` (or its `shard`) over `run`'s latest learner with `episodes` test episodes per
+/// cell (default `train.eval_episodes`). Rows already in the output table, or with no shard in
+/// any shard table of the run, count as done when they were measured on the same checkpoint
+/// with the same number of episodes. `on_cell` sees each cell as it finishes.
+pub fn ablate(
+    run: &Path,
+    grid: &Grid,
+    shard: Option<Shard>,
+    episodes: Option<u32>,
+    mut on_cell: impl FnMut(&AblationRow),
+) -> Result<AblationReport> {
+    grid.validate()?;
+    let config = ExperimentConfig::load_resolved(run)?;
+    tch::set_num_threads(config.train.threads as i32);
+    let mut env = env::make(&config.env, &config.env_config)?;
+    let (_, ckpt) = train::latest_checkpoint(run)?;
+    let progress = train::read_progress(&ckpt)?;
+    let n = episodes.unwrap_or(config.train.eval_episodes);
+    if n == 0 {
+        return Err(Error::input("--episodes must be at least 1"));
+    }
+    let path = table_path(run, shard);
+    let mut sources = vec![path.clone()];
+    if shard.is_none() {
+        sources.extend(shard_tables(run)?);
+    }
+    let mut done: Vec<AblationRow> = Vec::new();
+    for source in sources.iter().filter(|p| p.exists()) {
+        for row in read_rows(source)? {
+            let current = row.trained_env_steps == progress.env_steps && row.episodes == n;
+            if current && !done.iter().any(|d| d.cell == row.cell) {
+                done.push(row);
+            }
+        }
+    }
+    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
+    let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
+    let mut rows = Vec::new();
+    let mut ran = 0;
+    for (i, cell) in grid.cells().into_iter().enumerate() {
+        if shard.is_some_and(|s| !s.holds(i)) {
+            continue;
+        }
+        if let Some(row) = done.iter().find(|d| d.cell == cell) {
+            rows.push(row.clone());
+            continue;
+        }
+        let mut cfg = config.planner.clone();
+        cfg.tau = cell.tau as f64;
+        cfg.landmarks = cell.landmarks as usize;
+        cfg.candidates = cfg.candidates.max(cfg.landmarks);
+        cfg.sampler = cell.sampler;
+        let map = build_map(&store, agent.as_ref(), &cfg, config.distance, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
+        let mut planner = Planner::new(map, &cfg, config.distance, env.spec().delta);
+        let (mut successes, mut steps) = (0u32, 0u64);
+        for e in 0..u64::from(n) {
+            let mut r = rng(cell.seed, STREAM_ABLATE_EPISODES | e);
+            let o = train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), &mut planner)?;
+            successes += u32::from(o.success);
+            steps += u64::from(o.steps);
+        }
+        let row = AblationRow {
+            cell,
+            episodes: n,
+            success_rate: f64::from(successes) / f64::from(n),
+            mean_steps: steps as f64 / f64::from(n),
+            trained_env_steps: progress.env_steps,
+        };
+        on_cell(&row);
+        rows.push(row);
+        ran += 1;
+        write_rows(&path, &config.env, &rows)?;
+    }
+    write_rows(&path, &config.env, &rows)?;
+    Ok(AblationReport { rows, ran, path })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> Grid {
+        Grid {
+            taus: vec![2.0, 4.0, 8.0],
+            landmarks: vec![10, 20],
+            samplers: vec![Sampler::Fps, Sampler::Uniform],
+            seeds: vec![1, 2],
+        }
+    }
+
+    #[test]
+    fn shards_partition_the_grid() {
+        let cells = grid().cells();
+        assert_eq!(cells.len(), 24);
+        for count in 1..=5u32 {
+            let mut owners = vec![0; cells.len()];
+            for index in 1..=count {
+                let s = Shard::parse(&format!("{index}/{count}")).unwrap();
+                for (i, owner) in owners.iter_mut().enumerate() {
+                    if s.holds(i) {
+                        *owner += 1;
+                    }
+                }
+            }
+            assert!(owners.iter().all(|&o| o == 1), "{count} shards: {owners:?}");
+        }
+        for bad in ["0/2", "3/2", "2", "a/b", "1/0"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn grids_are_checked() {
+        assert!(grid().validate().is_ok());
+        for broken in [
+            Grid { taus: vec![], ..grid() },
+            Grid { taus: vec![f32::NAN], ..grid() },
+            Grid { taus: vec![-1.0], ..grid() },
+            Grid { landmarks: vec![1], ..grid() },
+            Grid { seeds: vec![], ..grid() },
+        ] {
+            assert!(matches!(broken.validate(), Err(Error::Input(_))), "{broken:?}");
+        }
+    }
+
+    #[test]
+    fn tables_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(FILE);
+        let rows: Vec<AblationRow> = grid()
+            .cells()
+            .into_iter()
+            .enumerate()
+            .map(|(i, cell)| AblationRow {
+                cell,
+                episodes: 5,
+                success_rate: i as f64 / 24.0,
+                mean_steps: 10.0 + i as f64,
+                trained_env_steps: 1234,
+            })
+            .collect();
+        write_rows(&path, "reach2d", &rows).unwrap();
+        assert_eq!(read_rows(&path).unwrap(), rows);
+        std::fs::write(&path, b"not parquet").unwrap();
+        assert!(matches!(read_rows(&path), Err(Error::Table { .. })));
+    }
+}

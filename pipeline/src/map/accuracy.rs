@@ -1,0 +1,88 @@
+//! How well the planner's and the network's distances match an env's ground-truth oracle
+//! (paper §6.1, Fig. 4): the mean distortion error `|D(s, g) − D_gt(s, g)| / D_gt(s, g)` and
+//! the largest estimate, over state–goal pairs drawn from the replay.
+use crate::agent::{Agent, distances};
+use crate::config::DistanceKind;
+use crate::env::DistanceOracle;
+use crate::error::Result;
+use crate::replay::ReplayStore;
+use crate::rng::Rng;
+
+use super::planner::Planner;
+
+/// Distance accuracy over a set of pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Accuracy {
+    /// Mean distortion error of the planner's distances, over the pairs it has a route for
+    /// (`None` when it has none).
+    pub mde: Option<f64>,
+    /// Mean distortion error of the network's direct estimates `d(s, g)`.
+    pub mde_network: f64,
+    /// Largest finite planner distance.
+    pub max_distance: Option<f64>,
+    /// Largest network distance.
+    pub max_distance_network: f64,
+    /// Pairs measured.
+    pub pairs: usize,
+    /// Pairs the planner had a route for.
+    pub routed: usize,
+}
+
+/// Measure [`Accuracy`] on `goals × states_per_goal` pairs: goals are achieved goals of replay
+/// states, states are replay states; pairs at oracle distance 0 or ∞ are skipped (and redrawn,
+/// up to ten times as many draws as pairs asked for). `None` when no pair qualifies.
+#[allow(clippy::too_many_arguments)]
+pub fn distance_accuracy(
+    planner: &mut Planner,
+    agent: &dyn Agent,
+    store: &ReplayStore,
+    oracle: &dyn DistanceOracle,
+    kind: DistanceKind,
+    goals: usize,
+    states_per_goal: usize,
+    rng: &mut Rng,
+) -> Result<Option<Accuracy>> {
+    let mut planned_err = (0.0, 0usize);
+    let mut network_err = 0.0;
+    let (mut max_planned, mut max_network) = (None::<f64>, 0.0f64);
+    let mut pairs = 0;
+    for _ in 0..goals {
+        let (e, t) = store.sample_index(rng);
+        let goal = store.episode(e).achieved_goal(t).to_vec();
+        planner.set_goal(agent, &goal)?;
+        let mut found = 0;
+        for _ in 0..states_per_goal * 10 {
+            if found == states_per_goal {
+                break;
+            }
+            let (e, t) = store.sample_index(rng);
+            let ep = store.episode(e);
+            let truth = oracle.distance(ep.achieved_goal(t), &goal) as f64;
+            if !(truth.is_finite() && truth > 0.0) {
+                continue;
+            }
+            found += 1;
+            let network = distances(agent, ep.obs(t), &goal, kind)?[0] as f64;
+            network_err += (network - truth).abs() / truth;
+            max_network = max_network.max(network);
+            let planned = planner.distance(agent, ep.obs(t), ep.achieved_goal(t))? as f64;
+            if planned.is_finite() {
+                planned_err.0 += (planned - truth).abs() / truth;
+                planned_err.1 += 1;
+                max_planned = Some(max_planned.map_or(planned, |m| m.max(planned)));
+            }
+        }
+        pairs += found;
+    }
+    if pairs == 0 {
+        return Ok(None);
+    }
+    Ok(Some(Accuracy {
+        mde: (planned_err.1 > 0).then(|| planned_err.0 / planned_err.1 as f64),
+        mde_network: network_err / pairs as f64,
+        max_distance: max_planned,
+        max_distance_network: max_network,
+        pairs,
+        routed: planned_err.1,
+    }))
+}
