@@ -1,0 +1,641 @@
+//! The report: every summary and figure of the run folder, linked from `index.md`.
+//!
+//! [`write_report`] discovers runs under a folder (`runs/<profile>`), writes figures (PNG) and
+//! tables (Markdown inline, CSV beside) into the output folder and an `index.md` linking them.
+//! Under every figure it states the budget (episodes, env steps), the seeds and the paper's own
+//! statement ([`crate::paper`]). An input that is missing is a line saying what is missing and
+//! which command produces it; a table that is present but unreadable is an error (exit code 2).
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use crate::plot::{self, Axes, Line, MapFigure};
+use crate::runs::{self, Run};
+use crate::summary::{self, Band, BOOTSTRAP_SEED, RESAMPLES};
+use crate::tables::{self, polars_error};
+use crate::text::{TextTable, num, steps};
+use crate::{Error, Result, paper};
+
+/// Experiments with success curves the report expects, each compared with `<name>-her` where
+/// the paper has a HER baseline.
+pub const CURVES: &[&str] = &[
+    "fourroom",
+    "reach2d",
+    "push2d",
+    "pointmaze",
+    "antmaze",
+    "antmaze-complex",
+    "acrobot",
+    "fetch-reach-blocked",
+    "fetch-push",
+    "antmaze-large",
+    "antmaze-large-dense",
+];
+/// Experiments without a HER twin.
+const NO_HER: &[&str] = &["fourroom", "antmaze-large", "antmaze-large-dense"];
+/// Experiments that only feed their own sections.
+const SPECIAL: &[&str] = &["antmaze-levels", "antmaze-fps", "reach2d-heatmap"];
+
+/// What [`write_report`] produced.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    /// The index file.
+    pub index: PathBuf,
+    /// Every figure and CSV written (paths inside the output folder).
+    pub files: Vec<PathBuf>,
+    /// One line per missing input.
+    pub missing: Vec<String>,
+}
+
+struct Writer<'a> {
+    out: &'a Path,
+    profile: String,
+    md: String,
+    report: Report,
+}
+
+impl Writer<'_> {
+    fn section(&mut self, title: &str) {
+        let _ = write!(self.md, "\n## {title}\n\n");
+    }
+
+    fn para(&mut self, text: &str) {
+        let _ = write!(self.md, "{text}\n\n");
+    }
+
+    fn missing(&mut self, what: &str, command: &str) {
+        let line = format!("{what} — produce it with {command}");
+        let _ = write!(self.md, "- **Missing:** {line}\n\n");
+        self.report.missing.push(line);
+    }
+
+    fn file(&mut self, name: &str) -> PathBuf {
+        let path = self.out.join(name);
+        self.report.files.push(path.clone());
+        path
+    }
+
+    fn figure(&mut self, name: &str, alt: &str, caption: &[String]) {
+        let _ = writeln!(self.md, "![{alt}]({name})\n");
+        for line in caption {
+            let _ = writeln!(self.md, "{line}  ");
+        }
+        self.md.push('\n');
+    }
+
+    fn csv(&mut self, name: &str, table: &TextTable) -> Result<()> {
+        let path = self.file(name);
+        table.write_csv(&path)?;
+        let _ = write!(self.md, "CSV: [{name}]({name})\n\n");
+        Ok(())
+    }
+
+    fn reproduce(&self, experiment: &str) -> String {
+        format!(
+            "`make reproduce PROFILE={p}` (trains, maps and evaluates `runs/{p}/{experiment}/seed-<n>`)",
+            p = self.profile
+        )
+    }
+}
+
+/// Loaded metrics of one run.
+struct Metrics {
+    run: Run,
+    path: PathBuf,
+    df: DataFrame,
+}
+
+fn load_metrics(runs: &[Run]) -> Result<Vec<Metrics>> {
+    let mut out = Vec::new();
+    for run in runs {
+        let path = run.file("metrics.parquet");
+        if path.is_file() {
+            let df = tables::read(&path, tables::METRICS)?;
+            out.push(Metrics { run: run.clone(), path, df });
+        }
+    }
+    Ok(out)
+}
+
+fn seeds(runs: &[&Run]) -> String {
+    let list: Vec<String> = runs.iter().map(|r| r.seed_label()).collect();
+    format!("seeds: {} ({})", list.join(", "), runs.len())
+}
+
+/// "budget: E episodes, S env steps" with ranges over seeds.
+fn budget(metrics: &[&Metrics]) -> Result<String> {
+    let episodes: Vec<u64> = metrics.iter().filter_map(|m| m.run.config.episodes).collect();
+    let mut reached = Vec::new();
+    for m in metrics {
+        if let Some(s) = summary::max_env_steps(&m.df)? {
+            reached.push(s);
+        }
+    }
+    let range = |lo: f64, hi: f64, f: &dyn Fn(f64) -> String| {
+        if (hi - lo).abs() < 0.5 { f(lo) } else { format!("{}–{}", f(lo), f(hi)) }
+    };
+    let ep = match (episodes.iter().min(), episodes.iter().max()) {
+        (Some(&a), Some(&b)) => format!("{} episodes", range(a as f64, b as f64, &|v| format!("{v:.0}"))),
+        _ => "episodes not set".to_string(),
+    };
+    let st = if reached.is_empty() {
+        "no env steps recorded".to_string()
+    } else {
+        let lo = reached.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = reached.iter().copied().fold(0.0, f64::max);
+        format!("{} env steps", range(lo, hi, &|v| steps(v)))
+    };
+    Ok(format!("budget: {ep}, {st} (trained, per seed)"))
+}
+
+/// Mean curve of `metric` [eval] across the runs, aligned by evaluation index.
+fn metric_band(metrics: &[&Metrics], metric: &str) -> Result<Option<Band>> {
+    let mut per_seed = Vec::new();
+    for m in metrics {
+        let pts = summary::metric_points(&m.df, &m.path, "eval", metric)?;
+        if !pts.is_empty() {
+            per_seed.push(pts);
+        }
+    }
+    Ok((!per_seed.is_empty()).then(|| summary::band_by_index(&per_seed, RESAMPLES, BOOTSTRAP_SEED)))
+}
+
+fn band_note(lines: &[Line]) -> String {
+    let one: Vec<&str> = lines.iter().filter(|l| !l.band.has_band()).map(|l| l.label.as_str()).collect();
+    let mut s = "Seeds aligned by evaluation index (the i-th evaluation of every seed; x is their mean env steps; curves cut to the shortest seed); band: 95% percentile bootstrap over seeds".to_string();
+    let _ = write!(s, " ({RESAMPLES} resamples, fixed RNG seed {BOOTSTRAP_SEED}).");
+    if !one.is_empty() {
+        let _ = write!(s, " One seed only, so no band: {}.", one.join(", "));
+    }
+    s
+}
+
+fn curves_csv(lines: &[Line]) -> TextTable {
+    let mut t = TextTable::new(["series", "point", "env_steps", "mean", "lo", "hi", "seeds"]);
+    for l in lines {
+        let b = &l.band;
+        for i in 0..b.x.len() {
+            t.push([
+                l.label.clone(),
+                i.to_string(),
+                format!("{:.0}", b.x[i]),
+                format!("{:.4}", b.mean[i]),
+                format!("{:.4}", b.lo[i]),
+                format!("{:.4}", b.hi[i]),
+                b.seeds.to_string(),
+            ]);
+        }
+    }
+    t
+}
+
+/// Write the whole report for the runs under `runs_root` into `out` (created if needed).
+pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
+    let all = runs::discover(runs_root)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let profile = runs_root.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "quick".into());
+    let by_exp = runs::by_experiment(&all);
+    let mut metrics: BTreeMap<String, Vec<Metrics>> = BTreeMap::new();
+    for (name, runs) in &by_exp {
+        metrics.insert(name.clone(), load_metrics(runs)?);
+    }
+    let mut w = Writer { out, profile, md: String::new(), report: Report::default() };
+    let _ = write!(
+        w.md,
+        "# Landmark report\n\nRuns: `{}` ({} runs in {} experiments). Paper: Huang, Liu, Su, *Mapping State Space using Landmarks for Universal Goal Reaching*, NeurIPS 2019. The paper states numbers only in Table 1; elsewhere it gives figures, so beside ours we quote its claim, never a number read off a plot.\n",
+        runs_root.display(),
+        all.len(),
+        by_exp.len()
+    );
+
+    success_curves(&mut w, &metrics)?;
+    large_antmaze(&mut w, &metrics)?;
+    multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
+    fps_vs_uniform(&mut w, by_exp.get("antmaze-fps").map(Vec::as_slice).unwrap_or(&[]))?;
+    heatmap(&mut w, by_exp.get("reach2d-heatmap").map(Vec::as_slice).unwrap_or(&[]))?;
+    fourroom(&mut w, metrics.get("fourroom").map(Vec::as_slice).unwrap_or(&[]))?;
+    maps(&mut w, &all)?;
+
+    let index = out.join("index.md");
+    std::fs::write(&index, &w.md).map_err(|e| Error::io(&index, e))?;
+    w.report.index = index;
+    Ok(w.report)
+}
+
+fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {
+    w.section("Success rate vs env steps (planner vs HER)");
+    w.para("Test-mode success rate (`success_rate`, phase eval) of the planner runs `<exp>` and the HER-alone runs `<exp>-her`; where the planner run also logs `success_rate_no_planner`, the same agent evaluated without its planner is drawn too.");
+    let mut names: Vec<String> = CURVES.iter().map(|s| s.to_string()).collect();
+    for name in metrics.keys() {
+        let base = name.trim_end_matches("-her").to_string();
+        if !names.contains(&base) && !SPECIAL.contains(&base.as_str()) {
+            names.push(base);
+        }
+    }
+    for name in names {
+        let her = format!("{name}-her");
+        let planner: Vec<&Metrics> = metrics.get(&name).map(|v| v.iter().collect()).unwrap_or_default();
+        let baseline: Vec<&Metrics> = metrics.get(&her).map(|v| v.iter().collect()).unwrap_or_default();
+        let _ = write!(w.md, "### {name}\n\n");
+        let mut lines = Vec::new();
+        if let Some(b) = metric_band(&planner, "success_rate")? {
+            lines.push(Line { label: format!("{name} (planner)"), band: b });
+        } else {
+            w.missing(&format!("`runs/{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.profile), &w.reproduce(&name));
+        }
+        if let Some(b) = metric_band(&planner, "success_rate_no_planner")? {
+            lines.push(Line { label: format!("{name} (same agent, no planner)"), band: b });
+        }
+        if !NO_HER.contains(&name.as_str()) {
+            if let Some(b) = metric_band(&baseline, "success_rate")? {
+                lines.push(Line { label: format!("{her} (HER alone)"), band: b });
+            } else {
+                w.missing(
+                    &format!("`runs/{}/{her}/seed-*/metrics.parquet` (HER baseline)", w.profile),
+                    &format!("{} (the `{name}` config with `--set planner.enabled=false`)", w.reproduce(&her)),
+                );
+            }
+        }
+        if lines.is_empty() {
+            continue;
+        }
+        let file = format!("success-{name}.png");
+        let axes = Axes {
+            title: format!("{name}: success rate"),
+            x: "env steps".into(),
+            y: "success rate".into(),
+            y_range: Some((0.0, 1.0)),
+        };
+        let path = w.file(&file);
+        plot::line_chart(&path, &axes, &lines)?;
+        let mut caption = Vec::new();
+        for (label, group) in [(name.as_str(), &planner), (her.as_str(), &baseline)] {
+            if !group.is_empty() {
+                caption.push(format!("`{label}`: {}; {}.", budget(group)?, seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>())));
+            }
+        }
+        for l in &lines {
+            if let Some((x, y)) = l.band.last() {
+                caption.push(format!("{}: final success {:.2} at {} env steps.", l.label, y, steps(x)));
+            }
+        }
+        caption.push(band_note(&lines));
+        if let Some(r) = paper::reference(&name) {
+            caption.push(r.to_string());
+        }
+        w.figure(&file, &format!("success rate of {name}"), &caption);
+        w.csv(&format!("success-{name}.csv"), &curves_csv(&lines))?;
+    }
+    Ok(())
+}
+
+fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {
+    w.section("Large AntMaze: success at 0.5M–2M env steps (paper Table 1)");
+    w.para("Ours: the mean over seeds of the last evaluation at or before each mark (— where no seed trained that far; `(k/n)` where only k of n seeds did). Paper rows are Table 1 of the paper.");
+    let marks = paper::LARGE_ANTMAZE_MARKS;
+    let mut header = vec!["".to_string()];
+    header.extend(marks.iter().map(|m| steps(*m)));
+    let mut t = TextTable::new(header);
+    let mut any = false;
+    for (label, name) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", "antmaze-large-dense")] {
+        let group: Vec<&Metrics> = metrics.get(name).map(|v| v.iter().collect()).unwrap_or_default();
+        if group.is_empty() {
+            w.missing(&format!("`runs/{}/{name}/seed-*/metrics.parquet`", w.profile), &w.reproduce(name));
+            continue;
+        }
+        any = true;
+        let mut row = vec![format!("{label} (`{name}`, {})", seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>()))];
+        let mut per_seed = Vec::new();
+        for m in &group {
+            let pts = summary::metric_points(&m.df, &m.path, "eval", "success_rate")?;
+            per_seed.push((pts, summary::max_env_steps(&m.df)?.unwrap_or(0.0)));
+        }
+        for &mark in &marks {
+            let vals: Vec<f64> = per_seed.iter().filter_map(|(p, reached)| summary::value_at(p, *reached, mark)).collect();
+            let cell = if vals.is_empty() {
+                "—".to_string()
+            } else if vals.len() < group.len() {
+                format!("{:.2} ({}/{})", summary::mean(&vals), vals.len(), group.len())
+            } else {
+                format!("{:.2}", summary::mean(&vals))
+            };
+            row.push(cell);
+        }
+        t.push(row);
+        let _ = writeln!(w.md, "`{name}`: {}  ", budget(&group)?);
+    }
+    for (label, values) in paper::LARGE_ANTMAZE {
+        let mut row = vec![format!("Paper: {label}")];
+        row.extend(values.iter().map(|v| num(Some(*v), 2)));
+        t.push(row);
+    }
+    w.md.push('\n');
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    if any {
+        w.csv("large-antmaze.csv", &t)?;
+    }
+    Ok(())
+}
+
+fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
+    w.section("Multi-level AntMaze: success and steps per difficulty level (paper Fig. 7)");
+    let mut rows: Vec<(Run, summary::LevelRow)> = Vec::new();
+    for run in runs {
+        let path = run.file("eval.parquet");
+        if path.is_file() {
+            let df = tables::read(&path, tables::EVAL)?;
+            rows.extend(summary::levels(&df, &path)?.into_iter().map(|r| (run.clone(), r)));
+        }
+    }
+    if rows.is_empty() {
+        w.missing(
+            &format!("`runs/{}/antmaze-levels/seed-*/eval.parquet` with a `level` column filled", w.profile),
+            &w.reproduce("antmaze-levels"),
+        );
+        return Ok(());
+    }
+    let mut full = TextTable::new(["seed", "trained_env_steps", "planner", "level", "episodes", "success_rate", "mean_steps"]);
+    for (run, r) in &rows {
+        full.push([
+            run.seed_label(),
+            r.trained_env_steps.to_string(),
+            r.planner.to_string(),
+            r.level.to_string(),
+            r.episodes.to_string(),
+            format!("{:.4}", r.success_rate),
+            format!("{:.2}", r.mean_steps),
+        ]);
+    }
+    // Per seed, its latest evaluated model; then level curves across seeds.
+    let mut latest: BTreeMap<String, u64> = BTreeMap::new();
+    for (run, r) in &rows {
+        let e = latest.entry(run.dir.display().to_string()).or_default();
+        *e = (*e).max(r.trained_env_steps);
+    }
+    let mut md = TextTable::new(["planner", "level", "seeds", "episodes", "success rate", "mean steps"]);
+    let (mut success_lines, mut steps_lines) = (Vec::new(), Vec::new());
+    for planner in [true, false] {
+        let mut per_seed_s: Vec<Vec<(f64, f64)>> = Vec::new();
+        let mut per_seed_t: Vec<Vec<(f64, f64)>> = Vec::new();
+        for run in runs {
+            let key = run.dir.display().to_string();
+            let mine: Vec<&summary::LevelRow> = rows
+                .iter()
+                .filter(|(r, l)| r.dir == run.dir && l.planner == planner && Some(&l.trained_env_steps) == latest.get(&key))
+                .map(|(_, l)| l)
+                .collect();
+            if !mine.is_empty() {
+                per_seed_s.push(mine.iter().map(|l| (l.level as f64, l.success_rate)).collect());
+                per_seed_t.push(mine.iter().map(|l| (l.level as f64, l.mean_steps)).collect());
+            }
+        }
+        if per_seed_s.is_empty() {
+            continue;
+        }
+        let label = if planner { "planner" } else { "no planner" };
+        let s = summary::band_by_index(&per_seed_s, RESAMPLES, BOOTSTRAP_SEED);
+        let t = summary::band_by_index(&per_seed_t, RESAMPLES, BOOTSTRAP_SEED);
+        for i in 0..s.x.len() {
+            let episodes: u64 = rows
+                .iter()
+                .filter(|(r, l)| {
+                    l.planner == planner && l.level as f64 == s.x[i] && Some(&l.trained_env_steps) == latest.get(&r.dir.display().to_string())
+                })
+                .map(|(_, l)| l.episodes)
+                .sum();
+            md.push([
+                label.to_string(),
+                format!("{:.0}", s.x[i]),
+                s.seeds.to_string(),
+                episodes.to_string(),
+                format!("{:.2}", s.mean[i]),
+                format!("{:.1}", t.mean[i]),
+            ]);
+        }
+        success_lines.push(Line { label: label.into(), band: s });
+        steps_lines.push(Line { label: label.into(), band: t });
+    }
+    let trained: Vec<String> = latest.values().map(|v| steps(*v as f64)).collect();
+    let run_refs: Vec<&Run> = runs.iter().collect();
+    let caption = vec![
+        format!("Evaluated models at {} env steps (latest per seed); {}.", trained.join(", "), seeds(&run_refs)),
+        paper::reference("antmaze-levels").unwrap_or_default().to_string(),
+    ];
+    let level_axes = |title: &str, y: &str, range| Axes { title: title.into(), x: "level".into(), y: y.into(), y_range: range };
+    let path = w.file("levels-success.png");
+    plot::line_chart(&path, &level_axes("AntMaze: success rate per level", "success rate", Some((0.0, 1.0))), &success_lines)?;
+    w.figure("levels-success.png", "success per level", &caption);
+    let path = w.file("levels-steps.png");
+    plot::line_chart(&path, &level_axes("AntMaze: mean steps per level", "steps", None), &steps_lines)?;
+    w.figure("levels-steps.png", "steps per level", &caption);
+    w.md.push_str(&md.to_markdown());
+    w.md.push('\n');
+    w.csv("levels.csv", &full)?;
+    Ok(())
+}
+
+/// Concatenated ablation tables of the runs (with the runs' seed labels for the caption).
+fn load_ablation(runs: &[Run]) -> Result<Option<(DataFrame, PathBuf, Vec<&Run>)>> {
+    let mut frames: Vec<DataFrame> = Vec::new();
+    let mut used = Vec::new();
+    let mut first = None;
+    for run in runs {
+        let path = run.file("ablation.parquet");
+        if path.is_file() {
+            let df = tables::read(&path, tables::ABLATION)?;
+            let cols: Vec<&str> = tables::ABLATION.iter().map(|c| c.0).collect();
+            frames.push(df.select(cols).map_err(polars_error(&path))?);
+            used.push(run);
+            first.get_or_insert(path);
+        }
+    }
+    let Some(path) = first else { return Ok(None) };
+    let mut df = frames[0].clone();
+    for f in &frames[1..] {
+        df.vstack_mut(f).map_err(polars_error(&path))?;
+    }
+    Ok(Some((df, path, used)))
+}
+
+fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
+    w.section("FPS vs uniform landmark sampling (paper Fig. 6b)");
+    let Some((df, path, used)) = load_ablation(runs)? else {
+        w.missing(&format!("`runs/{}/antmaze-fps/seed-*/ablation.parquet`", w.profile), &format!("{} (its `ablate --samplers fps,uniform` step)", w.reproduce("antmaze-fps")));
+        return Ok(());
+    };
+    let rows = summary::sampler_comparison(&df, &path)?;
+    let mut t = TextTable::new(["sampler", "landmarks", "rows", "success rate", "mean steps"]);
+    let mut lines: Vec<Line> = Vec::new();
+    for r in &rows {
+        t.push([
+            r.sampler.clone(),
+            r.n_landmarks.to_string(),
+            r.rows.to_string(),
+            format!("{:.3}", r.success_rate),
+            format!("{:.1}", r.mean_steps),
+        ]);
+        let label = r.sampler.clone();
+        if !lines.iter().any(|l| l.label == label) {
+            lines.push(Line { label: label.clone(), band: Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 } });
+        }
+        let b = &mut lines.iter_mut().find(|l| l.label == label).expect("pushed").band;
+        b.x.push(r.n_landmarks as f64);
+        b.mean.push(r.success_rate);
+        b.lo.push(r.success_rate);
+        b.hi.push(r.success_rate);
+    }
+    let file = "fps-vs-uniform.png";
+    let path = w.file(file);
+    let axes = Axes { title: "FPS vs uniform sampling".into(), x: "landmarks".into(), y: "success rate".into(), y_range: Some((0.0, 1.0)) };
+    plot::line_chart(&path, &axes, &lines)?;
+    let trained = f64s_range(&df, &path, "seed")?;
+    let caption = vec![
+        format!("Mean success over the ablation rows (map seeds {trained}) of {}; no band (rows are not independent seeds of training).", seeds(&used)),
+        paper::reference("antmaze-fps").unwrap_or_default().to_string(),
+    ];
+    w.figure(file, "FPS vs uniform", &caption);
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    w.csv("fps-vs-uniform.csv", &t)?;
+    Ok(())
+}
+
+fn f64s_range(df: &DataFrame, _path: &Path, column: &str) -> Result<String> {
+    let mut v: Vec<f64> = tables::f64s(df, column)?.into_iter().flatten().collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    Ok(v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", "))
+}
+
+fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
+    w.section("τ × landmarks: mean success (paper Fig. 6a)");
+    let Some((df, path, used)) = load_ablation(runs)? else {
+        w.missing(&format!("`runs/{}/reach2d-heatmap/seed-*/ablation.parquet`", w.profile), &format!("{} (its `ablate --taus ... --landmarks ...` step)", w.reproduce("reach2d-heatmap")));
+        return Ok(());
+    };
+    let grid = summary::tau_landmarks(&df, &path)?;
+    let mut header = vec!["τ \\ landmarks".to_string()];
+    header.extend(grid.landmarks.iter().map(|n| n.to_string()));
+    let mut t = TextTable::new(header);
+    for (tau, row) in grid.taus.iter().zip(&grid.cells) {
+        let mut cells = vec![format!("{tau}")];
+        cells.extend(row.iter().map(|c| num(*c, 2)));
+        t.push(cells);
+    }
+    let file = "tau-landmarks.png";
+    let path = w.file(file);
+    plot::heatmap(&path, "reach2d: mean success by τ and landmarks", &grid)?;
+    let trained = f64s_range(&df, &path, "trained_env_steps").unwrap_or_else(|_| "?".into());
+    let caption = vec![
+        format!("Mean success rate over map seeds and runs ({}); models trained for {} env steps.", seeds(&used), if trained.is_empty() { "?".into() } else { trained }),
+        paper::reference("reach2d-heatmap").unwrap_or_default().to_string(),
+    ];
+    w.figure(file, "tau x landmarks heatmap", &caption);
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    w.csv("tau-landmarks.csv", &t)?;
+    Ok(())
+}
+
+fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
+    w.section("FourRoom: mean distance error and max distance (paper Fig. 3b, 3c)");
+    let group: Vec<&Metrics> = metrics.iter().collect();
+    for (stem, (a, b), y, key) in [
+        ("fourroom-mde", ("mde", "mde_network"), "mean distance error", "fourroom-mde"),
+        ("fourroom-max-distance", ("max_distance", "max_distance_network"), "max distance", "fourroom-max-distance"),
+    ] {
+        let mut lines = Vec::new();
+        for (metric, label) in [(a, "planner (map distances)"), (b, "network alone")] {
+            if let Some(band) = metric_band(&group, metric)? {
+                lines.push(Line { label: format!("{label}: {metric}"), band });
+            }
+        }
+        if lines.is_empty() {
+            w.missing(&format!("`{a}` / `{b}` metrics in `runs/{}/fourroom/seed-*/metrics.parquet`", w.profile), &w.reproduce("fourroom"));
+            continue;
+        }
+        let file = format!("{stem}.png");
+        let path = w.file(&file);
+        plot::line_chart(&path, &Axes { title: format!("FourRoom: {y}"), x: "env steps".into(), y: y.into(), y_range: None }, &lines)?;
+        let caption = vec![
+            format!("{}; {}.", budget(&group)?, seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>())),
+            band_note(&lines),
+            paper::reference(key).unwrap_or_default().to_string(),
+        ];
+        w.figure(&file, y, &caption);
+        w.csv(&format!("{stem}.csv"), &curves_csv(&lines))?;
+    }
+    Ok(())
+}
+
+fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
+    w.section("Landmark maps over the walls (paper Fig. 6c)");
+    w.para("Landmarks (red, goal-space xy of `achieved_goal`) and kept edges (blue) of every map folder found: `map/` (final) and `maps/ckpt-N/` (after N training episodes).");
+    let mut drawn = 0;
+    for run in all {
+        let Some((bounds, walls)) = plot::env_walls(&run.config.env) else { continue };
+        let dirs = run.map_dirs();
+        if dirs.is_empty() {
+            w.missing(
+                &format!("map of `{}` (`{}/map/landmarks.parquet`, `edges.parquet`)", run.experiment, run.dir.display()),
+                &format!("`build-map --run {}`", run.dir.display()),
+            );
+            continue;
+        }
+        for (stage, dir) in dirs {
+            let lpath = dir.join("landmarks.parquet");
+            let epath = dir.join("edges.parquet");
+            let ldf = tables::read(&lpath, tables::LANDMARKS)?;
+            let edf = tables::read(&epath, tables::EDGES)?;
+            let ids = tables::f64s(&ldf, "landmark")?;
+            let xy = tables::xy(&lpath, &ldf, "achieved_goal")?;
+            // Landmark ids index rows by id, whatever the row order.
+            let n = ids.iter().flatten().fold(0.0f64, |a, b| a.max(*b)) as usize + 1;
+            let mut points = vec![[f64::NAN; 2]; n.max(xy.len())];
+            for (id, p) in ids.iter().zip(&xy) {
+                points[id.unwrap_or(0.0) as usize] = *p;
+            }
+            let src = tables::f64s(&edf, "src")?;
+            let dst = tables::f64s(&edf, "dst")?;
+            let kept = tables::bools(&edf, "kept")?;
+            let edges: Vec<(usize, usize)> = (0..edf.height())
+                .filter(|&i| kept[i])
+                .filter_map(|i| Some((src[i]? as usize, dst[i]? as usize)))
+                .collect();
+            let file = format!("map-{}-seed-{}-{stage}.png", run.experiment, run.seed_label());
+            let path = w.file(&file);
+            let title = format!("{} seed {} ({stage})", run.experiment, run.seed_label());
+            plot::landmark_map(&path, &MapFigure { title, bounds, walls: walls.clone(), landmarks: points, edges: edges.clone() })?;
+            let when = match stage.strip_prefix("ckpt-") {
+                Some(n) => format!("after {n} training episodes"),
+                None => format!("final ({})", run.config.episodes.map_or("budget not set".into(), |e| format!("{e} episodes"))),
+            };
+            let caption = vec![
+                format!(
+                    "`{}` seed {}, map {when}: {} landmarks, {} kept of {} edges; config τ = {}, landmarks = {}, sampler = {}.",
+                    run.experiment,
+                    run.seed_label(),
+                    xy.len(),
+                    edges.len(),
+                    edf.height(),
+                    run.config.tau.map_or("?".into(), |t| t.to_string()),
+                    run.config.landmarks.map_or("?".into(), |t| t.to_string()),
+                    run.config.sampler.clone().unwrap_or_else(|| "?".into()),
+                ),
+                paper::reference("map").unwrap_or_default().to_string(),
+            ];
+            w.figure(&file, &format!("landmark map {}", run.experiment), &caption);
+            drawn += 1;
+        }
+    }
+    if drawn == 0 {
+        w.missing(
+            &format!("a plane or maze run (reach2d, push2d, pointmaze, antmaze*) with `map/` under `runs/{}`", w.profile),
+            &w.reproduce("reach2d"),
+        );
+    }
+    Ok(())
+}

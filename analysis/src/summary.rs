@@ -1,0 +1,281 @@
+//! The paper's summaries over run tables: curves with seed bootstrap bands, values at env-step
+//! marks, sampler and τ × landmarks ablations, and per-level evaluation.
+use std::path::Path;
+
+use polars::prelude::*;
+use rand::{Rng as _, SeedableRng as _};
+use rand_chacha::ChaCha8Rng;
+
+use crate::tables::{bools, f64s, polars_error, strings};
+use crate::{Error, Result};
+
+/// Bootstrap resamples used by the report.
+pub const RESAMPLES: usize = 2000;
+/// Seed of the bootstrap RNG used by the report (fixed, so reports are reproducible).
+pub const BOOTSTRAP_SEED: u64 = 20191208;
+
+/// `(env_steps, value)` of every row of `metric` in `phase`, in recording order.
+pub fn metric_points(metrics: &DataFrame, path: &Path, phase: &str, metric: &str) -> Result<Vec<(f64, f64)>> {
+    let df = metrics
+        .clone()
+        .lazy()
+        .filter(col("phase").eq(lit(phase)).and(col("metric").eq(lit(metric))))
+        .select([col("env_steps"), col("value")])
+        .collect()
+        .map_err(polars_error(path))?;
+    let x = f64s(&df, "env_steps")?;
+    let y = f64s(&df, "value")?;
+    Ok(x.into_iter().zip(y).filter_map(|(x, y)| Some((x?, y?))).collect())
+}
+
+/// The largest `env_steps` in a metrics table (how far the run trained), if any rows.
+pub fn max_env_steps(metrics: &DataFrame) -> Result<Option<f64>> {
+    Ok(f64s(metrics, "env_steps")?.into_iter().flatten().reduce(f64::max))
+}
+
+/// A mean curve across seeds with a 95% bootstrap band.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Band {
+    /// Mean env steps of the seeds at each point.
+    pub x: Vec<f64>,
+    /// Mean value across seeds.
+    pub mean: Vec<f64>,
+    /// Lower end of the band (equal to `mean` with one seed).
+    pub lo: Vec<f64>,
+    /// Upper end of the band (equal to `mean` with one seed).
+    pub hi: Vec<f64>,
+    /// Number of seeds.
+    pub seeds: usize,
+}
+
+impl Band {
+    /// Whether there is a band at all (two or more seeds).
+    pub fn has_band(&self) -> bool {
+        self.seeds > 1
+    }
+
+    /// The last point's mean, if any.
+    pub fn last(&self) -> Option<(f64, f64)> {
+        Some((*self.x.last()?, *self.mean.last()?))
+    }
+}
+
+/// Percentile bootstrap of the mean: resample `values` with replacement `resamples` times and
+/// return the 2.5% and 97.5% quantiles of the resampled means. One value gives `(v, v)`.
+pub fn bootstrap_ci(values: &[f64], resamples: usize, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    match values.len() {
+        0 => return (f64::NAN, f64::NAN),
+        1 => return (values[0], values[0]),
+        _ => {}
+    }
+    let n = values.len();
+    let mut means: Vec<f64> = (0..resamples.max(1))
+        .map(|_| (0..n).map(|_| values[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+        .collect();
+    means.sort_by(f64::total_cmp);
+    (quantile(&means, 0.025), quantile(&means, 0.975))
+}
+
+/// Linear-interpolated quantile `q` of sorted values.
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos.fract());
+    if i + 1 < sorted.len() { sorted[i] * (1.0 - frac) + sorted[i + 1] * frac } else { sorted[i] }
+}
+
+/// Mean across seeds with bootstrap bands, aligning seeds by evaluation index: point `i` is each
+/// seed's `i`-th evaluation, its x the seeds' mean env steps there. Seeds evaluate at the same
+/// episode counts, but their env steps differ (episodes end early on success), so aligning by
+/// index compares equal training episodes. Curves are cut to the shortest seed.
+pub fn band_by_index(per_seed: &[Vec<(f64, f64)>], resamples: usize, rng_seed: u64) -> Band {
+    let len = per_seed.iter().map(Vec::len).min().unwrap_or(0);
+    let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
+    let mut band = Band { x: Vec::new(), mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), seeds: per_seed.len() };
+    for i in 0..len {
+        let xs: Vec<f64> = per_seed.iter().map(|s| s[i].0).collect();
+        let ys: Vec<f64> = per_seed.iter().map(|s| s[i].1).collect();
+        let (lo, hi) = bootstrap_ci(&ys, resamples, &mut rng);
+        band.x.push(mean(&xs));
+        band.mean.push(mean(&ys));
+        band.lo.push(lo);
+        band.hi.push(hi);
+    }
+    band
+}
+
+/// Arithmetic mean (NaN for none).
+pub fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// The value of the last point at or before `mark` env steps, or `None` when the run did not
+/// train that far (`reached < mark`) or has no point by then.
+pub fn value_at(points: &[(f64, f64)], reached: f64, mark: f64) -> Option<f64> {
+    if reached < mark {
+        return None;
+    }
+    points.iter().filter(|(x, _)| *x <= mark).max_by(|a, b| a.0.total_cmp(&b.0)).map(|p| p.1)
+}
+
+/// One row of the FPS-vs-uniform comparison.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SamplerRow {
+    /// `fps` or `uniform`.
+    pub sampler: String,
+    /// Number of landmarks.
+    pub n_landmarks: u64,
+    /// Ablation rows (map seeds × runs) averaged.
+    pub rows: u64,
+    /// Mean success rate.
+    pub success_rate: f64,
+    /// Mean episode length.
+    pub mean_steps: f64,
+}
+
+/// Mean success and steps grouped by sampler × number of landmarks, sorted by both.
+pub fn sampler_comparison(ablation: &DataFrame, path: &Path) -> Result<Vec<SamplerRow>> {
+    let df = ablation
+        .clone()
+        .lazy()
+        .group_by([col("sampler"), col("n_landmarks")])
+        .agg([
+            len().alias("rows"),
+            col("success_rate").mean().alias("success_rate"),
+            col("mean_steps").mean().alias("mean_steps"),
+        ])
+        .sort(["sampler", "n_landmarks"], SortMultipleOptions::default())
+        .collect()
+        .map_err(polars_error(path))?;
+    let sampler = strings(&df, "sampler")?;
+    let n = f64s(&df, "n_landmarks")?;
+    let rows = f64s(&df, "rows")?;
+    let success = f64s(&df, "success_rate")?;
+    let steps = f64s(&df, "mean_steps")?;
+    Ok((0..df.height())
+        .map(|i| SamplerRow {
+            sampler: sampler[i].clone(),
+            n_landmarks: n[i].unwrap_or(0.0) as u64,
+            rows: rows[i].unwrap_or(0.0) as u64,
+            success_rate: success[i].unwrap_or(f64::NAN),
+            mean_steps: steps[i].unwrap_or(f64::NAN),
+        })
+        .collect())
+}
+
+/// A τ × landmarks grid of mean success rates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Row keys: τ values, ascending.
+    pub taus: Vec<f64>,
+    /// Column keys: numbers of landmarks, ascending.
+    pub landmarks: Vec<u64>,
+    /// `cells[r][c]`: mean success at `taus[r]`, `landmarks[c]`; `None` where not measured.
+    pub cells: Vec<Vec<Option<f64>>>,
+}
+
+/// Pivot an ablation table to mean success rate by τ (rows) × number of landmarks (columns).
+pub fn tau_landmarks(ablation: &DataFrame, path: &Path) -> Result<Grid> {
+    let df = ablation
+        .clone()
+        .lazy()
+        .group_by([col("tau"), col("n_landmarks")])
+        .agg([col("success_rate").mean().alias("success_rate")])
+        .collect()
+        .map_err(polars_error(path))?;
+    let tau: Vec<f64> = f64s(&df, "tau")?.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+    let n: Vec<u64> = f64s(&df, "n_landmarks")?.into_iter().map(|v| v.unwrap_or(0.0) as u64).collect();
+    let success = f64s(&df, "success_rate")?;
+    let mut taus = tau.clone();
+    taus.sort_by(f64::total_cmp);
+    taus.dedup();
+    let mut landmarks = n.clone();
+    landmarks.sort();
+    landmarks.dedup();
+    let mut cells = vec![vec![None; landmarks.len()]; taus.len()];
+    for i in 0..df.height() {
+        let r = taus.iter().position(|t| t.total_cmp(&tau[i]).is_eq()).expect("tau is a key");
+        let c = landmarks.binary_search(&n[i]).expect("n is a key");
+        cells[r][c] = success[i];
+    }
+    Ok(Grid { taus, landmarks, cells })
+}
+
+/// Success and episode length for one difficulty level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelRow {
+    /// Env steps of the evaluated model.
+    pub trained_env_steps: u64,
+    /// Whether the planner was used.
+    pub planner: bool,
+    /// Difficulty level (1 = easiest).
+    pub level: u8,
+    /// Episodes evaluated.
+    pub episodes: u64,
+    /// Fraction of episodes that reached the goal.
+    pub success_rate: f64,
+    /// Mean episode length (steps until success or the horizon).
+    pub mean_steps: f64,
+}
+
+/// Per-level success and steps of an eval table, grouped by trained env steps × planner ×
+/// level; rows without a level are ignored.
+pub fn levels(eval: &DataFrame, path: &Path) -> Result<Vec<LevelRow>> {
+    let df = eval
+        .clone()
+        .lazy()
+        .filter(col("level").is_not_null())
+        .group_by([col("trained_env_steps"), col("planner"), col("level")])
+        .agg([
+            len().alias("episodes"),
+            col("success").cast(DataType::Float64).mean().alias("success_rate"),
+            col("steps").cast(DataType::Float64).mean().alias("mean_steps"),
+        ])
+        .sort(["trained_env_steps", "planner", "level"], SortMultipleOptions::default())
+        .collect()
+        .map_err(polars_error(path))?;
+    let trained = f64s(&df, "trained_env_steps")?;
+    let planner = bools(&df, "planner")?;
+    let level = f64s(&df, "level")?;
+    let episodes = f64s(&df, "episodes")?;
+    let success = f64s(&df, "success_rate")?;
+    let steps = f64s(&df, "mean_steps")?;
+    let get = |v: &[Option<f64>], i: usize| v[i].ok_or_else(|| Error::table(path, "unexpected null in summary"));
+    (0..df.height())
+        .map(|i| {
+            Ok(LevelRow {
+                trained_env_steps: get(&trained, i)? as u64,
+                planner: planner[i],
+                level: get(&level, i)? as u8,
+                episodes: get(&episodes, i)? as u64,
+                success_rate: get(&success, i)?,
+                mean_steps: get(&steps, i)?,
+            })
+        })
+        .collect()
+}
+
+/// Success rate and mean steps of an eval table per planner setting (all rows).
+pub fn eval_by_planner(eval: &DataFrame, path: &Path) -> Result<Vec<(bool, u64, f64, f64)>> {
+    let df = eval
+        .clone()
+        .lazy()
+        .group_by([col("planner")])
+        .agg([
+            len().alias("episodes"),
+            col("success").cast(DataType::Float64).mean().alias("success_rate"),
+            col("steps").cast(DataType::Float64).mean().alias("mean_steps"),
+        ])
+        .sort(["planner"], SortMultipleOptions::default())
+        .collect()
+        .map_err(polars_error(path))?;
+    let planner = bools(&df, "planner")?;
+    let episodes = f64s(&df, "episodes")?;
+    let success = f64s(&df, "success_rate")?;
+    let steps = f64s(&df, "mean_steps")?;
+    Ok((0..df.height())
+        .map(|i| {
+            let v = |c: &[Option<f64>]| c[i].unwrap_or(f64::NAN);
+            (planner[i], v(&episodes) as u64, v(&success), v(&steps))
+        })
+        .collect())
+}

@@ -1,0 +1,98 @@
+//! The report over a tiny synthetic runs folder: every figure and CSV is written and linked.
+mod common;
+
+use std::process::Command;
+
+use landmark_analysis::report::write_report;
+
+#[test]
+fn report_writes_and_links_every_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs").join("quick");
+    common::synthetic_runs(&runs);
+    let out = tmp.path().join("report");
+    let report = write_report(&runs, &out).unwrap();
+    let index = std::fs::read_to_string(&report.index).unwrap();
+    let names: Vec<String> =
+        report.files.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
+    for expected in [
+        "success-reach2d.png",
+        "success-reach2d.csv",
+        "success-pointmaze.png",
+        "success-fourroom.png",
+        "success-antmaze-large.png",
+        "large-antmaze.csv",
+        "levels-success.png",
+        "levels-steps.png",
+        "levels.csv",
+        "fps-vs-uniform.png",
+        "fps-vs-uniform.csv",
+        "tau-landmarks.png",
+        "tau-landmarks.csv",
+        "fourroom-mde.png",
+        "fourroom-max-distance.png",
+        "map-reach2d-seed-1-final.png",
+        "map-reach2d-seed-1-ckpt-20.png",
+        "map-reach2d-seed-2-final.png",
+        "map-pointmaze-seed-1-final.png",
+    ] {
+        assert!(names.iter().any(|n| n == expected), "{expected} not written: {names:?}");
+    }
+    for (path, name) in report.files.iter().zip(&names) {
+        let meta = std::fs::metadata(path).unwrap();
+        assert!(meta.len() > 0, "{name} is empty");
+        assert!(index.contains(&format!("({name})")), "index.md does not link {name}");
+        if name.ends_with(".png") {
+            let bytes = std::fs::read(path).unwrap();
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name} is not a PNG");
+        }
+    }
+    // Expected experiments that are absent are reported with the command producing them.
+    assert!(report.missing.iter().any(|m| m.contains("push2d")), "{:?}", report.missing);
+    assert!(report.missing.iter().any(|m| m.contains("pointmaze-her")));
+    assert!(index.contains("**Missing:**") && index.contains("make reproduce PROFILE=quick"));
+    // The paper's Table 1 sits beside ours; the dense run stopped at 1M so later marks are "—".
+    assert!(index.contains("Paper: Ours Dense | 0.00 | 0.09 | 0.45 | 0.50 | 0.70 | 0.80 | 0.90 |"), "{index}");
+    assert!(index.contains("| 0.20 | 0.30 | 0.40 | — | — | — | — |"), "{index}");
+    // Budgets and seeds under the figures.
+    assert!(index.contains("budget: 50 episodes, 5k env steps") && index.contains("seeds: 1, 2 (2)"));
+    assert!(index.contains("One seed only, so no band"));
+}
+
+#[test]
+fn corrupt_table_is_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("quick");
+    let d = common::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
+    std::fs::write(d.join("metrics.parquet"), b"not parquet").unwrap();
+    let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
+    assert_eq!(err.exit_code(), 2, "{err}");
+    assert!(err.to_string().contains("metrics.parquet"));
+
+    // A table with a column of the wrong type.
+    std::fs::remove_file(d.join("metrics.parquet")).unwrap();
+    common::ablation(&d, "reach2d", &[(1.0, 5, "fps", 1, 0.5)]);
+    std::fs::rename(d.join("ablation.parquet"), d.join("metrics.parquet")).unwrap();
+    let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
+    assert_eq!(err.exit_code(), 2);
+    assert!(err.to_string().contains("missing column `env_steps`"), "{err}");
+}
+
+#[test]
+fn binary_exit_codes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_report");
+    let missing = Command::new(bin).args(["--runs"]).arg(tmp.path().join("nope")).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("no such runs folder"));
+
+    let runs = tmp.path().join("quick");
+    let d = common::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
+    common::metrics(&d, "reach2d", &[("success_rate", &[(100, 0.5), (200, 1.0)])]);
+    let ok = Command::new(bin).arg("--runs").arg(&runs).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(tmp.path().join("o/index.md").is_file() && tmp.path().join("o/success-reach2d.png").is_file());
+
+    let bad = Command::new(bin).arg("--bogus").output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
