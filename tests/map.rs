@@ -245,3 +245,76 @@ fn missing_config_or_checkpoint_exits_2() {
     let o = build_map_bin(&["--run", r, "--landmarks", "0"]);
     assert_exit(&o, 2, "--landmarks");
 }
+
+fn ablate_bin(args: &[&str]) -> Output {
+    bin(env!("CARGO_BIN_EXE_ablate"), args)
+}
+
+#[test]
+fn ablate_resumes_and_shards_partition_the_grid() {
+    use landmark::ablate::{self, Grid, Shard};
+    use landmark::config::Sampler;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    Trainer::open(&tiny(), &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let grid = Grid {
+        taus: vec![2.0, 6.0],
+        landmarks: vec![8],
+        samplers: vec![Sampler::Fps, Sampler::Uniform],
+        seeds: vec![3],
+    };
+    let full = ablate::ablate(&run, &grid, None, Some(2), |_| {}).unwrap();
+    assert_eq!((full.ran, full.rows.len()), (4, 4));
+    let cells: Vec<_> = full.rows.iter().map(|r| r.cell).collect();
+    assert_eq!(cells, grid.cells());
+    assert!(full.rows.iter().all(|r| r.episodes == 2 && (0.0..=1.0).contains(&r.success_rate)));
+    assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap(), full.rows);
+
+    // Run again: nothing is redone.
+    let again = ablate::ablate(&run, &grid, None, Some(2), |_| panic!("a done cell ran again")).unwrap();
+    assert_eq!((again.ran, again.rows), (0, full.rows.clone()));
+    // A larger grid runs only its new cells.
+    let wider = Grid { seeds: vec![3, 4], ..grid.clone() };
+    let mut ran = Vec::new();
+    let grown = ablate::ablate(&run, &wider, None, Some(2), |r| ran.push(r.cell.seed)).unwrap();
+    assert_eq!((grown.ran, ran), (4, vec![4; 4]));
+
+    // Shards split the grid; an unsharded call merges them without running anything, and the
+    // cells equal those of the unsharded sweep (each cell depends on its seed only).
+    std::fs::remove_file(run.join(ablate::FILE)).unwrap();
+    let (a, b) = (Shard::parse("1/2").unwrap(), Shard::parse("2/2").unwrap());
+    let first = ablate::ablate(&run, &grid, Some(a), Some(2), |_| {}).unwrap();
+    let second = ablate::ablate(&run, &grid, Some(b), Some(2), |_| {}).unwrap();
+    assert_eq!((first.ran, second.ran), (2, 2));
+    assert!(first.path.ends_with("ablation-1-of-2.parquet"));
+    let merged = ablate::ablate(&run, &grid, None, Some(2), |_| panic!("a shard's cell ran again")).unwrap();
+    assert_eq!(merged.rows, full.rows);
+
+    // The binary: a bad shard or grid value exits 2; a run without a checkpoint too.
+    let r = run.to_str().unwrap();
+    let o = ablate_bin(&["--run", r, "--taus", "2", "--landmarks", "8", "--shard", "3/2"]);
+    assert_exit(&o, 2, "--shard");
+    let o = ablate_bin(&["--run", r, "--taus", "-1", "--landmarks", "8"]);
+    assert_exit(&o, 2, "--taus");
+    let o = ablate_bin(&[
+        "--run",
+        r,
+        "--taus",
+        "2,6",
+        "--landmarks",
+        "8",
+        "--samplers",
+        "fps,uniform",
+        "--seeds",
+        "3",
+        "--episodes",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 cell(s) run, 4 in the table"));
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    tiny().save_resolved(&empty).unwrap();
+    let o = ablate_bin(&["--run", empty.to_str().unwrap(), "--taus", "2", "--landmarks", "8"]);
+    assert_exit(&o, 2, "no checkpoint");
+}

@@ -290,7 +290,8 @@ pub fn ablate(
         cfg.landmarks = cell.landmarks as usize;
         cfg.candidates = cfg.candidates.max(cfg.landmarks);
         cfg.sampler = cell.sampler;
-        let map = build_map(&store, agent.as_ref(), &cfg, config.distance, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
+        let map =
+            build_map(&store, agent.as_ref(), &cfg, config.distance, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
         let mut planner = Planner::new(map, &cfg, config.distance, env.spec().delta);
         let (mut successes, mut steps) = (0u32, 0u64);
         for e in 0..u64::from(n) {

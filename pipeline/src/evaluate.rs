@@ -83,7 +83,7 @@ pub struct EvalRow {
     pub final_distance: f32,
     /// The env oracle's distance from start to goal, where the env has an oracle.
     pub oracle_distance: Option<f32>,
-    /// Difficulty level of the start-goal pair (not assigned yet).
+    /// Difficulty level of the goal, where the env defines levels.
     pub level: Option<u8>,
     /// Env steps the evaluated learner was trained for.
     pub trained_env_steps: u64,
@@ -112,10 +112,16 @@ impl EvalReport {
 }
 
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
-/// per setting in `setting`. With the planner, the map comes from `RUN/map/` (see
+/// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
+/// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the map comes from `RUN/map/` (see
 /// [`tables::read_map`]; `build-map` must have run) and the planner uses the settings it was
 /// built with.
-pub fn evaluate(run: &Path, setting: PlannerSetting, episodes: Option<u32>) -> Result<EvalReport> {
+pub fn evaluate(
+    run: &Path,
+    setting: PlannerSetting,
+    episodes: Option<u32>,
+    levels: bool,
+) -> Result<EvalReport> {
     let config = ExperimentConfig::load_resolved(run)?;
     tch::set_num_threads(config.train.threads as i32);
     let mut env = env::make(&config.env, &config.env_config)?;
@@ -144,29 +150,40 @@ pub fn evaluate(run: &Path, setting: PlannerSetting, episodes: Option<u32>) -> R
     };
     let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
+    let level_list: Vec<Option<u8>> = match levels {
+        true if env.test_levels() == 0 => {
+            return Err(Error::input(format!("env `{}` has no difficulty levels (--levels)", config.env)));
+        }
+        true => (1..=env.test_levels()).map(Some).collect(),
+        false => vec![None],
+    };
     let mut rows = Vec::new();
-    for &with_planner in setting.settings() {
-        for i in 0..n {
-            let mut r = rng(config.train.seed, STREAM_EVALUATE | i);
-            let outcome = match planner.as_mut().filter(|_| with_planner) {
-                Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
-                None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
-                    Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
-                })?,
-            };
-            let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
-            rows.push(EvalRow {
-                episode: i,
-                planner: with_planner,
-                start: outcome.start,
-                goal: outcome.goal,
-                success: outcome.success,
-                steps: outcome.steps,
-                final_distance: outcome.final_distance,
-                oracle_distance,
-                level: None,
-                trained_env_steps: progress.env_steps,
-            });
+    for &level in &level_list {
+        env.set_test_level(level)?;
+        for &with_planner in setting.settings() {
+            for i in 0..n {
+                let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
+                let mut r = rng(config.train.seed, stream);
+                let outcome = match planner.as_mut().filter(|_| with_planner) {
+                    Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
+                    None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
+                        Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
+                    })?,
+                };
+                let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
+                rows.push(EvalRow {
+                    episode: i,
+                    planner: with_planner,
+                    level: level.or_else(|| env.goal_level(&outcome.goal)),
+                    start: outcome.start,
+                    goal: outcome.goal,
+                    success: outcome.success,
+                    steps: outcome.steps,
+                    final_distance: outcome.final_distance,
+                    oracle_distance,
+                    trained_env_steps: progress.env_steps,
+                });
+            }
         }
     }
     Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })

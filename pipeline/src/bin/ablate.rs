@@ -40,7 +40,8 @@ fn main() -> ExitCode {
         let samplers = args.samplers.iter().map(|s| parse_sampler(s)).collect::<landmark::Result<_>>()?;
         let grid = Grid { taus: args.taus, landmarks: args.landmarks, samplers, seeds: args.seeds };
         let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-        let bar = landmark::cli::progress(grid.cells().len() as u64 / shard.map_or(1, |s| s.count as u64), "cells");
+        let bar =
+            landmark::cli::progress(grid.cells().len() as u64 / shard.map_or(1, |s| s.count as u64), "cells");
         let report = ablate(&args.run, &grid, shard, args.episodes, |row| {
             bar.inc(1);
             tracing::info!(
@@ -54,7 +55,12 @@ fn main() -> ExitCode {
             );
         })?;
         bar.finish_and_clear();
-        println!("{} cell(s) run, {} in the table; wrote {}", report.ran, report.rows.len(), report.path.display());
+        println!(
+            "{} cell(s) run, {} in the table; wrote {}",
+            report.ran,
+            report.rows.len(),
+            report.path.display()
+        );
         Ok(())
     })
 }

@@ -15,16 +15,19 @@ struct Args {
     /// Whether episodes use the planner.
     #[arg(long, default_value = "both", value_parser = ["on", "off", "both"])]
     planner: String,
-    /// Test episodes per setting.
+    /// Test episodes per setting (per setting and level with --levels).
     #[arg(long)]
     episodes: Option<u32>,
+    /// Draw test goals at each difficulty level of the env (maze envs; paper Fig. 7).
+    #[arg(long)]
+    levels: bool,
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
-        let report = evaluate(&args.run, setting, args.episodes)?;
+        let report = evaluate(&args.run, setting, args.episodes, args.levels)?;
         let path = write_eval(&args.run, &report)?;
         for &planner in setting.settings() {
             if let Some(rate) = report.success_rate(planner) {

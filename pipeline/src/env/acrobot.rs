@@ -327,7 +327,7 @@ mod tests {
 
     #[test]
     fn spec_and_registry() {
-        let e = make("acrobot", &EnvConfig { reward: RewardKind::Dense }).unwrap();
+        let e = make("acrobot", &EnvConfig { reward: RewardKind::Dense, ..Default::default() }).unwrap();
         let s = e.spec();
         assert_eq!((s.obs_dim(), s.goal_dim(), s.action.dim()), (6, 6, 1));
         assert_eq!((s.train_horizon, s.test_horizon, s.delta, s.reward), (200, 200, 0.5, RewardKind::Dense));

@@ -446,7 +446,7 @@ mod tests {
     #[test]
     fn specs_and_registry() {
         for (name, obs) in [("fetch-reach-blocked", 10), ("fetch-push", 25)] {
-            let e = make(name, &EnvConfig { reward: RewardKind::Dense }).unwrap();
+            let e = make(name, &EnvConfig { reward: RewardKind::Dense, ..Default::default() }).unwrap();
             let s = e.spec();
             assert_eq!((s.name.as_str(), s.obs_dim(), s.goal_dim(), s.action.dim()), (name, obs, 3, 4));
             assert_eq!(

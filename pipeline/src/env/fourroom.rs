@@ -162,7 +162,7 @@ mod tests {
     const RIGHT: usize = 3;
 
     fn env(reward: RewardKind) -> FourRoom {
-        FourRoom::new(&EnvConfig { reward })
+        FourRoom::new(&EnvConfig { reward, ..Default::default() })
     }
 
     fn go(env: &mut FourRoom, a: usize) -> Cell {

@@ -358,7 +358,7 @@ mod tests {
     const RIGHT: usize = 3;
 
     fn open(reward: RewardKind) -> GridWorld {
-        GridWorld::open(&EnvConfig { reward })
+        GridWorld::open(&EnvConfig { reward, ..Default::default() })
     }
 
     fn go(env: &mut GridWorld, a: usize) -> Cell {

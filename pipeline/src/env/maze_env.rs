@@ -16,7 +16,7 @@ use rand::Rng as _;
 use rand_distr::StandardNormal;
 
 use super::geometry::{Arena, Point};
-use super::maze::Maze;
+use super::maze::{LEVELS, Maze};
 use super::sim::{Assets, Clock, Sim, clipped_action, compile_xml, object_id};
 use super::{ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step};
 use crate::error::{Error, Result};
@@ -123,6 +123,10 @@ pub struct MazeEnv<A: MazeAgent> {
     clock: Clock,
     /// Reused for the clipped action, so a step allocates only its observation.
     action: Vec<f32>,
+    /// Train episodes use the test start and goal.
+    fixed_start: bool,
+    /// Difficulty level of test goals, when set.
+    level: Option<u8>,
 }
 
 /// PointMaze.
@@ -175,6 +179,8 @@ impl<A: MazeAgent> MazeEnv<A> {
             goal: [0.0; 2],
             clock: Clock::default(),
             action: vec![0.0; action.dim()],
+            fixed_start: config.fixed_start,
+            level: None,
         }
     }
 
@@ -245,14 +251,42 @@ impl<A: MazeAgent> GoalEnv for MazeEnv<A> {
     }
 
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
-        let (start, goal) = match mode {
-            Mode::Train => {
+        let (start, goal) = match (mode, self.level) {
+            (Mode::Train, _) if self.fixed_start => self.test_pair(),
+            (Mode::Train, _) => {
                 let start = self.space.sample_free(rng);
                 (start, self.space.sample_free(rng))
             }
-            Mode::Test => self.test_pair(),
+            (Mode::Test, None) => self.test_pair(),
+            (Mode::Test, Some(level)) => {
+                // set_test_level checked that the level has free space.
+                let goal = self.maze.sample_level_goal(level, &self.space, rng).unwrap_or(self.test_pair().1);
+                ([0.0, 0.0], goal)
+            }
         };
         self.start(mode, start, goal, rng)
+    }
+
+    fn test_levels(&self) -> u8 {
+        LEVELS
+    }
+
+    fn goal_level(&self, goal: &[f32]) -> Option<u8> {
+        self.maze.level([goal[0], goal[1]])
+    }
+
+    fn set_test_level(&mut self, level: Option<u8>) -> Result<()> {
+        if let Some(l) = level {
+            let probe = &mut crate::rng::rng(0, 0);
+            if !(1..=LEVELS).contains(&l) || self.maze.sample_level_goal(l, &self.space, probe).is_none() {
+                return Err(Error::input(format!(
+                    "{}: no difficulty level {l} (levels 1..={LEVELS})",
+                    self.spec.name
+                )));
+            }
+        }
+        self.level = level;
+        Ok(())
     }
 
     fn step(&mut self, action: super::Action<'_>) -> Step {
@@ -525,7 +559,7 @@ mod tests {
             ("antmaze-complex", 500, 1500, 5.0, [32.0, 16.0]),
         ];
         for (name, train, test, delta, goal) in expected {
-            let env = make(name, &EnvConfig { reward: RewardKind::Dense }).unwrap();
+            let env = make(name, &EnvConfig { reward: RewardKind::Dense, ..Default::default() }).unwrap();
             let s = env.spec();
             assert_eq!((s.name.as_str(), s.obs_dim(), s.goal_dim(), s.action.dim()), (name, 30, 2, 8));
             assert_eq!(
@@ -540,6 +574,38 @@ mod tests {
             assert_eq!(o.achieved_goal, vec![0.0, 0.0], "{name}");
         }
         assert_eq!(make("pointmaze", &EnvConfig::default()).unwrap().spec().name, "pointmaze");
+    }
+
+    #[test]
+    fn level_goals_and_fixed_starts() {
+        let mut p = point();
+        assert_eq!(p.test_levels(), LEVELS);
+        for level in 1..=LEVELS {
+            p.set_test_level(Some(level)).unwrap();
+            for seed in 0..5 {
+                let o = p.reset(Mode::Test, &mut rng(seed, 0));
+                assert_eq!(o.achieved_goal, vec![0.0, 0.0]);
+                assert_eq!(p.goal_level(&o.desired_goal), Some(level), "goal {:?}", o.desired_goal);
+            }
+        }
+        assert!(matches!(p.set_test_level(Some(0)), Err(Error::Input(_))));
+        assert!(matches!(p.set_test_level(Some(LEVELS + 1)), Err(Error::Input(_))));
+        // Back to the usual test goal: the farthest cell, the top level.
+        p.set_test_level(None).unwrap();
+        let o = p.reset(Mode::Test, &mut rng(0, 0));
+        assert_eq!((o.desired_goal.clone(), p.goal_level(&o.desired_goal)), (vec![0.0, 8.0], Some(LEVELS)));
+
+        let fixed = EnvConfig { fixed_start: true, ..Default::default() };
+        let mut f = make("pointmaze", &fixed).unwrap();
+        for seed in 0..3 {
+            let o = f.reset(Mode::Train, &mut rng(seed, 0));
+            assert_eq!((o.achieved_goal, o.desired_goal), (vec![0.0, 0.0], vec![0.0, 8.0]));
+        }
+        assert!(matches!(make("reach2d", &fixed), Err(Error::Input(_))));
+        assert!(matches!(
+            make("reach2d", &EnvConfig::default()).unwrap().set_test_level(Some(1)),
+            Err(Error::Input(_))
+        ));
     }
 
     #[test]

@@ -236,6 +236,28 @@ pub trait GoalEnv: Send {
     fn oracle(&self) -> Option<&dyn DistanceOracle> {
         None
     }
+
+    /// Number of goal difficulty levels (paper Fig. 7) the env defines; 0 when it has none.
+    fn test_levels(&self) -> u8 {
+        0
+    }
+
+    /// The difficulty level of a test goal, where the env defines levels.
+    fn goal_level(&self, _goal: &[f32]) -> Option<u8> {
+        None
+    }
+
+    /// Draw the goals of later test-mode resets at difficulty `level` (`1..=test_levels()`),
+    /// or, with `None`, use the env's usual test goal again.
+    fn set_test_level(&mut self, level: Option<u8>) -> Result<()> {
+        match level {
+            None => Ok(()),
+            Some(l) => Err(Error::input(format!(
+                "env `{}` has no difficulty levels (asked for {l})",
+                self.spec().name
+            ))),
+        }
+    }
 }
 
 /// Options shared by every env, from the `[env]` table of a config.
@@ -244,6 +266,9 @@ pub trait GoalEnv: Send {
 pub struct EnvConfig {
     /// Sparse (default) or dense reward.
     pub reward: RewardKind,
+    /// Train from the test start towards the test goal too (the paper's fixed-start AntMaze of
+    /// the FPS-vs-uniform ablation). Maze envs only.
+    pub fixed_start: bool,
 }
 
 /// Names accepted by [`make`].
@@ -264,6 +289,9 @@ pub const NAMES: &[&str] = &[
 
 /// Build the env registered under `name`.
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
+    if config.fixed_start && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
+        return Err(Error::input(format!("`env_config.fixed_start` is for the maze envs, not `{name}`")));
+    }
     match name {
         "fourroom" => Ok(Box::new(fourroom::FourRoom::new(config))),
         "reach2d" => Ok(Box::new(plane::Reach2d::new(config))),

@@ -482,11 +482,11 @@ mod tests {
     use crate::rng::rng;
 
     fn sparse() -> EnvConfig {
-        EnvConfig { reward: RewardKind::Sparse }
+        EnvConfig { reward: RewardKind::Sparse, ..Default::default() }
     }
 
     fn dense() -> EnvConfig {
-        EnvConfig { reward: RewardKind::Dense }
+        EnvConfig { reward: RewardKind::Dense, ..Default::default() }
     }
 
     fn act(env: &mut dyn GoalEnv, d: [f32; 2]) -> Step {

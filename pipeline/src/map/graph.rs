@@ -257,22 +257,27 @@ impl ShortestPaths {
     }
 
     /// `out[i] = min_j D[i][j] + to_target[j]`: the distance from every node to an outside
-    /// target (a goal) reached from node `j` at cost `to_target[j]` (`+∞` for no link).
-    /// `O(n²)`, so a new goal costs a column, not a rebuild. Panics unless the length is `n`.
-    pub fn min_plus_column(&self, to_target: &[f32]) -> Vec<f32> {
+    /// target (a goal) reached from node `j` at cost `to_target[j]` (`+∞` for no link), and
+    /// that `j`, the node the route leaves the graph from ([`NO_HOP`] where there is no route;
+    /// the lowest index on ties). `O(n²)`, so a new goal costs a column, not a rebuild. Panics
+    /// unless the length is `n`.
+    pub fn min_plus_column(&self, to_target: &[f32]) -> (Vec<f32>, Vec<u32>) {
         let n = self.n();
         assert_eq!(to_target.len(), n, "one target distance per node");
         let mut out = vec![f32::INFINITY; n];
+        let mut exit = vec![NO_HOP; n];
         for (j, &s) in to_target.iter().enumerate() {
             if s == f32::INFINITY {
                 continue;
             }
-            for (o, &d) in out.iter_mut().zip(self.dist.col_as_slice(j)) {
+            for ((o, e), &d) in out.iter_mut().zip(exit.iter_mut()).zip(self.dist.col_as_slice(j)) {
                 let c = d + s;
-                *o = if c < *o { c } else { *o };
+                if c < *o {
+                    (*o, *e) = (c, j as u32);
+                }
             }
         }
-        out
+        (out, exit)
     }
 }
 
@@ -873,12 +878,14 @@ mod tests {
         let w = clip_case();
         let sp = w.shortest_paths(ShortestPath::Exact);
         let to_goal = [INF, 4.0, 1.0, INF];
-        let got = sp.min_plus_column(&to_goal);
+        let (got, exit) = sp.min_plus_column(&to_goal);
         for (i, &g) in got.iter().enumerate() {
             let want = (0..4).map(|j| sp.distance(i, j) + to_goal[j]).fold(INF, f32::min);
             assert_eq!(g, want);
+            let j = exit[i] as usize;
+            assert_eq!(sp.distance(i, j) + to_goal[j], want, "exit of {i}");
         }
-        assert_eq!(got[3], 3.5); // 3 → 2 (2.5), then 1 to the goal
+        assert_eq!((got[3], exit[3]), (3.5, 2)); // 3 → 2 (2.5), then 1 to the goal
     }
 
     /// Integer weights with no zero-weight cycle: every candidate sum is an integer, so

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::replay::ReplayStore;
 use crate::rng::Rng;
 
-use super::graph::{ShortestPath, ShortestPaths, Weights};
+use super::graph::{NO_HOP, ShortestPath, ShortestPaths, Weights};
 use super::landmarks;
 
 /// Landmarks with their learned-distance graph and its shortest paths.
@@ -123,6 +123,8 @@ pub struct Planner {
     goal: Vec<f32>,
     /// `D(l_i, g) = min_j D[i][j] + d(l_j, g)`, with `d(l_j, g)` clipped at τ.
     to_goal: Vec<f32>,
+    /// The minimising `j` of `to_goal[i]`: where the route from `l_i` leaves the map for the goal.
+    exit: Vec<u32>,
     /// Success threshold: a landmark within δ (goal-space Euclidean) counts as reached.
     delta: f32,
 }
@@ -130,7 +132,8 @@ pub struct Planner {
 impl Planner {
     /// A planner over `map`; landmarks within `delta` of the achieved goal count as reached.
     pub fn new(map: LandmarkMap, cfg: &PlannerConfig, kind: DistanceKind, delta: f32) -> Planner {
-        Planner { cfg: cfg.clone(), kind, to_goal: vec![f32::INFINITY; map.k], map, goal: Vec::new(), delta }
+        let (to_goal, exit) = (vec![f32::INFINITY; map.k], vec![NO_HOP; map.k]);
+        Planner { cfg: cfg.clone(), kind, to_goal, exit, map, goal: Vec::new(), delta }
     }
 
     /// The map planned over.
@@ -169,7 +172,7 @@ impl Planner {
         self.floor_unreached(&mut d, goal);
         let limit = self.trust_limit(&d);
         let last: Vec<f32> = d.iter().map(|x| if *x <= limit { *x } else { f32::INFINITY }).collect();
-        self.to_goal = self.map.paths.min_plus_column(&last);
+        (self.to_goal, self.exit) = self.map.paths.min_plus_column(&last);
         self.goal = goal.to_vec();
         Ok(())
     }
@@ -184,24 +187,27 @@ impl Planner {
     }
 
     /// Route scores `d(s, l_i) + D(l_i, g)` over trusted edges `d(s, l_i)` (see `trust_limit`),
-    /// `+∞` elsewhere. A landmark already reached (within δ of `achieved`) costs 0 to reach, or
-    /// with `skip_reached` is left out.
-    fn scores(&self, d: &[f32], achieved: &[f32], skip_reached: bool) -> Vec<f32> {
+    /// `+∞` elsewhere; a landmark already reached (within δ of `achieved`) costs 0 to reach.
+    fn scores(&self, d: &[f32], achieved: &[f32]) -> Vec<f32> {
         let first: Vec<f32> = (0..self.map.k)
-            .map(|i| match euclidean(achieved, self.map.goal(i)) <= self.delta {
-                true if skip_reached => f32::INFINITY,
-                true => 0.0,
-                false => d[i].max(self.cfg.min_edge as f32),
-            })
+            .map(|i| if self.reached(i, achieved) { 0.0 } else { d[i].max(self.cfg.min_edge as f32) })
             .collect();
         let limit = self.trust_limit(&first);
-        first.iter().zip(&self.to_goal).map(|(d, g)| if *d <= limit { d + g } else { f32::INFINITY }).collect()
+        first
+            .iter()
+            .zip(&self.to_goal)
+            .map(|(d, g)| if *d <= limit { d + g } else { f32::INFINITY })
+            .collect()
+    }
+
+    fn reached(&self, i: usize, achieved: &[f32]) -> bool {
+        euclidean(achieved, self.map.goal(i)) <= self.delta
     }
 
     /// The goal to pursue from observation `obs` (achieved goal `achieved`): the episode's
-    /// goal when `d(s, g) ≤ τ` or no landmark leads there, else the landmark minimising
-    /// `d(s, l_i) + D(l_i, g)` among those not already reached (landmarks already reached would
-    /// hold the agent in place).
+    /// goal when `d(s, g) ≤ τ` or no landmark leads there, else the landmark `l_i` minimising
+    /// `d(s, l_i) + D(l_i, g)` — or, when `l_i` is already reached, the next landmark on its
+    /// route (the goal itself where the route leaves the map at `l_i`).
     pub fn subgoal(
         &self,
         agent: &dyn Agent,
@@ -213,12 +219,20 @@ impl Planner {
         if d[self.map.k] <= self.cfg.tau as f32 {
             return Ok(self.goal.clone());
         }
-        let scores = self.scores(&d, achieved, true);
+        let scores = self.scores(&d, achieved);
         let choice = match self.cfg.subgoal {
             SubgoalKind::Argmin => argmin(&scores),
             SubgoalKind::Softmax => softmax_sample(&scores, self.cfg.subgoal_temperature as f32, rng),
         };
-        Ok(match choice {
+        let target = match choice {
+            Some(i) if self.reached(i, achieved) => match self.exit[i] {
+                NO_HOP => None,
+                exit if exit as usize == i => None,
+                exit => self.map.paths.next_hop(i, exit as usize),
+            },
+            other => other,
+        };
+        Ok(match target {
             Some(i) => self.map.goal(i).to_vec(),
             None => self.goal.clone(),
         })
@@ -232,7 +246,7 @@ impl Planner {
         if direct <= self.cfg.tau as f32 {
             return Ok(direct);
         }
-        Ok(self.scores(&d, achieved, false).into_iter().fold(f32::INFINITY, f32::min))
+        Ok(self.scores(&d, achieved).into_iter().fold(f32::INFINITY, f32::min))
     }
 }
 
@@ -346,9 +360,12 @@ mod tests {
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         // D(l, g) by hand: A 6 (A→C→D→B), C 4, D 2, B 0.
         assert_eq!(planner.to_goal(), &[6.0, 4.0, 2.0, 0.0]);
-        // At A (reached, so left out): C is the only trusted landmark (D is 2.83 > τ away).
+        // At A (reached): its route A → C → D → B goes on to C; D is 2.83 > τ away and B is
+        // behind the wall.
         assert_eq!(plan(&planner, &agent, [0.0, 0.0]), vec![2.0, 0.0]);
-        // At C: D (2 + 2) beats B, which is behind the wall.
+        // Near A, not within δ: C (1.5 + 4) beats A (0.5, raised to min_edge 1, + 6).
+        assert_eq!(plan(&planner, &agent, [0.5, 0.0]), vec![2.0, 0.0]);
+        // At C (reached): on to D, never back to A.
         assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
         // Within τ of the goal: straight for it.
         assert_eq!(plan(&planner, &agent, [2.0, 2.0]), vec![0.0, 2.0]);
@@ -371,6 +388,8 @@ mod tests {
         planner.set_goal(&agent, &[2.0, 6.0]).unwrap();
         assert_eq!(planner.to_goal(), &[8.0, 6.0, 4.0, 6.0]);
         assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+        // At D, where the route leaves the map: straight for the goal.
+        assert_eq!(plan(&planner, &agent, [2.0, 2.0]), vec![2.0, 6.0]);
         // A state beyond τ of every landmark heads for its nearest one.
         assert_eq!(plan(&planner, &agent, [2.0, -3.0]), vec![2.0, 0.0]);
     }

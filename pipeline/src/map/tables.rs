@@ -292,7 +292,8 @@ pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
         }
     }
     let estimates = Weights::from_row_major(k, &est)?;
-    let kept = Weights::from_row_major(k, &kept)?;
+    // Kept edges weigh at least `min_edge`, as `connect` built them.
+    let kept = Weights::from_row_major(k, &kept)?.with_floor(cfg.min_edge as f32);
 
     let dpath = distances_path(run);
     let file = open(&dpath, DISTANCES_SCHEMA)?;
