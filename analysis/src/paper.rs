@@ -28,8 +28,12 @@ pub fn reference(experiment: &str) -> Option<&'static str> {
         "fourroom-max-distance" => {
             "Paper Fig. 3c (figure only): \"the planning module have a larger output range than DQN\" (the network alone underestimates distances to distant goals)."
         }
-        "reach2d" => "Paper Fig. 5a (figure only): on 2DReach \"our method achieves better performance\" than HER.",
-        "push2d" => "Paper Fig. 5b (figure only): on 2DPush \"our method achieves better performance\" than HER.",
+        "reach2d" => {
+            "Paper Fig. 5a (figure only): on 2DReach \"our method achieves better performance\" than HER."
+        }
+        "push2d" => {
+            "Paper Fig. 5b (figure only): on 2DPush \"our method achieves better performance\" than HER."
+        }
         "fetch-reach-blocked" => {
             "Paper Fig. 5c (figure only): better than HER on BlockedFetchReach, \"but the improvement is not so remarkable\" (horizon 50)."
         }

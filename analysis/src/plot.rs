@@ -115,7 +115,9 @@ pub fn line_chart(path: &Path, axes: &Axes, lines: &[Line]) -> Result<()> {
     let points = || lines.iter().flat_map(|l| l.band.x.iter().copied());
     let (x0, x1) = padded(points().fold(f64::INFINITY, f64::min), points().fold(f64::NEG_INFINITY, f64::max));
     let (y0, y1) = axes.y_range.unwrap_or_else(|| {
-        let ys = || lines.iter().flat_map(|l| l.band.lo.iter().chain(&l.band.hi).copied()).filter(|v| v.is_finite());
+        let ys = || {
+            lines.iter().flat_map(|l| l.band.lo.iter().chain(&l.band.hi).copied()).filter(|v| v.is_finite())
+        };
         padded(ys().fold(f64::INFINITY, f64::min), ys().fold(f64::NEG_INFINITY, f64::max))
     });
     let root = BitMapBackend::new(path, (900, 540)).into_drawing_area();
@@ -188,7 +190,8 @@ pub fn heatmap(path: &Path, title: &str, grid: &Grid) -> Result<()> {
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((0..cols as i32).into_segmented(), (0..rows as i32).into_segmented())
+        // A segmented `0..n` has n + 1 segments.
+        .build_cartesian_2d((0..cols as i32 - 1).into_segmented(), (0..rows as i32 - 1).into_segmented())
         .map_err(|x| e(x.to_string()))?;
     let key = |v: &SegmentValue<i32>, labels: &[String]| match v {
         SegmentValue::CenterOf(i) => labels.get(*i as usize).cloned().unwrap_or_default(),
@@ -212,11 +215,20 @@ pub fn heatmap(path: &Path, title: &str, grid: &Grid) -> Result<()> {
         for (c, cell) in row.iter().enumerate() {
             let (x, y) = (c as i32, r as i32);
             let fill = cell.map_or(RGBColor(220, 220, 220), heat);
-            let corners = [(SegmentValue::Exact(x), SegmentValue::Exact(y)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1))];
-            chart.draw_series(std::iter::once(Rectangle::new(corners, fill.filled()))).map_err(|x| e(x.to_string()))?;
+            let corners = [
+                (SegmentValue::Exact(x), SegmentValue::Exact(y)),
+                (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1)),
+            ];
+            chart
+                .draw_series(std::iter::once(Rectangle::new(corners, fill.filled())))
+                .map_err(|x| e(x.to_string()))?;
             let ink = if cell.is_some_and(|v| v > 0.6) { BLACK } else { WHITE };
             let style = (FONT, 15).into_font().color(&ink).pos(Pos::new(HPos::Center, VPos::Center));
-            let text = Text::new(crate::text::num(*cell, 2), (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y)), style);
+            let text = Text::new(
+                crate::text::num(*cell, 2),
+                (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y)),
+                style,
+            );
             chart.draw_series(std::iter::once(text)).map_err(|x| e(x.to_string()))?;
         }
     }
@@ -261,7 +273,11 @@ pub fn landmark_map(path: &Path, fig: &MapFigure) -> Result<()> {
         .map_err(|x| e(x.to_string()))?;
     chart.configure_mesh().disable_mesh().label_style((FONT, 12)).draw().map_err(|x| e(x.to_string()))?;
     chart
-        .draw_series(fig.walls.iter().map(|r| Rectangle::new([(r[0][0], r[0][1]), (r[1][0], r[1][1])], RGBColor(90, 90, 90).filled())))
+        .draw_series(
+            fig.walls.iter().map(|r| {
+                Rectangle::new([(r[0][0], r[0][1]), (r[1][0], r[1][1])], RGBColor(90, 90, 90).filled())
+            }),
+        )
         .map_err(|x| e(x.to_string()))?;
     let edge_color = RGBColor(31, 119, 180).mix(0.35);
     chart
@@ -271,7 +287,9 @@ pub fn landmark_map(path: &Path, fig: &MapFigure) -> Result<()> {
         }))
         .map_err(|x| e(x.to_string()))?;
     chart
-        .draw_series(fig.landmarks.iter().map(|p| Circle::new((p[0], p[1]), 3, RGBColor(214, 39, 40).filled())))
+        .draw_series(
+            fig.landmarks.iter().map(|p| Circle::new((p[0], p[1]), 3, RGBColor(214, 39, 40).filled())),
+        )
         .map_err(|x| e(x.to_string()))?;
     root.present().map_err(|x| e(x.to_string()))?;
     Ok(())
@@ -287,7 +305,9 @@ pub fn env_walls(env: &str) -> Option<(Rect, Vec<Rect>)> {
     use landmark::env::plane;
     let rect = |r: &R| [[r.min[0] as f64, r.min[1] as f64], [r.max[0] as f64, r.max[1] as f64]];
     let arena = |a: &Arena| Some((rect(a.bounds()), a.obstacles().iter().map(rect).collect()));
-    let maze = |m: &Maze| Some((rect(&m.bounds()), m.layout().wall_cells().map(|c| rect(&m.cell_rect(c))).collect()));
+    let maze = |m: &Maze| {
+        Some((rect(&m.bounds()), m.layout().wall_cells().map(|c| rect(&m.cell_rect(c))).collect()))
+    };
     match env {
         "reach2d" | "push2d" => arena(&plane::u_arena()),
         "plane-open" => arena(&plane::open_arena()),

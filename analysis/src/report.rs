@@ -13,7 +13,7 @@ use polars::prelude::*;
 
 use crate::plot::{self, Axes, Line, MapFigure};
 use crate::runs::{self, Run};
-use crate::summary::{self, Band, BOOTSTRAP_SEED, RESAMPLES};
+use crate::summary::{self, BOOTSTRAP_SEED, Band, RESAMPLES};
 use crate::tables::{self, polars_error};
 use crate::text::{TextTable, num, steps};
 use crate::{Error, Result, paper};
@@ -195,7 +195,8 @@ fn curves_csv(lines: &[Line]) -> TextTable {
 pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     let all = runs::discover(runs_root)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let profile = runs_root.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "quick".into());
+    let profile =
+        runs_root.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "quick".into());
     let by_exp = runs::by_experiment(&all);
     let mut metrics: BTreeMap<String, Vec<Metrics>> = BTreeMap::new();
     for (name, runs) in &by_exp {
@@ -243,7 +244,10 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         if let Some(b) = metric_band(&planner, "success_rate")? {
             lines.push(Line { label: format!("{name} (planner)"), band: b });
         } else {
-            w.missing(&format!("`runs/{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.profile), &w.reproduce(&name));
+            w.missing(
+                &format!("`runs/{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.profile),
+                &w.reproduce(&name),
+            );
         }
         if let Some(b) = metric_band(&planner, "success_rate_no_planner")? {
             lines.push(Line { label: format!("{name} (same agent, no planner)"), band: b });
@@ -254,7 +258,10 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
             } else {
                 w.missing(
                     &format!("`runs/{}/{her}/seed-*/metrics.parquet` (HER baseline)", w.profile),
-                    &format!("{} (the `{name}` config with `--set planner.enabled=false`)", w.reproduce(&her)),
+                    &format!(
+                        "{} (the `{name}` config with `--set planner.enabled=false`)",
+                        w.reproduce(&her)
+                    ),
                 );
             }
         }
@@ -273,7 +280,11 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         let mut caption = Vec::new();
         for (label, group) in [(name.as_str(), &planner), (her.as_str(), &baseline)] {
             if !group.is_empty() {
-                caption.push(format!("`{label}`: {}; {}.", budget(group)?, seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>())));
+                caption.push(format!(
+                    "`{label}`: {}; {}.",
+                    budget(group)?,
+                    seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>())
+                ));
             }
         }
         for l in &lines {
@@ -296,24 +307,27 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
     w.para("Ours: the mean over seeds of the last evaluation at or before each mark (— where no seed trained that far; `(k/n)` where only k of n seeds did). Paper rows are Table 1 of the paper.");
     let marks = paper::LARGE_ANTMAZE_MARKS;
     let mut header = vec!["".to_string()];
-    header.extend(marks.iter().map(|m| steps(*m)));
+    header.extend(marks.iter().map(|m| format!("{}M", m / 1e6)));
     let mut t = TextTable::new(header);
     let mut any = false;
-    for (label, name) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", "antmaze-large-dense")] {
+    for (label, name) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", "antmaze-large-dense")]
+    {
         let group: Vec<&Metrics> = metrics.get(name).map(|v| v.iter().collect()).unwrap_or_default();
         if group.is_empty() {
             w.missing(&format!("`runs/{}/{name}/seed-*/metrics.parquet`", w.profile), &w.reproduce(name));
             continue;
         }
         any = true;
-        let mut row = vec![format!("{label} (`{name}`, {})", seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>()))];
+        let mut row =
+            vec![format!("{label} (`{name}`, {})", seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>()))];
         let mut per_seed = Vec::new();
         for m in &group {
             let pts = summary::metric_points(&m.df, &m.path, "eval", "success_rate")?;
             per_seed.push((pts, summary::max_env_steps(&m.df)?.unwrap_or(0.0)));
         }
         for &mark in &marks {
-            let vals: Vec<f64> = per_seed.iter().filter_map(|(p, reached)| summary::value_at(p, *reached, mark)).collect();
+            let vals: Vec<f64> =
+                per_seed.iter().filter_map(|(p, reached)| summary::value_at(p, *reached, mark)).collect();
             let cell = if vals.is_empty() {
                 "—".to_string()
             } else if vals.len() < group.len() {
@@ -357,7 +371,15 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
         );
         return Ok(());
     }
-    let mut full = TextTable::new(["seed", "trained_env_steps", "planner", "level", "episodes", "success_rate", "mean_steps"]);
+    let mut full = TextTable::new([
+        "seed",
+        "trained_env_steps",
+        "planner",
+        "level",
+        "episodes",
+        "success_rate",
+        "mean_steps",
+    ]);
     for (run, r) in &rows {
         full.push([
             run.seed_label(),
@@ -384,7 +406,9 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
             let key = run.dir.display().to_string();
             let mine: Vec<&summary::LevelRow> = rows
                 .iter()
-                .filter(|(r, l)| r.dir == run.dir && l.planner == planner && Some(&l.trained_env_steps) == latest.get(&key))
+                .filter(|(r, l)| {
+                    r.dir == run.dir && l.planner == planner && Some(&l.trained_env_steps) == latest.get(&key)
+                })
                 .map(|(_, l)| l)
                 .collect();
             if !mine.is_empty() {
@@ -402,7 +426,9 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
             let episodes: u64 = rows
                 .iter()
                 .filter(|(r, l)| {
-                    l.planner == planner && l.level as f64 == s.x[i] && Some(&l.trained_env_steps) == latest.get(&r.dir.display().to_string())
+                    l.planner == planner
+                        && l.level as f64 == s.x[i]
+                        && Some(&l.trained_env_steps) == latest.get(&r.dir.display().to_string())
                 })
                 .map(|(_, l)| l.episodes)
                 .sum();
@@ -421,12 +447,25 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
     let trained: Vec<String> = latest.values().map(|v| steps(*v as f64)).collect();
     let run_refs: Vec<&Run> = runs.iter().collect();
     let caption = vec![
-        format!("Evaluated models at {} env steps (latest per seed); {}.", trained.join(", "), seeds(&run_refs)),
+        format!(
+            "Evaluated models at {} env steps (latest per seed); {}.",
+            trained.join(", "),
+            seeds(&run_refs)
+        ),
         paper::reference("antmaze-levels").unwrap_or_default().to_string(),
     ];
-    let level_axes = |title: &str, y: &str, range| Axes { title: title.into(), x: "level".into(), y: y.into(), y_range: range };
+    let level_axes = |title: &str, y: &str, range| Axes {
+        title: title.into(),
+        x: "level".into(),
+        y: y.into(),
+        y_range: range,
+    };
     let path = w.file("levels-success.png");
-    plot::line_chart(&path, &level_axes("AntMaze: success rate per level", "success rate", Some((0.0, 1.0))), &success_lines)?;
+    plot::line_chart(
+        &path,
+        &level_axes("AntMaze: success rate per level", "success rate", Some((0.0, 1.0))),
+        &success_lines,
+    )?;
     w.figure("levels-success.png", "success per level", &caption);
     let path = w.file("levels-steps.png");
     plot::line_chart(&path, &level_axes("AntMaze: mean steps per level", "steps", None), &steps_lines)?;
@@ -463,7 +502,10 @@ fn load_ablation(runs: &[Run]) -> Result<Option<(DataFrame, PathBuf, Vec<&Run>)>
 fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.section("FPS vs uniform landmark sampling (paper Fig. 6b)");
     let Some((df, path, used)) = load_ablation(runs)? else {
-        w.missing(&format!("`runs/{}/antmaze-fps/seed-*/ablation.parquet`", w.profile), &format!("{} (its `ablate --samplers fps,uniform` step)", w.reproduce("antmaze-fps")));
+        w.missing(
+            &format!("`runs/{}/antmaze-fps/seed-*/ablation.parquet`", w.profile),
+            &format!("{} (its `ablate --samplers fps,uniform` step)", w.reproduce("antmaze-fps")),
+        );
         return Ok(());
     };
     let rows = summary::sampler_comparison(&df, &path)?;
@@ -479,7 +521,10 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
         ]);
         let label = r.sampler.clone();
         if !lines.iter().any(|l| l.label == label) {
-            lines.push(Line { label: label.clone(), band: Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 } });
+            lines.push(Line {
+                label: label.clone(),
+                band: Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 },
+            });
         }
         let b = &mut lines.iter_mut().find(|l| l.label == label).expect("pushed").band;
         b.x.push(r.n_landmarks as f64);
@@ -489,11 +534,19 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     }
     let file = "fps-vs-uniform.png";
     let path = w.file(file);
-    let axes = Axes { title: "FPS vs uniform sampling".into(), x: "landmarks".into(), y: "success rate".into(), y_range: Some((0.0, 1.0)) };
+    let axes = Axes {
+        title: "FPS vs uniform sampling".into(),
+        x: "landmarks".into(),
+        y: "success rate".into(),
+        y_range: Some((0.0, 1.0)),
+    };
     plot::line_chart(&path, &axes, &lines)?;
     let trained = f64s_range(&df, &path, "seed")?;
     let caption = vec![
-        format!("Mean success over the ablation rows (map seeds {trained}) of {}; no band (rows are not independent seeds of training).", seeds(&used)),
+        format!(
+            "Mean success over the ablation rows (map seeds {trained}) of {}; no band (rows are not independent seeds of training).",
+            seeds(&used)
+        ),
         paper::reference("antmaze-fps").unwrap_or_default().to_string(),
     ];
     w.figure(file, "FPS vs uniform", &caption);
@@ -513,7 +566,10 @@ fn f64s_range(df: &DataFrame, _path: &Path, column: &str) -> Result<String> {
 fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.section("τ × landmarks: mean success (paper Fig. 6a)");
     let Some((df, path, used)) = load_ablation(runs)? else {
-        w.missing(&format!("`runs/{}/reach2d-heatmap/seed-*/ablation.parquet`", w.profile), &format!("{} (its `ablate --taus ... --landmarks ...` step)", w.reproduce("reach2d-heatmap")));
+        w.missing(
+            &format!("`runs/{}/reach2d-heatmap/seed-*/ablation.parquet`", w.profile),
+            &format!("{} (its `ablate --taus ... --landmarks ...` step)", w.reproduce("reach2d-heatmap")),
+        );
         return Ok(());
     };
     let grid = summary::tau_landmarks(&df, &path)?;
@@ -530,7 +586,11 @@ fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
     plot::heatmap(&path, "reach2d: mean success by τ and landmarks", &grid)?;
     let trained = f64s_range(&df, &path, "trained_env_steps").unwrap_or_else(|_| "?".into());
     let caption = vec![
-        format!("Mean success rate over map seeds and runs ({}); models trained for {} env steps.", seeds(&used), if trained.is_empty() { "?".into() } else { trained }),
+        format!(
+            "Mean success rate over map seeds and runs ({}); models trained for {} env steps.",
+            seeds(&used),
+            if trained.is_empty() { "?".into() } else { trained }
+        ),
         paper::reference("reach2d-heatmap").unwrap_or_default().to_string(),
     ];
     w.figure(file, "tau x landmarks heatmap", &caption);
@@ -545,7 +605,12 @@ fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
     let group: Vec<&Metrics> = metrics.iter().collect();
     for (stem, (a, b), y, key) in [
         ("fourroom-mde", ("mde", "mde_network"), "mean distance error", "fourroom-mde"),
-        ("fourroom-max-distance", ("max_distance", "max_distance_network"), "max distance", "fourroom-max-distance"),
+        (
+            "fourroom-max-distance",
+            ("max_distance", "max_distance_network"),
+            "max distance",
+            "fourroom-max-distance",
+        ),
     ] {
         let mut lines = Vec::new();
         for (metric, label) in [(a, "planner (map distances)"), (b, "network alone")] {
@@ -554,12 +619,19 @@ fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
             }
         }
         if lines.is_empty() {
-            w.missing(&format!("`{a}` / `{b}` metrics in `runs/{}/fourroom/seed-*/metrics.parquet`", w.profile), &w.reproduce("fourroom"));
+            w.missing(
+                &format!("`{a}` / `{b}` metrics in `runs/{}/fourroom/seed-*/metrics.parquet`", w.profile),
+                &w.reproduce("fourroom"),
+            );
             continue;
         }
         let file = format!("{stem}.png");
         let path = w.file(&file);
-        plot::line_chart(&path, &Axes { title: format!("FourRoom: {y}"), x: "env steps".into(), y: y.into(), y_range: None }, &lines)?;
+        plot::line_chart(
+            &path,
+            &Axes { title: format!("FourRoom: {y}"), x: "env steps".into(), y: y.into(), y_range: None },
+            &lines,
+        )?;
         let caption = vec![
             format!("{}; {}.", budget(&group)?, seeds(&group.iter().map(|m| &m.run).collect::<Vec<_>>())),
             band_note(&lines),
@@ -580,7 +652,11 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
         let dirs = run.map_dirs();
         if dirs.is_empty() {
             w.missing(
-                &format!("map of `{}` (`{}/map/landmarks.parquet`, `edges.parquet`)", run.experiment, run.dir.display()),
+                &format!(
+                    "map of `{}` (`{}/map/landmarks.parquet`, `edges.parquet`)",
+                    run.experiment,
+                    run.dir.display()
+                ),
                 &format!("`build-map --run {}`", run.dir.display()),
             );
             continue;
@@ -608,10 +684,16 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
             let file = format!("map-{}-seed-{}-{stage}.png", run.experiment, run.seed_label());
             let path = w.file(&file);
             let title = format!("{} seed {} ({stage})", run.experiment, run.seed_label());
-            plot::landmark_map(&path, &MapFigure { title, bounds, walls: walls.clone(), landmarks: points, edges: edges.clone() })?;
+            plot::landmark_map(
+                &path,
+                &MapFigure { title, bounds, walls: walls.clone(), landmarks: points, edges: edges.clone() },
+            )?;
             let when = match stage.strip_prefix("ckpt-") {
                 Some(n) => format!("after {n} training episodes"),
-                None => format!("final ({})", run.config.episodes.map_or("budget not set".into(), |e| format!("{e} episodes"))),
+                None => format!(
+                    "final ({})",
+                    run.config.episodes.map_or("budget not set".into(), |e| format!("{e} episodes"))
+                ),
             };
             let caption = vec![
                 format!(
@@ -633,7 +715,10 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
     }
     if drawn == 0 {
         w.missing(
-            &format!("a plane or maze run (reach2d, push2d, pointmaze, antmaze*) with `map/` under `runs/{}`", w.profile),
+            &format!(
+                "a plane or maze run (reach2d, push2d, pointmaze, antmaze*) with `map/` under `runs/{}`",
+                w.profile
+            ),
             &w.reproduce("reach2d"),
         );
     }

@@ -30,17 +30,22 @@ pub struct RunConfig {
 impl RunConfig {
     /// Parse a resolved config (TOML text); `experiment` decides the planner default.
     pub fn parse(text: &str, experiment: &str, path: &Path) -> Result<Self> {
-        let value: toml::Table = text.parse().map_err(|e| Error::table(path, format!("invalid TOML: {e}")))?;
+        let value: toml::Table =
+            text.parse().map_err(|e| Error::table(path, format!("invalid TOML: {e}")))?;
         let str_at = |k: &str| value.get(k).and_then(|v| v.as_str()).map(str::to_string);
         let env = str_at("env").ok_or_else(|| Error::table(path, "config has no `env` string"))?;
         let sub = |t: &str, k: &str| value.get(t).and_then(|t| t.get(k)).cloned();
-        let int = |t: &str, k: &str| sub(t, k).and_then(|v| v.as_integer()).and_then(|i| u64::try_from(i).ok());
-        let float = |t: &str, k: &str| sub(t, k).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
+        let int =
+            |t: &str, k: &str| sub(t, k).and_then(|v| v.as_integer()).and_then(|i| u64::try_from(i).ok());
+        let float =
+            |t: &str, k: &str| sub(t, k).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
         Ok(RunConfig {
             env,
             algo: str_at("algo").unwrap_or_default(),
             episodes: int("train", "episodes"),
-            planner: sub("planner", "enabled").and_then(|v| v.as_bool()).unwrap_or(!experiment.ends_with("-her")),
+            planner: sub("planner", "enabled")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(!experiment.ends_with("-her")),
             landmarks: int("planner", "landmarks"),
             tau: float("planner", "tau"),
             sampler: sub("planner", "sampler").and_then(|v| v.as_str().map(str::to_string)),
@@ -105,7 +110,10 @@ const SKIP: &[&str] = &["replay", "checkpoints", "map", "maps", "target", "node_
 /// A missing `root` is bad input; unreadable configs are reported as table errors.
 pub fn discover(root: &Path) -> Result<Vec<Run>> {
     if !root.is_dir() {
-        return Err(Error::input(format!("{}: no such runs folder (run `make reproduce` first)", root.display())));
+        return Err(Error::input(format!(
+            "{}: no such runs folder (run `make reproduce` first)",
+            root.display()
+        )));
     }
     let mut runs = Vec::new();
     let mut stack = vec![root.to_path_buf()];
@@ -131,7 +139,9 @@ fn read_run(dir: &Path, config: &Path) -> Result<Run> {
     let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let seed = name.strip_prefix("seed-").and_then(|s| s.parse().ok());
     let experiment = match seed {
-        Some(_) => dir.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()).unwrap_or(name),
+        Some(_) => {
+            dir.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()).unwrap_or(name)
+        }
         None => name,
     };
     let text = std::fs::read_to_string(config).map_err(|e| Error::io(config, e))?;

@@ -90,7 +90,8 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn band_by_index(per_seed: &[Vec<(f64, f64)>], resamples: usize, rng_seed: u64) -> Band {
     let len = per_seed.iter().map(Vec::len).min().unwrap_or(0);
     let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
-    let mut band = Band { x: Vec::new(), mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), seeds: per_seed.len() };
+    let mut band =
+        Band { x: Vec::new(), mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), seeds: per_seed.len() };
     for i in 0..len {
         let xs: Vec<f64> = per_seed.iter().map(|s| s[i].0).collect();
         let ys: Vec<f64> = per_seed.iter().map(|s| s[i].1).collect();
@@ -239,7 +240,8 @@ pub fn levels(eval: &DataFrame, path: &Path) -> Result<Vec<LevelRow>> {
     let episodes = f64s(&df, "episodes")?;
     let success = f64s(&df, "success_rate")?;
     let steps = f64s(&df, "mean_steps")?;
-    let get = |v: &[Option<f64>], i: usize| v[i].ok_or_else(|| Error::table(path, "unexpected null in summary"));
+    let get =
+        |v: &[Option<f64>], i: usize| v[i].ok_or_else(|| Error::table(path, "unexpected null in summary"));
     (0..df.height())
         .map(|i| {
             Ok(LevelRow {

@@ -95,7 +95,10 @@ pub fn check(path: &Path, df: &DataFrame, columns: &[(&str, Kind)]) -> Result<()
             .column(name)
             .map_err(|_| Error::table(path, format!("missing column `{name}` (expected {kind:?})")))?;
         if !kind.matches(column.dtype()) {
-            return Err(Error::table(path, format!("column `{name}` is {}, expected {kind:?}", column.dtype())));
+            return Err(Error::table(
+                path,
+                format!("column `{name}` is {}, expected {kind:?}", column.dtype()),
+            ));
         }
     }
     Ok(())

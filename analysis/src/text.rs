@@ -69,7 +69,9 @@ pub fn num(value: Option<f64>, digits: usize) -> String {
 
 /// Env steps in a short human form: 1500 → "1.5k", 2000000 → "2M".
 pub fn steps(value: f64) -> String {
-    let trim = |s: String| if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    let trim = |s: String| {
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    };
     if value >= 1e6 {
         format!("{}M", trim(format!("{:.2}", value / 1e6)))
     } else if value >= 1e3 {

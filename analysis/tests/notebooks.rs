@@ -9,7 +9,11 @@ use std::process::Command;
 fn notebooks_execute_on_synthetic_runs() {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let python = crate_dir.join("../.venv/bin/python");
-    assert!(python.is_file(), "{} is missing: run `make setup` (it installs polars, matplotlib and nbclient)", python.display());
+    assert!(
+        python.is_file(),
+        "{} is missing: run `make setup` (it installs polars, matplotlib and nbclient)",
+        python.display()
+    );
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("quick");
     common::synthetic_runs(&runs);

@@ -10,7 +10,8 @@ fn report_writes_and_links_every_file() {
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("runs").join("quick");
     common::synthetic_runs(&runs);
-    let out = tmp.path().join("report");
+    // LANDMARK_KEEP_REPORT=DIR keeps the synthetic report for a look at the figures.
+    let out = std::env::var_os("LANDMARK_KEEP_REPORT").map_or_else(|| tmp.path().join("report"), Into::into);
     let report = write_report(&runs, &out).unwrap();
     let index = std::fs::read_to_string(&report.index).unwrap();
     let names: Vec<String> =
@@ -52,7 +53,10 @@ fn report_writes_and_links_every_file() {
     assert!(report.missing.iter().any(|m| m.contains("pointmaze-her")));
     assert!(index.contains("**Missing:**") && index.contains("make reproduce PROFILE=quick"));
     // The paper's Table 1 sits beside ours; the dense run stopped at 1M so later marks are "—".
-    assert!(index.contains("Paper: Ours Dense | 0.00 | 0.09 | 0.45 | 0.50 | 0.70 | 0.80 | 0.90 |"), "{index}");
+    assert!(
+        index.contains("Paper: Ours Dense | 0.00 | 0.09 | 0.45 | 0.50 | 0.70 | 0.80 | 0.90 |"),
+        "{index}"
+    );
     assert!(index.contains("| 0.20 | 0.30 | 0.40 | — | — | — | — |"), "{index}");
     // Budgets and seeds under the figures.
     assert!(index.contains("budget: 50 episodes, 5k env steps") && index.contains("seeds: 1, 2 (2)"));
@@ -82,14 +86,21 @@ fn corrupt_table_is_bad_input() {
 fn binary_exit_codes() {
     let tmp = tempfile::tempdir().unwrap();
     let bin = env!("CARGO_BIN_EXE_report");
-    let missing = Command::new(bin).args(["--runs"]).arg(tmp.path().join("nope")).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+    let missing = Command::new(bin)
+        .args(["--runs"])
+        .arg(tmp.path().join("nope"))
+        .arg("--out")
+        .arg(tmp.path().join("o"))
+        .output()
+        .unwrap();
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("no such runs folder"));
 
     let runs = tmp.path().join("quick");
     let d = common::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
     common::metrics(&d, "reach2d", &[("success_rate", &[(100, 0.5), (200, 1.0)])]);
-    let ok = Command::new(bin).arg("--runs").arg(&runs).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+    let ok =
+        Command::new(bin).arg("--runs").arg(&runs).arg("--out").arg(tmp.path().join("o")).output().unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     assert!(tmp.path().join("o/index.md").is_file() && tmp.path().join("o/success-reach2d.png").is_file());
 

@@ -96,7 +96,8 @@ fn tau_landmarks_pivot_shape_and_values() {
 #[test]
 fn sampler_comparison_groups_by_sampler_and_landmarks() {
     let rows = sampler_comparison(&ablation(), Path::new(P)).unwrap();
-    let key: Vec<(&str, u64, u64)> = rows.iter().map(|r| (r.sampler.as_str(), r.n_landmarks, r.rows)).collect();
+    let key: Vec<(&str, u64, u64)> =
+        rows.iter().map(|r| (r.sampler.as_str(), r.n_landmarks, r.rows)).collect();
     assert_eq!(key, vec![("fps", 10, 3), ("fps", 20, 2), ("uniform", 10, 1)]);
     assert!((rows[0].success_rate - 0.4).abs() < 1e-12);
     assert!((rows[1].mean_steps - 30.0).abs() < 1e-12);
@@ -120,7 +121,7 @@ fn levels_success_and_steps() {
     assert_eq!((rows[0].success_rate, rows[0].mean_steps), (0.0, 450.0));
     assert_eq!((rows[1].success_rate, rows[1].mean_steps), (0.5, 20.0));
     let by = eval_by_planner(&df, Path::new(P)).unwrap();
-    assert_eq!(by[1].0, true);
+    assert!(by[1].0);
     assert_eq!(by[1].1, 4);
     assert!((by[1].2 - 0.75).abs() < 1e-12);
 }

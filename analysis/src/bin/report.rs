@@ -29,7 +29,12 @@ fn main() -> ExitCode {
     };
     match landmark_analysis::report::write_report(&args.runs, &args.out) {
         Ok(r) => {
-            println!("report: wrote {} ({} files, {} missing inputs)", r.index.display(), r.files.len(), r.missing.len());
+            println!(
+                "report: wrote {} ({} files, {} missing inputs)",
+                r.index.display(),
+                r.files.len(),
+                r.missing.len()
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {

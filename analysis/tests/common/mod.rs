@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow::array::{ArrayRef, BooleanArray, Float32Array, Float64Array, StringArray, UInt8Array, UInt32Array, UInt64Array};
+use arrow::array::{
+    ArrayRef, BooleanArray, Float32Array, Float64Array, StringArray, UInt8Array, UInt32Array, UInt64Array,
+};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use landmark::metrics::{MetricsLog, Phase};
@@ -153,7 +155,9 @@ pub fn ablation(dir: &Path, env: &str, rows: &[(f32, u32, &str, u64, f64)]) {
 
 /// The whole synthetic runs folder the report and notebook tests use.
 pub fn synthetic_runs(root: &Path) {
-    let curve = |scale: f64| -> Vec<(u64, f64)> { (1..=5).map(|i| (i * 1000, (scale * i as f64 / 5.0).min(1.0))).collect() };
+    let curve = |scale: f64| -> Vec<(u64, f64)> {
+        (1..=5).map(|i| (i * 1000, (scale * i as f64 / 5.0).min(1.0))).collect()
+    };
     for seed in [1, 2] {
         let d = run_dir(root, "reach2d", seed, "reach2d", true, 50);
         let c = curve(0.8 + 0.1 * seed as f64);
