@@ -400,7 +400,7 @@ impl ExperimentConfig {
     /// [`load_resolved`](Self::load_resolved) gives back an equal config.
     pub fn load(path: &Path, profile: &str, overrides: &[String]) -> Result<ExperimentConfig> {
         let source = path.display().to_string();
-        let mut base = read_toml(path, &source)?;
+        let mut base = read_extended(path, 0)?;
         let mut profiles = take_profiles(&mut base, &source)?;
         check_known(&base, &TEMPLATE, "").map_err(|m| Error::input(format!("{source}: {m}")))?;
         for (name, table) in &profiles {
@@ -786,6 +786,25 @@ fn take_profiles(base: &mut Table, source: &str) -> Result<Table> {
 }
 
 /// Merge `over` into `base`: tables merge key by key, anything else replaces.
+/// Read a config file; one with `extends = "OTHER.toml"` (a path relative to it) is that file
+/// with this one's keys merged over it, profiles included.
+fn read_extended(path: &Path, depth: usize) -> Result<Table> {
+    let source = path.display().to_string();
+    let mut table = read_toml(path, &source)?;
+    let Some(parent) = table.remove("extends") else {
+        return Ok(table);
+    };
+    let Value::String(parent) = parent else {
+        return Err(Error::input(format!("{source}: `extends` must be a file name (a string)")));
+    };
+    if depth >= 4 {
+        return Err(Error::input(format!("{source}: `extends` chains deeper than 4 files (a cycle?)")));
+    }
+    let mut base = read_extended(&path.parent().unwrap_or(Path::new(".")).join(parent), depth + 1)?;
+    merge(&mut base, Value::Table(table));
+    Ok(base)
+}
+
 fn merge(base: &mut Table, over: Value) {
     let Value::Table(over) = over else { return };
     for (key, value) in over {
@@ -993,6 +1012,37 @@ episodes = 30
         let msg = err.to_string();
         assert!(msg.starts_with(&format!("{}: ", f.path.display())), "{msg}");
         msg
+    }
+
+    fn experiment(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
+    }
+
+    #[test]
+    fn a_config_extends_another() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = std::fs::read_to_string(experiment("reach2d")).unwrap();
+        std::fs::write(dir.path().join("base.toml"), base).unwrap();
+        let child = dir.path().join("child.toml");
+        std::fs::write(
+            &child,
+            "extends = \"base.toml\"\n[train]\ngamma = 0.9\n[profile.quick.train]\nepisodes = 7\n",
+        )
+        .unwrap();
+        let c = ExperimentConfig::load(&child, "quick", &[]).unwrap();
+        let b = ExperimentConfig::load(&dir.path().join("base.toml"), "quick", &[]).unwrap();
+        assert_eq!((c.env.as_str(), c.train.gamma, c.train.episodes), ("reach2d", 0.9, 7));
+        assert_eq!((c.planner.clone(), c.train.batch_size), (b.planner.clone(), b.train.batch_size));
+        let paper = ExperimentConfig::load(&child, "paper", &[]).unwrap();
+        assert_eq!(
+            paper.train.episodes,
+            ExperimentConfig::load(&experiment("reach2d"), "paper", &[]).unwrap().train.episodes
+        );
+        std::fs::write(&child, "extends = \"child.toml\"\n").unwrap();
+        assert!(matches!(ExperimentConfig::load(&child, "quick", &[]), Err(Error::Input(_))));
+        std::fs::write(&child, "extends = \"nowhere.toml\"\n").unwrap();
+        let err = ExperimentConfig::load(&child, "quick", &[]).unwrap_err().to_string();
+        assert!(err.contains("nowhere.toml"), "{err}");
     }
 
     #[test]

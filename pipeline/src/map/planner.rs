@@ -178,7 +178,7 @@ impl Planner {
     }
 
     /// One batched call for `d(s, l_i)` (all landmarks) and `d(s, g)` (the last entry).
-    fn from_state(&self, agent: &dyn Agent, obs: &[f32]) -> Result<Vec<f32>> {
+    fn distances_from(&self, agent: &dyn Agent, obs: &[f32]) -> Result<Vec<f32>> {
         let k = self.map.k;
         let rows_obs: Vec<f32> = obs.iter().copied().cycle().take((k + 1) * obs.len()).collect();
         let mut rows_goal = self.map.goals.clone();
@@ -215,7 +215,7 @@ impl Planner {
         achieved: &[f32],
         rng: &mut Rng,
     ) -> Result<Vec<f32>> {
-        let d = self.from_state(agent, obs)?;
+        let d = self.distances_from(agent, obs)?;
         if d[self.map.k] <= self.cfg.tau as f32 {
             return Ok(self.goal.clone());
         }
@@ -241,7 +241,7 @@ impl Planner {
     /// The planner's estimate of the steps from `obs` to the current goal: `d(s, g)` when it is
     /// within τ, else the best route through the map (`+∞` when there is none).
     pub fn distance(&self, agent: &dyn Agent, obs: &[f32], achieved: &[f32]) -> Result<f32> {
-        let d = self.from_state(agent, obs)?;
+        let d = self.distances_from(agent, obs)?;
         let direct = d[self.map.k];
         if direct <= self.cfg.tau as f32 {
             return Ok(direct);
