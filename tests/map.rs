@@ -100,6 +100,13 @@ fn build_map_and_evaluate_write_consistent_tables() {
     let cfg = tiny();
     Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
     let r = run.to_str().unwrap();
+    // The trainer kept the map of its evaluation at the checkpoint (episode 6).
+    let stage = tables::stage_map_dir(&run, 6);
+    for name in ["landmarks.parquet", "edges.parquet", "distances.parquet"] {
+        assert!(stage.join(name).is_file(), "{name} missing from {}", stage.display());
+    }
+    let f = TableFile::open(&stage.join("landmarks.parquet"), tables::LANDMARKS_SCHEMA).unwrap();
+    assert_eq!(f.meta_parse::<usize>("k").unwrap(), cfg.planner.landmarks);
 
     // Before build-map: the planned setting needs the map, the plain one does not.
     let o = evaluate_bin(&["--run", r, "--episodes", "2"]);

@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::eval::{Outcome, run_until_success, success_rate};
 use crate::map::accuracy::{Accuracy, distance_accuracy};
 use crate::map::planner::{Planner, build_map};
+use crate::map::tables;
 use crate::metrics::{self, MetricsLog, Phase};
 use crate::replay::{self, Episode, HerSampler, ReplaySpec, ReplayStore, ReplayWriter};
 use crate::rng::{Rng, rng};
@@ -520,6 +521,11 @@ impl Trainer {
             let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
             let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
             out.push(o.map_err(|e| self.stopped(e))?);
+        }
+        let episode = self.progress.episode;
+        if episode % self.config.train.checkpoint_every.max(1) == 0 {
+            let dir = tables::stage_map_dir(&self.run, episode);
+            tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner)?;
         }
         let accuracy = match self.env.oracle() {
             Some(oracle) => {

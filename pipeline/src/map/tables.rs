@@ -38,19 +38,29 @@ pub fn map_dir(run: &Path) -> PathBuf {
     run.join("map")
 }
 
+const LANDMARKS_FILE: &str = "landmarks.parquet";
+const EDGES_FILE: &str = "edges.parquet";
+const DISTANCES_FILE: &str = "distances.parquet";
+
 /// `RUN/map/landmarks.parquet`.
 pub fn landmarks_path(run: &Path) -> PathBuf {
-    map_dir(run).join("landmarks.parquet")
+    map_dir(run).join(LANDMARKS_FILE)
 }
 
 /// `RUN/map/edges.parquet`.
 pub fn edges_path(run: &Path) -> PathBuf {
-    map_dir(run).join("edges.parquet")
+    map_dir(run).join(EDGES_FILE)
 }
 
 /// `RUN/map/distances.parquet`.
 pub fn distances_path(run: &Path) -> PathBuf {
-    map_dir(run).join("distances.parquet")
+    map_dir(run).join(DISTANCES_FILE)
+}
+
+/// `RUN/maps/ckpt-N/`: the map the trainer evaluated with at the checkpoint of episode `N`
+/// (the landmark map at several training stages, paper Fig. 8c).
+pub fn stage_map_dir(run: &Path, episode: u64) -> PathBuf {
+    run.join("maps").join(format!("ckpt-{episode}"))
 }
 
 /// The name of a sampler in tables and flags (`fps`, `uniform`).
@@ -96,9 +106,9 @@ fn u32_index(i: usize) -> u32 {
     u32::try_from(i).expect("landmark index fits in u32")
 }
 
-/// Write the three map tables of `map` (built with `cfg` on env `env_name`) under `RUN/map/`,
-/// each atomically replacing any older file.
-pub fn write_map(run: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> Result<()> {
+/// Write the three map tables of `map` (built with `cfg` on env `env_name`) into folder `dir`
+/// (`RUN/map/` for `build-map`, see [`map_dir`]), each atomically replacing any older file.
+pub fn write_map(dir: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> Result<()> {
     let k = map.k;
     let batch = |fields: Vec<Field>, columns: Vec<ArrayRef>| {
         RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
@@ -155,9 +165,11 @@ pub fn write_map(run: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerCon
         ],
     )?;
 
-    table::write_table(&landmarks_path(run), &landmarks, &meta(LANDMARKS_SCHEMA, env_name, map, cfg))?;
-    table::write_table(&edges_path(run), &edges, &meta(EDGES_SCHEMA, env_name, map, cfg))?;
-    table::write_table(&distances_path(run), &distances, &meta(DISTANCES_SCHEMA, env_name, map, cfg))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = |name: &str| dir.join(name);
+    table::write_table(&path(LANDMARKS_FILE), &landmarks, &meta(LANDMARKS_SCHEMA, env_name, map, cfg))?;
+    table::write_table(&path(EDGES_FILE), &edges, &meta(EDGES_SCHEMA, env_name, map, cfg))?;
+    table::write_table(&path(DISTANCES_FILE), &distances, &meta(DISTANCES_SCHEMA, env_name, map, cfg))?;
     Ok(())
 }
 
@@ -369,7 +381,7 @@ pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
     let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
     let mut r = rng(config.train.seed, STREAM_BUILD_MAP);
     let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &mut r)?;
-    write_map(run, &config.env, &map, &config.planner)?;
+    write_map(&map_dir(run), &config.env, &map, &config.planner)?;
     let summary = GraphSummary::new(&map.kept, &map.paths);
     Ok(BuiltMap { map, planner: config.planner, summary })
 }
