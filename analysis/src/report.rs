@@ -677,10 +677,13 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
             let src = tables::f64s(&edf, "src")?;
             let dst = tables::f64s(&edf, "dst")?;
             let kept = tables::bools(&edf, "kept")?;
-            let edges: Vec<(usize, usize)> = (0..edf.height())
-                .filter(|&i| kept[i])
-                .filter_map(|i| Some((src[i]? as usize, dst[i]? as usize)))
+            // The pipeline writes all k² pairs, the diagonal (distance 0, kept) included: those
+            // self-loops are not edges.
+            let pairs: Vec<(usize, usize, bool)> = (0..edf.height())
+                .filter_map(|i| Some((src[i]? as usize, dst[i]? as usize, kept[i])))
+                .filter(|&(a, b, _)| a != b)
                 .collect();
+            let edges: Vec<(usize, usize)> = pairs.iter().filter(|p| p.2).map(|&(a, b, _)| (a, b)).collect();
             let file = format!("map-{}-seed-{}-{stage}.png", run.experiment, run.seed_label());
             let path = w.file(&file);
             let title = format!("{} seed {} ({stage})", run.experiment, run.seed_label());
@@ -702,7 +705,7 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
                     run.seed_label(),
                     xy.len(),
                     edges.len(),
-                    edf.height(),
+                    pairs.len(),
                     run.config.tau.map_or("?".into(), |t| t.to_string()),
                     run.config.landmarks.map_or("?".into(), |t| t.to_string()),
                     run.config.sampler.clone().unwrap_or_else(|| "?".into()),

@@ -77,8 +77,9 @@ impl Run {
         self.seed.map_or_else(|| "?".to_string(), |s| s.to_string())
     }
 
-    /// The run's map folders: `("final", map/)` first, then `("ckpt-N", maps/ckpt-N/)` by N;
-    /// only folders holding both `landmarks.parquet` and `edges.parquet`.
+    /// The run's map folders: `("ckpt-N", maps/ckpt-N/)` by N as a number (the trainer writes
+    /// N unpadded, so `ckpt-50` comes before `ckpt-100`), then `("final", map/)`; only folders
+    /// holding both `landmarks.parquet` and `edges.parquet`.
     pub fn map_dirs(&self) -> Vec<(String, PathBuf)> {
         let complete = |d: &Path| d.join("landmarks.parquet").is_file() && d.join("edges.parquet").is_file();
         let mut out = Vec::new();
@@ -188,5 +189,36 @@ mod tests {
         assert_eq!(names, [("a", Some(1)), ("a", Some(2)), ("b-her", Some(1))]);
         assert!(runs[0].config.planner && !runs[2].config.planner);
         assert_eq!(discover(&tmp.path().join("nope")).unwrap_err().exit_code(), 2);
+    }
+
+    #[test]
+    fn map_dirs_order_stages_by_episode_then_final() {
+        use landmark::map::tables::{map_dir, stage_map_dir};
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("seed-1");
+        let touch = |d: &Path, files: &[&str]| {
+            std::fs::create_dir_all(d).unwrap();
+            for f in files {
+                std::fs::write(d.join(f), b"").unwrap();
+            }
+        };
+        let both = ["landmarks.parquet", "edges.parquet"];
+        // Where the trainer puts them (unpadded N), written out of order.
+        for episode in [100, 50, 1000, 5] {
+            touch(&stage_map_dir(&dir, episode), &both);
+        }
+        touch(&map_dir(&dir), &both);
+        touch(&stage_map_dir(&dir, 20), &["landmarks.parquet"]); // incomplete: skipped
+        touch(&dir.join("maps").join("ckpt-x"), &both); // not a stage: skipped
+        let run =
+            Run { dir: dir.clone(), experiment: "a".into(), seed: Some(1), config: RunConfig::default() };
+        let got: Vec<(String, PathBuf)> = run.map_dirs();
+        let stages: Vec<&str> = got.iter().map(|(s, _)| s.as_str()).collect();
+        assert_eq!(stages, ["ckpt-5", "ckpt-50", "ckpt-100", "ckpt-1000", "final"]);
+        assert_eq!(got[1].1, stage_map_dir(&dir, 50));
+        assert_eq!(got[4].1, map_dir(&dir));
+        // No map at all: nothing.
+        let bare = Run { dir: tmp.path().join("none"), ..run };
+        assert!(bare.map_dirs().is_empty());
     }
 }

@@ -34,6 +34,7 @@ fn report_writes_and_links_every_file() {
         "fourroom-max-distance.png",
         "map-reach2d-seed-1-final.png",
         "map-reach2d-seed-1-ckpt-20.png",
+        "map-reach2d-seed-1-ckpt-100.png",
         "map-reach2d-seed-2-final.png",
         "map-pointmaze-seed-1-final.png",
     ] {
@@ -58,6 +59,13 @@ fn report_writes_and_links_every_file() {
         "{index}"
     );
     assert!(index.contains("| 0.20 | 0.30 | 0.40 | — | — | — | — |"), "{index}");
+    // Stage maps in episode order (numeric: 20 before 100), then the final map.
+    let at = |name: &str| index.find(&format!("({name})")).unwrap_or_else(|| panic!("{name} not linked"));
+    assert!(at("map-reach2d-seed-1-ckpt-20.png") < at("map-reach2d-seed-1-ckpt-100.png"));
+    assert!(at("map-reach2d-seed-1-ckpt-100.png") < at("map-reach2d-seed-1-final.png"));
+    // Edge counts as the pipeline writes them: k² rows, self-loops not counted as edges.
+    assert!(index.contains("map final (50 episodes): 12 landmarks, 12 kept of 132 edges"), "{index}");
+    assert!(index.contains("map after 100 training episodes: 8 landmarks, 8 kept of 56 edges"), "{index}");
     // Budgets and seeds under the figures.
     assert!(index.contains("budget: 50 episodes, 5k env steps") && index.contains("seeds: 1, 2 (2)"));
     assert!(index.contains("One seed only, so no band"));
@@ -75,7 +83,7 @@ fn corrupt_table_is_bad_input() {
 
     // A table with a column of the wrong type.
     std::fs::remove_file(d.join("metrics.parquet")).unwrap();
-    common::ablation(&d, "reach2d", &[(1.0, 5, "fps", 1, 0.5)]);
+    common::ablation(&d, "reach2d", &[(1.0, 5, landmark::config::Sampler::Fps, 1, 0.5)]);
     std::fs::rename(d.join("ablation.parquet"), d.join("metrics.parquet")).unwrap();
     let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
     assert_eq!(err.exit_code(), 2);

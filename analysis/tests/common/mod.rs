@@ -1,15 +1,14 @@
 //! A tiny synthetic runs folder written with the pipeline's own table writers.
 #![allow(dead_code)]
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use arrow::array::{
-    ArrayRef, BooleanArray, Float32Array, Float64Array, StringArray, UInt8Array, UInt32Array, UInt64Array,
-};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
+use landmark::ablate::{self, AblationRow, Cell, write_rows};
+use landmark::config::{PlannerConfig, Sampler};
+use landmark::evaluate::{EvalReport, EvalRow, write_eval};
+use landmark::map::Weights;
+use landmark::map::planner::{LandmarkMap, connect};
+use landmark::map::tables::{map_dir, stage_map_dir, write_map};
 use landmark::metrics::{MetricsLog, Phase};
-use landmark::table::{TableMeta, vector_array, vector_field, write_table};
 
 pub fn run_dir(root: &Path, exp: &str, seed: u64, env: &str, planner: bool, episodes: u64) -> PathBuf {
     let dir = root.join(exp).join(format!("seed-{seed}"));
@@ -35,122 +34,60 @@ pub fn metrics(dir: &Path, env: &str, series: &[(&str, &[(u64, f64)])]) {
     log.write(&dir.join("metrics.parquet")).unwrap();
 }
 
-fn batch(fields: Vec<Field>, columns: Vec<ArrayRef>) -> RecordBatch {
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).unwrap()
-}
-
-/// A map of `n` landmarks on a circle in `dir` (landmarks + edges; every edge i→i+1 kept).
+/// A map of `n` landmarks on a circle in `dir` (`map/` or `maps/ckpt-N/`), written by the
+/// pipeline's `write_map`: estimates are 1 for i→i+1 and 10 otherwise, so with τ = 4 exactly
+/// the n edges i→i+1 are kept.
 pub fn map(dir: &Path, env: &str, n: u32, center: [f32; 2], radius: f32) {
-    std::fs::create_dir_all(dir).unwrap();
+    let k = n as usize;
     let mut goals = Vec::new();
     for i in 0..n {
         let a = i as f32 / n as f32 * std::f32::consts::TAU;
         goals.extend([center[0] + radius * a.cos(), center[1] + radius * a.sin()]);
     }
-    let lm = batch(
-        vec![
-            Field::new("landmark", DataType::UInt32, false),
-            vector_field("obs", 2),
-            vector_field("achieved_goal", 2),
-            Field::new("episode", DataType::UInt64, false),
-            Field::new("t", DataType::UInt32, false),
-        ],
-        vec![
-            Arc::new(UInt32Array::from((0..n).collect::<Vec<_>>())),
-            Arc::new(vector_array(&goals, 2)),
-            Arc::new(vector_array(&goals, 2)),
-            Arc::new(UInt64Array::from(vec![0u64; n as usize])),
-            Arc::new(UInt32Array::from(vec![0u32; n as usize])),
-        ],
-    );
-    write_table(&dir.join("landmarks.parquet"), &lm, &TableMeta::new("landmarks/1", env)).unwrap();
-    let (mut src, mut dst, mut kept) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..n {
-        for j in 0..n {
-            if i != j {
-                src.push(i);
-                dst.push(j);
-                kept.push(j == (i + 1) % n);
-            }
-        }
-    }
-    let m = src.len();
-    let edges = batch(
-        vec![
-            Field::new("src", DataType::UInt32, false),
-            Field::new("dst", DataType::UInt32, false),
-            Field::new("distance", DataType::Float32, false),
-            Field::new("kept", DataType::Boolean, false),
-        ],
-        vec![
-            Arc::new(UInt32Array::from(src)),
-            Arc::new(UInt32Array::from(dst)),
-            Arc::new(Float32Array::from(vec![1.0f32; m])),
-            Arc::new(BooleanArray::from(kept)),
-        ],
-    );
-    write_table(&dir.join("edges.parquet"), &edges, &TableMeta::new("edges/1", env)).unwrap();
+    let cfg = PlannerConfig { tau: 4.0, best_incoming: false, ..PlannerConfig::default() };
+    let estimates = Weights::from_fn(k, |i, j| if j == (i + 1) % k { 1.0 } else { 10.0 }).unwrap();
+    let (kept, paths) = connect(&estimates, &cfg).unwrap();
+    let (obs, sources) = (goals.clone(), vec![(0, 0); k]);
+    let map = LandmarkMap { k, obs_dim: 2, goal_dim: 2, obs, goals, sources, estimates, kept, paths };
+    write_map(dir, env, &map, &cfg).unwrap();
 }
 
-/// Eval rows: `(planner, level, success, steps)`, all at `trained` env steps.
+/// Eval rows: `(planner, level, success, steps)`, all at `trained` env steps, written by the
+/// pipeline's `write_eval` as `dir/eval.parquet`.
 pub fn eval(dir: &Path, env: &str, rows: &[(bool, Option<u8>, bool, u32)], trained: u64) {
-    let n = rows.len();
-    let zeros = vec![0f32; 2 * n];
-    let b = batch(
-        vec![
-            Field::new("episode", DataType::UInt64, false),
-            Field::new("planner", DataType::Boolean, false),
-            vector_field("start", 2),
-            vector_field("goal", 2),
-            Field::new("success", DataType::Boolean, false),
-            Field::new("steps", DataType::UInt32, false),
-            Field::new("final_distance", DataType::Float32, false),
-            Field::new("oracle_distance", DataType::Float32, true),
-            Field::new("level", DataType::UInt8, true),
-            Field::new("trained_env_steps", DataType::UInt64, false),
-        ],
-        vec![
-            Arc::new(UInt64Array::from((0..n as u64).collect::<Vec<_>>())),
-            Arc::new(BooleanArray::from(rows.iter().map(|r| r.0).collect::<Vec<_>>())),
-            Arc::new(vector_array(&zeros, 2)),
-            Arc::new(vector_array(&zeros, 2)),
-            Arc::new(BooleanArray::from(rows.iter().map(|r| r.2).collect::<Vec<_>>())),
-            Arc::new(UInt32Array::from(rows.iter().map(|r| r.3).collect::<Vec<_>>())),
-            Arc::new(Float32Array::from(vec![0.5f32; n])),
-            Arc::new(Float32Array::from(vec![None::<f32>; n])),
-            Arc::new(UInt8Array::from(rows.iter().map(|r| r.1).collect::<Vec<_>>())),
-            Arc::new(UInt64Array::from(vec![trained; n])),
-        ],
-    );
-    write_table(&dir.join("eval.parquet"), &b, &TableMeta::new("eval/1", env)).unwrap();
+    let rows = rows
+        .iter()
+        .enumerate()
+        .map(|(i, &(planner, level, success, steps))| EvalRow {
+            episode: i as u64,
+            planner,
+            start: vec![0.0; 2],
+            goal: vec![0.0; 2],
+            success,
+            steps,
+            final_distance: 0.5,
+            oracle_distance: None,
+            level,
+            trained_env_steps: trained,
+        })
+        .collect();
+    write_eval(dir, &EvalReport { rows, env: env.to_string(), goal_dim: 2 }).unwrap();
 }
 
-/// Ablation rows `(tau, n_landmarks, sampler, seed, success_rate)`.
-pub fn ablation(dir: &Path, env: &str, rows: &[(f32, u32, &str, u64, f64)]) {
-    let n = rows.len();
-    let b = batch(
-        vec![
-            Field::new("tau", DataType::Float32, false),
-            Field::new("n_landmarks", DataType::UInt32, false),
-            Field::new("sampler", DataType::Utf8, false),
-            Field::new("seed", DataType::UInt64, false),
-            Field::new("episodes", DataType::UInt32, false),
-            Field::new("success_rate", DataType::Float64, false),
-            Field::new("mean_steps", DataType::Float64, false),
-            Field::new("trained_env_steps", DataType::UInt64, false),
-        ],
-        vec![
-            Arc::new(Float32Array::from(rows.iter().map(|r| r.0).collect::<Vec<_>>())),
-            Arc::new(UInt32Array::from(rows.iter().map(|r| r.1).collect::<Vec<_>>())),
-            Arc::new(StringArray::from(rows.iter().map(|r| r.2).collect::<Vec<_>>())),
-            Arc::new(UInt64Array::from(rows.iter().map(|r| r.3).collect::<Vec<_>>())),
-            Arc::new(UInt32Array::from(vec![10u32; n])),
-            Arc::new(Float64Array::from(rows.iter().map(|r| r.4).collect::<Vec<_>>())),
-            Arc::new(Float64Array::from(rows.iter().map(|r| 100.0 * (1.0 - r.4)).collect::<Vec<_>>())),
-            Arc::new(UInt64Array::from(vec![8000u64; n])),
-        ],
-    );
-    write_table(&dir.join("ablation.parquet"), &b, &TableMeta::new("ablation/1", env)).unwrap();
+/// Ablation rows `(tau, n_landmarks, sampler, seed, success_rate)`, written by the pipeline's
+/// `write_rows` as `dir/ablation.parquet`.
+pub fn ablation(dir: &Path, env: &str, rows: &[(f32, u32, Sampler, u64, f64)]) {
+    let rows: Vec<AblationRow> = rows
+        .iter()
+        .map(|&(tau, landmarks, sampler, seed, success_rate)| AblationRow {
+            cell: Cell { tau, landmarks, sampler, seed },
+            episodes: 10,
+            success_rate,
+            mean_steps: 100.0 * (1.0 - success_rate),
+            trained_env_steps: 8000,
+        })
+        .collect();
+    write_rows(&dir.join(ablate::FILE), env, &rows).unwrap();
 }
 
 /// The whole synthetic runs folder the report and notebook tests use.
@@ -163,14 +100,18 @@ pub fn synthetic_runs(root: &Path) {
         let c = curve(0.8 + 0.1 * seed as f64);
         let nop = curve(0.5);
         metrics(&d, "reach2d", &[("success_rate", &c), ("success_rate_no_planner", &nop)]);
-        map(&d.join("map"), "reach2d", 12, [12.5, 7.5], 2.0);
-        map(&d.join("maps").join("ckpt-20"), "reach2d", 6, [7.5, 2.5], 1.5);
+        map(&map_dir(&d), "reach2d", 12, [12.5, 7.5], 2.0);
+        map(&stage_map_dir(&d, 20), "reach2d", 6, [7.5, 2.5], 1.5);
+        if seed == 1 {
+            // After ckpt-20 by episode, though "ckpt-100" sorts first as text.
+            map(&stage_map_dir(&d, 100), "reach2d", 8, [10.0, 5.0], 1.5);
+        }
     }
     let d = run_dir(root, "reach2d-her", 1, "reach2d", false, 50);
     metrics(&d, "reach2d", &[("success_rate", &curve(0.3))]);
     let d = run_dir(root, "pointmaze", 1, "pointmaze", true, 50);
     metrics(&d, "pointmaze", &[("success_rate", &curve(0.6))]);
-    map(&d.join("map"), "pointmaze", 10, [4.0, 4.0], 3.0);
+    map(&map_dir(&d), "pointmaze", 10, [4.0, 4.0], 3.0);
     let d = run_dir(root, "fourroom", 1, "fourroom", true, 50);
     let down = |a: f64| -> Vec<(u64, f64)> { (1..=5).map(|i| (i * 500, a / i as f64)).collect() };
     metrics(
@@ -202,8 +143,8 @@ pub fn synthetic_runs(root: &Path) {
     let mut rows = Vec::new();
     for n in [50u32, 100] {
         for seed in [1u64, 2] {
-            rows.push((4.0, n, "fps", seed, 0.6 + 0.1 * seed as f64));
-            rows.push((4.0, n, "uniform", seed, 0.2));
+            rows.push((4.0, n, Sampler::Fps, seed, 0.6 + 0.1 * seed as f64));
+            rows.push((4.0, n, Sampler::Uniform, seed, 0.2));
         }
     }
     ablation(&d, "antmaze", &rows);
@@ -211,7 +152,7 @@ pub fn synthetic_runs(root: &Path) {
     let mut rows = Vec::new();
     for tau in [2.0f32, 4.0, 8.0] {
         for n in [25u32, 50, 100] {
-            rows.push((tau, n, "fps", 1, (tau as f64 / 8.0) * (n as f64 / 100.0)));
+            rows.push((tau, n, Sampler::Fps, 1, (tau as f64 / 8.0) * (n as f64 / 100.0)));
         }
     }
     ablation(&d, "reach2d", &rows);
