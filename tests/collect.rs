@@ -217,11 +217,16 @@ fn a_corrupt_shard_is_reported_not_panicked_on() {
 }
 
 #[test]
-fn stages_not_built_yet_say_so_with_exit_1() {
-    let out = bin("ablate").args(["--run", "R", "--taus", "2", "--landmarks", "10"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("not built yet"));
-    // Their flags are parsed already: a bad one is a usage error.
+fn bad_stage_flags_are_usage_errors() {
     let bad = bin("evaluate").args(["--run", "R", "--planner", "sometimes"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
+    let bad = bin("ablate")
+        .args(["--run", "R", "--taus", "2", "--landmarks", "10", "--samplers", "grid"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    // A run folder that does not exist is bad input too.
+    let out =
+        bin("ablate").args(["--run", "no/such/run", "--taus", "2", "--landmarks", "10"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "stderr: {}", stderr(&out));
 }
