@@ -523,7 +523,7 @@ impl Trainer {
             out.push(o.map_err(|e| self.stopped(e))?);
         }
         let episode = self.progress.episode;
-        if episode % self.config.train.checkpoint_every.max(1) == 0 {
+        if episode.is_multiple_of(self.config.train.checkpoint_every) {
             let dir = tables::stage_map_dir(&self.run, episode);
             tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner)?;
         }
