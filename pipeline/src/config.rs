@@ -223,6 +223,10 @@ pub struct PlannerConfig {
     pub subgoal_temperature: f64,
     /// Training episodes between map rebuilds.
     pub refresh_every: u64,
+    /// Maps a planned evaluation spreads its test episodes over, each built afresh from the
+    /// replay (the authors rebuild the map for every test episode): success then averages over
+    /// landmark draws instead of hanging on one map.
+    pub eval_maps: u32,
     /// Fraction of training episodes driven by the planner once warm.
     pub plan_prob: f64,
     /// Training episodes before the planner drives any.
@@ -245,6 +249,7 @@ impl Default for PlannerConfig {
             subgoal: SubgoalKind::Argmin,
             subgoal_temperature: 1.0,
             refresh_every: 1,
+            eval_maps: 10,
             plan_prob: 0.5,
             warmup_episodes: 20,
         }
@@ -269,6 +274,7 @@ impl PlannerConfig {
         in_range("planner.soft_temperature", self.soft_temperature, Interval::Positive)?;
         in_range("planner.subgoal_temperature", self.subgoal_temperature, Interval::Positive)?;
         at_least("planner.refresh_every", self.refresh_every, 1)?;
+        at_least("planner.eval_maps", u64::from(self.eval_maps), 1)?;
         in_range("planner.plan_prob", self.plan_prob, Interval::Probability)
     }
 }

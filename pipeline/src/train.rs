@@ -511,17 +511,30 @@ impl Trainer {
         Ok(())
     }
 
-    /// Test-mode episodes driven by a planner over a map built now from the whole replay, and,
-    /// where the env has an oracle, that planner's and the network's distance accuracy.
+    /// Test-mode episodes driven by planners over maps built now from the whole replay (the
+    /// episodes spread evenly over `planner.eval_maps` maps), and, where the env has an oracle,
+    /// the last planner's and the network's distance accuracy.
     fn eval_planned(&mut self, n: u64) -> Result<(Vec<Outcome>, Option<Accuracy>)> {
-        let mut planner = self.fresh_planner(STREAM_EVAL_MAP | self.progress.episode)?;
-        let agent = self.agent.as_ref();
+        let maps = u64::from(self.config.planner.eval_maps).min(n.max(1));
         let mut out = Vec::new();
+        let mut planner = None;
         for i in 0..n {
+            let map_index = i * maps / n;
+            if i == 0 || map_index != (i - 1) * maps / n {
+                let stream = STREAM_EVAL_MAP | (self.progress.episode << 16) | map_index;
+                planner = Some(self.fresh_planner(stream)?);
+            }
+            let planner = planner.as_mut().expect("built at the first episode");
             let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
-            let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
+            let o =
+                planned_outcome(self.env.as_mut(), &mut r, self.agent.as_ref(), planner, &mut self.timings);
             out.push(o.map_err(|e| self.stopped(e))?);
         }
+        let mut planner = match planner {
+            Some(p) => p,
+            None => self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16))?,
+        };
+        let agent = self.agent.as_ref();
         let episode = self.progress.episode;
         if episode.is_multiple_of(self.config.train.checkpoint_every) {
             let dir = tables::stage_map_dir(&self.run, episode);
