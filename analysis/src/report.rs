@@ -541,10 +541,10 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
         y_range: Some((0.0, 1.0)),
     };
     plot::line_chart(&path, &axes, &lines)?;
-    let trained = f64s_range(&df, &path, "seed")?;
+    let map_seeds = f64s_range(&df, "seed")?;
     let caption = vec![
         format!(
-            "Mean success over the ablation rows (map seeds {trained}) of {}; no band (rows are not independent seeds of training).",
+            "Mean success over the ablation rows (map seeds {map_seeds}) of {}; no band (rows are not independent seeds of training).",
             seeds(&used)
         ),
         paper::reference("antmaze-fps").unwrap_or_default().to_string(),
@@ -556,7 +556,7 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     Ok(())
 }
 
-fn f64s_range(df: &DataFrame, _path: &Path, column: &str) -> Result<String> {
+fn f64s_range(df: &DataFrame, column: &str) -> Result<String> {
     let mut v: Vec<f64> = tables::f64s(df, column)?.into_iter().flatten().collect();
     v.sort_by(f64::total_cmp);
     v.dedup();
@@ -584,7 +584,7 @@ fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
     let file = "tau-landmarks.png";
     let path = w.file(file);
     plot::heatmap(&path, "reach2d: mean success by τ and landmarks", &grid)?;
-    let trained = f64s_range(&df, &path, "trained_env_steps").unwrap_or_else(|_| "?".into());
+    let trained = f64s_range(&df, "trained_env_steps")?;
     let caption = vec![
         format!(
             "Mean success rate over map seeds and runs ({}); models trained for {} env steps.",
@@ -647,7 +647,8 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
     w.section("Landmark maps over the walls (paper Fig. 6c)");
     w.para("Landmarks (red, goal-space xy of `achieved_goal`) and kept edges (blue) of every map folder found: `map/` (final) and `maps/ckpt-N/` (after N training episodes).");
     let mut drawn = 0;
-    for run in all {
+    // Runs without a planner (the HER baselines) build no map.
+    for run in all.iter().filter(|r| r.config.planner) {
         let Some((bounds, walls)) = plot::env_walls(&run.config.env) else { continue };
         let dirs = run.map_dirs();
         if dirs.is_empty() {

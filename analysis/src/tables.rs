@@ -71,6 +71,7 @@ pub const ABLATION: &[(&str, Kind)] = &[
     ("seed", Kind::U64),
     ("success_rate", Kind::F64),
     ("mean_steps", Kind::F64),
+    ("trained_env_steps", Kind::U64),
 ];
 /// `map/landmarks.parquet`.
 pub const LANDMARKS: &[(&str, Kind)] = &[("landmark", Kind::U32), ("achieved_goal", Kind::Vector)];
