@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use landmark::env::acrobot::{self, Acrobot};
 use landmark::env::fetch::{Fetch, FetchTask};
-use landmark::env::maze_env::{AntMaze, MazeTask, PointMaze};
+use landmark::env::maze_env::{AntMaze, MazeAgent as _, MazeTask, PointMaze};
 use landmark::env::sim::{Assets, Sim};
 use landmark::env::{Action, EnvConfig, GoalEnv, Mode};
 use landmark::rng::{Rng, rng};

@@ -515,25 +515,21 @@ impl Trainer {
     /// episodes spread evenly over `planner.eval_maps` maps), and, where the env has an oracle,
     /// the last planner's and the network's distance accuracy.
     fn eval_planned(&mut self, n: u64) -> Result<(Vec<Outcome>, Option<Accuracy>)> {
-        let maps = u64::from(self.config.planner.eval_maps).min(n.max(1));
+        // Map j serves episodes ⌈j·n/maps⌉ ..< ⌈(j+1)·n/maps⌉ (n ≥ 1: the config asks for it).
+        let maps = u64::from(self.config.planner.eval_maps).min(n);
         let mut out = Vec::new();
-        let mut planner = None;
-        for i in 0..n {
-            let map_index = i * maps / n;
-            if i == 0 || map_index != (i - 1) * maps / n {
-                let stream = STREAM_EVAL_MAP | (self.progress.episode << 16) | map_index;
-                planner = Some(self.fresh_planner(stream)?);
+        let mut last = None;
+        for j in 0..maps {
+            let mut planner = self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16) | j)?;
+            for i in (j * n).div_ceil(maps)..((j + 1) * n).div_ceil(maps) {
+                let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
+                let agent = self.agent.as_ref();
+                let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
+                out.push(o.map_err(|e| self.stopped(e))?);
             }
-            let planner = planner.as_mut().expect("built at the first episode");
-            let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
-            let o =
-                planned_outcome(self.env.as_mut(), &mut r, self.agent.as_ref(), planner, &mut self.timings);
-            out.push(o.map_err(|e| self.stopped(e))?);
+            last = Some(planner);
         }
-        let mut planner = match planner {
-            Some(p) => p,
-            None => self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16))?,
-        };
+        let mut planner = last.expect("eval_episodes and eval_maps are at least 1");
         let agent = self.agent.as_ref();
         let episode = self.progress.episode;
         if episode.is_multiple_of(self.config.train.checkpoint_every) {

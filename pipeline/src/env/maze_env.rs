@@ -44,11 +44,20 @@ pub trait MazeAgent: Send {
     /// Apply one action (already clipped to the action box) and advance the simulation.
     fn act(&mut self, action: &[f32]);
 
-    /// The centre's `(x, y)`.
-    fn position(&self) -> Point;
+    /// The simulation (e.g. to time raw physics steps on the same model).
+    fn sim(&self) -> &Sim;
 
-    /// Append the state part of the observation (everything but the time feature) to `out`.
-    fn observe(&self, out: &mut Vec<f32>);
+    /// The centre's `(x, y)`: the first two position coordinates.
+    fn position(&self) -> Point {
+        let q = self.sim().qpos();
+        [q[0] as f32, q[1] as f32]
+    }
+
+    /// Append the state part of the observation (everything but the time feature) to `out`:
+    /// positions, then velocities.
+    fn observe(&self, out: &mut Vec<f32>) {
+        out.extend(self.sim().qpos().iter().chain(self.sim().qvel()).map(|&v| v as f32));
+    }
 }
 
 /// The facts that tell the maze envs apart.
@@ -348,11 +357,6 @@ impl PointAgent {
         Ok(PointAgent { sim: compile_xml(&xml, "pointmaze")?, space: maze.free_space(Self::CLEARANCE) })
     }
 
-    /// The simulation (e.g. to time raw physics steps on the same model).
-    pub fn sim(&self) -> &Sim {
-        &self.sim
-    }
-
     /// Move the centre from `p` by `d` in the clearance space: stop at the first contact, then
     /// spend what is left of the move along each axis separately (sliding along the wall).
     fn slide(&self, p: Point, d: Point) -> Point {
@@ -406,13 +410,8 @@ impl MazeAgent for PointAgent {
         self.sim.step();
     }
 
-    fn position(&self) -> Point {
-        let q = self.sim.qpos();
-        [q[0] as f32, q[1] as f32]
-    }
-
-    fn observe(&self, out: &mut Vec<f32>) {
-        out.extend(self.sim.qpos().iter().chain(self.sim.qvel()).map(|&v| v as f32));
+    fn sim(&self) -> &Sim {
+        &self.sim
     }
 }
 
@@ -453,11 +452,6 @@ impl AntAgent {
         }
         Ok(AntAgent { sim })
     }
-
-    /// The simulation (e.g. to time raw physics steps on the same model).
-    pub fn sim(&self) -> &Sim {
-        &self.sim
-    }
 }
 
 impl MazeAgent for AntAgent {
@@ -495,13 +489,8 @@ impl MazeAgent for AntAgent {
         }
     }
 
-    fn position(&self) -> Point {
-        let q = self.sim.qpos();
-        [q[0] as f32, q[1] as f32]
-    }
-
-    fn observe(&self, out: &mut Vec<f32>) {
-        out.extend(self.sim.qpos().iter().chain(self.sim.qvel()).map(|&v| v as f32));
+    fn sim(&self) -> &Sim {
+        &self.sim
     }
 }
 
