@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
 use landmark::agent::{self, Agent, tensors};
-use landmark::config::ExperimentConfig;
+use landmark::config::{ExperimentConfig, Precision};
 use landmark::env::{self, Mode};
 use landmark::metrics::MetricsLog;
 use landmark::replay::{self, Episode};
@@ -51,28 +51,37 @@ fn greedy(agent: &dyn Agent, obs: &[f32], goals: &[f32]) -> Vec<landmark::rollou
 fn assert_same_learner(a: &dyn Agent, b: &dyn Agent, env_name: &str) {
     let (obs, goals) = probes(env_name);
     assert_eq!(greedy(a, &obs, &goals), greedy(b, &obs, &goals), "greedy actions differ");
-    assert_eq!(a.values(&obs, &goals), b.values(&obs, &goals), "values differ");
+    assert_eq!(
+        a.values(&obs, &goals, Precision::F32).unwrap(),
+        b.values(&obs, &goals, Precision::F32).unwrap(),
+        "values differ"
+    );
+}
+
+/// Train the `name` experiment for 8 episodes (checkpoints every 4) in a fresh folder.
+fn short_run(name: &str) -> (tempfile::TempDir, ExperimentConfig, Trainer) {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(
+        name,
+        &[
+            "train.episodes=8",
+            "train.warmup_episodes=1",
+            "train.updates_per_episode=5",
+            "train.checkpoint_every=4",
+            "train.eval_every=4",
+            "train.eval_episodes=2",
+        ],
+    );
+    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+    t.run(None, &ProgressBar::hidden()).unwrap();
+    (tmp, cfg, t)
 }
 
 #[test]
 fn checkpoints_restore_actions_and_values_exactly() {
     for (name, env_name) in [("reach2d", "reach2d"), ("fourroom", "fourroom")] {
-        let tmp = tempfile::tempdir().unwrap();
-        let run = tmp.path().join("run");
-        let cfg = config(
-            name,
-            &[
-                "train.episodes=8",
-                "train.warmup_episodes=1",
-                "train.updates_per_episode=5",
-                "train.checkpoint_every=4",
-                "train.eval_every=4",
-                "train.eval_episodes=2",
-            ],
-        );
-        let mut t = Trainer::open(&cfg, &run, false).unwrap();
-        t.run(None, &ProgressBar::hidden()).unwrap();
-        let (episode, ckpt) = train::latest_checkpoint(&run).unwrap();
+        let (tmp, cfg, t) = short_run(name);
+        let (episode, ckpt) = train::latest_checkpoint(&tmp.path().join("run")).unwrap();
         assert_eq!(episode, 8);
         let env = env::make(env_name, &Default::default()).unwrap();
         let loaded = train::load_agent(&cfg, env.as_ref(), Some(&ckpt)).unwrap();
@@ -80,7 +89,49 @@ fn checkpoints_restore_actions_and_values_exactly() {
         // A fresh learner is different, so the comparison can fail.
         let fresh = train::load_agent(&cfg, env.as_ref(), None).unwrap();
         let (obs, goals) = probes(env_name);
-        assert_ne!(fresh.values(&obs, &goals), loaded.values(&obs, &goals));
+        assert_ne!(
+            fresh.values(&obs, &goals, Precision::F32).unwrap(),
+            loaded.values(&obs, &goals, Precision::F32).unwrap()
+        );
+    }
+}
+
+/// The bfloat16 values of `agent` on the probes, checked against its `f32` values: within
+/// bfloat16 rounding (2% of the value plus 0.05).
+fn bf16_values(agent: &dyn Agent, env_name: &str) -> Vec<f32> {
+    let (obs, goals) = probes(env_name);
+    let exact = agent.values(&obs, &goals, Precision::F32).unwrap();
+    let low = agent.values(&obs, &goals, Precision::Bf16).unwrap();
+    for (x, y) in exact.iter().zip(&low) {
+        assert!((x - y).abs() <= 0.02 * x.abs() + 0.05, "bf16 value {y} for f32 value {x}");
+    }
+    low
+}
+
+#[test]
+fn bf16_values_follow_the_f32_network_through_loads_and_updates() {
+    for (name, env_name) in [("reach2d", "reach2d"), ("fourroom", "fourroom")] {
+        let (tmp, cfg, t) = short_run(name);
+        let run = tmp.path().join("run");
+        let trained = bf16_values(t.agent(), env_name);
+        let env = env::make(env_name, &Default::default()).unwrap();
+        let mut agent = train::load_agent(&cfg, env.as_ref(), None).unwrap();
+        let fresh = bf16_values(agent.as_ref(), env_name);
+        assert_ne!(fresh, trained);
+        // Loading drops the copies made of the fresh weights: same weights, same bf16 values.
+        agent.load(&train::latest_checkpoint(&run).unwrap().1).unwrap();
+        assert_eq!(bf16_values(agent.as_ref(), env_name), trained);
+        // So does every update.
+        let mut store = replay::ReplayStore::new(replay::ReplaySpec::from_env(env.spec()), 10_000).unwrap();
+        for ep in replay_of(&run) {
+            store.push(ep).unwrap();
+        }
+        let sampler = replay::HerSampler::new(cfg.her.clone()).unwrap();
+        for i in 0..20 {
+            let batch = sampler.sample(&store, env.as_ref(), 64, &mut rng(5, i)).unwrap();
+            agent.update(&batch).unwrap();
+        }
+        assert_ne!(bf16_values(agent.as_ref(), env_name), trained);
     }
 }
 
@@ -237,7 +288,7 @@ fn a_non_finite_loss_stops_the_run_and_keeps_the_last_good_checkpoint() {
     let env = env::make("reach2d", &Default::default()).unwrap();
     let restored = train::load_agent(&cfg, env.as_ref(), Some(&good)).unwrap();
     let (obs, goals) = probes("reach2d");
-    assert!(restored.values(&obs, &goals).iter().all(|v| v.is_finite()));
+    assert!(restored.values(&obs, &goals, Precision::F32).unwrap().iter().all(|v| v.is_finite()));
 }
 
 #[test]
@@ -305,8 +356,9 @@ fn distances_come_from_values() {
     let env = env::make("fourroom", &Default::default()).unwrap();
     let a = train::load_agent(&cfg, env.as_ref(), None).unwrap();
     let (obs, goals) = probes("fourroom");
-    let mut v = a.values(&obs, &goals);
-    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV).unwrap();
+    let mut v = a.values(&obs, &goals, Precision::F32).unwrap();
+    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV, Precision::F32)
+        .unwrap();
     agent::values_to_distances(&mut v, a.gamma(), landmark::config::DistanceKind::NegV);
     assert_eq!(d, v);
     assert!(d.iter().all(|x| *x >= 0.0));

@@ -2,17 +2,28 @@
 //! 200 and 400 landmarks: a map refresh (2,000 replay candidates, FPS, the k² batched distance
 //! call, the τ clip, Floyd–Warshall with next hops), a new goal (k rows and the O(k²) goal
 //! column) and a step (k + 1 rows and the O(k) scan). Milliseconds, median of several runs, on
-//! 1 and 2 threads. The networks are untrained: the cost does not depend on the weights.
+//! 1 and 2 threads, with the distance calls in `f32` and in bfloat16 (`planner.precision`).
 //!
-//! `cargo test --bench planner_latency` (needs `make setup` for the ant model).
+//! By default the networks are untrained. A refresh and a new goal cost the same whatever the
+//! weights, but a step does not: its route search stops early by how the learned distances
+//! rank the landmarks, and untrained distances (all ≈ 0) make it stop at once. For step figures
+//! that mean something, set `PLANNER_BENCH_RUN` to a trained run folder: its config, latest
+//! checkpoint and replay are used instead (its own network sizes and env).
+//!
+//! `cargo test --bench planner_latency` (needs `make setup` for the ant model), or
+//! `PLANNER_BENCH_RUN=runs/quick/pointmaze/seed-1 cargo test --bench planner_latency`.
+use std::path::Path;
 use std::time::Instant;
 
-use landmark::config::{DistanceKind, ExperimentConfig, PlannerConfig};
-use landmark::env::{self, EnvConfig, Mode};
+use landmark::agent::Agent;
+
+use landmark::config::{DistanceKind, ExperimentConfig, PlannerConfig, Precision};
+use landmark::env::{self, EnvConfig, GoalEnv, Mode};
 use landmark::map::planner::{Planner, build_map};
 use landmark::replay::{ReplaySpec, ReplayStore};
 use landmark::rng::rng;
 use landmark::rollout::{random_action, run_episode};
+use landmark::train;
 
 const LANDMARKS: [usize; 3] = [100, 200, 400];
 const EPISODES: u64 = 40;
@@ -26,7 +37,16 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-fn main() {
+/// The learner, env and replay to plan with.
+struct Setup {
+    config: ExperimentConfig,
+    env: Box<dyn GoalEnv>,
+    store: ReplayStore,
+    agent: Box<dyn Agent>,
+}
+
+/// Untrained AntMaze networks over a replay of random episodes.
+fn untrained_antmaze() -> Setup {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/antmaze.toml");
     let config = ExperimentConfig::load(&path, "paper", &[]).expect("antmaze config");
     let mut env = env::make("antmaze", &EnvConfig::default()).expect("antmaze (run `make setup`)");
@@ -39,11 +59,33 @@ fn main() {
         store.push(ep).expect("push");
     }
     let agent = landmark::agent::build(&config, env.spec(), tch::Device::Cpu, 0).expect("agent");
-    println!("landmarks threads refresh_ms goal_ms step_ms");
-    for threads in [1, 2] {
+    Setup { config, env, store, agent }
+}
+
+/// A trained run's learner (latest checkpoint) and replay.
+fn trained(run: &Path) -> Setup {
+    let config = ExperimentConfig::load_resolved(run).expect("the run's config");
+    let env = env::make(&config.env, &config.env_config).expect("the run's env");
+    let (_, ckpt) = train::latest_checkpoint(run).expect("a checkpoint");
+    let progress = train::read_progress(&ckpt).expect("its progress");
+    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt)).expect("the learner");
+    let store = train::load_replay(&config, run, Some(progress.replay_shards)).expect("the replay");
+    Setup { config, env, store, agent }
+}
+
+fn main() {
+    let Setup { config, mut env, store, agent } = match std::env::var_os("PLANNER_BENCH_RUN") {
+        Some(run) => trained(Path::new(&run)),
+        None => untrained_antmaze(),
+    };
+    let hidden = config.ddpg.as_ref().map(|d| d.hidden.clone()).unwrap_or_default();
+    println!("env {} (obs {}), DDPG hidden layers {hidden:?}", config.env, env.spec().obs_dim());
+    println!("landmarks threads precision refresh_ms goal_ms step_ms");
+    let settings = [1, 2].into_iter().flat_map(|t| [Precision::F32, Precision::Bf16].map(|p| (t, p)));
+    for (threads, precision) in settings {
         tch::set_num_threads(threads);
         for k in LANDMARKS {
-            let cfg = PlannerConfig { landmarks: k, candidates: 2000, ..config.planner.clone() };
+            let cfg = PlannerConfig { landmarks: k, candidates: 2000, precision, ..config.planner.clone() };
             let mut r = rng(2, k as u64);
             let (mut refresh, mut goal, mut step) = (Vec::new(), Vec::new(), Vec::new());
             let mut planner = None;
@@ -66,7 +108,12 @@ fn main() {
                 }
                 obs = env.reset(Mode::Train, &mut r);
             }
-            println!("{k} {threads} {:.1} {:.2} {:.3}", median(refresh), median(goal), median(step));
+            println!(
+                "{k} {threads} {precision:?} {:.1} {:.2} {:.3}",
+                median(refresh),
+                median(goal),
+                median(step)
+            );
         }
     }
 }

@@ -189,6 +189,19 @@ pub enum SubgoalKind {
     Softmax,
 }
 
+/// Number format of the planner's distance calls (the network forward passes over landmark
+/// pairs). Training and acting always use `f32`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// The trained weights as they are.
+    #[default]
+    F32,
+    /// A bfloat16 copy of the weights and activations (accumulation stays `f32`): about 2.7×
+    /// the matrix throughput on CPUs with AVX-512 BF16, at ~0.4% relative rounding per layer.
+    Bf16,
+}
+
 /// The landmark map and planner (`[planner]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -217,6 +230,8 @@ pub struct PlannerConfig {
     /// Temperature T of the soft min-plus iteration, in steps (the authors' `heat = 0.9` on
     /// values is T = 1/0.9).
     pub soft_temperature: f64,
+    /// Number format of the planner's distance calls.
+    pub precision: Precision,
     /// Subgoal rule.
     pub subgoal: SubgoalKind,
     /// Temperature of softmax subgoal sampling.
@@ -246,6 +261,7 @@ impl Default for PlannerConfig {
             shortest_path: ShortestPathKind::Exact,
             soft_rounds: 20,
             soft_temperature: 1.0 / 0.9,
+            precision: Precision::F32,
             subgoal: SubgoalKind::Argmin,
             subgoal_temperature: 1.0,
             refresh_every: 1,

@@ -6,14 +6,14 @@ use std::path::Path;
 use rand::Rng as _;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
-use tch::{Device, Tensor, nn, nn::Module};
+use tch::{Device, Kind, Tensor, nn, nn::Module};
 
 use super::adam::Adam;
-use super::mlp::mlp;
+use super::mlp::{Bf16Copies, bf16_copy, mlp};
 use super::normalizer::Normalizer;
 use super::tensors::{self, rows};
 use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
-use crate::config::DdpgConfig;
+use crate::config::{DdpgConfig, Precision};
 use crate::env::{ActionSpace, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
@@ -41,6 +41,7 @@ pub struct Ddpg {
     actor_opt: Adam,
     critic_opt: Adam,
     state: DdpgState,
+    bf16: Bf16Copies,
 }
 
 /// The parts of a DDPG learner that are not tensors, saved as JSON in checkpoints.
@@ -102,6 +103,7 @@ impl Ddpg {
                 goal_norm: Normalizer::new(goal_dim, cfg.norm_clip),
                 updates: 0,
             },
+            bf16: Bf16Copies::default(),
         })
     }
 
@@ -118,6 +120,27 @@ impl Ddpg {
             self.state.goal_norm.normalize(&mut g);
         }
         Tensor::cat(&[rows(&o, self.obs_dim, self.device), rows(&g, self.goal_dim, self.device)], 1)
+    }
+
+    /// `Q(s, π(s, g), g)` of `actor` and `critic`, whose weights are of `kind`, chunked.
+    fn value_rows(
+        &self,
+        obs: &[f32],
+        goals: &[f32],
+        actor: &nn::Sequential,
+        critic: &nn::Sequential,
+        kind: Kind,
+    ) -> Vec<f32> {
+        let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1));
+        for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
+            let q = tch::no_grad(|| {
+                let x = self.inputs(o, g).to_kind(kind);
+                let pi = actor.forward(&x).tanh();
+                critic.forward(&Tensor::cat(&[&x, &pi], 1)).to_kind(Kind::Float)
+            });
+            out.extend(tensors::to_vec(&q));
+        }
+        out
     }
 
     /// Env action → the actor's unit box `[−1, 1]`.
@@ -196,6 +219,7 @@ impl Agent for Ddpg {
         let BatchActions::Continuous(actions) = &batch.action else {
             return Err(Error::input("DDPG got a batch of discrete actions"));
         };
+        self.bf16.invalidate();
         let x = self.inputs(&batch.obs, &batch.goal);
         let x_next = self.inputs(&batch.next_obs, &batch.goal);
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
@@ -231,17 +255,18 @@ impl Agent for Ddpg {
         self.state.goal_norm.update(&episode.desired_goal);
     }
 
-    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
-        let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1));
-        for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
-            let q = tch::no_grad(|| {
-                let x = self.inputs(o, g);
-                let pi = self.actor.forward(&x).tanh();
-                self.critic.forward(&Tensor::cat(&[&x, &pi], 1))
-            });
-            out.extend(tensors::to_vec(&q));
+    fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
+        match precision {
+            Precision::F32 => Ok(self.value_rows(obs, goals, &self.actor, &self.critic, Kind::Float)),
+            Precision::Bf16 => self.bf16.with(
+                || {
+                    let (od, gd, ad) = (self.obs_dim as i64, self.goal_dim as i64, self.action_dim as i64);
+                    let actor = bf16_copy(&self.actor_vs, od + gd, &self.cfg.hidden, ad)?;
+                    Ok(vec![actor, bf16_copy(&self.critic_vs, od + gd + ad, &self.cfg.hidden, 1)?])
+                },
+                |nets| self.value_rows(obs, goals, nets[0], nets[1], Kind::BFloat16),
+            ),
         }
-        out
     }
 
     fn gamma(&self) -> f64 {
@@ -265,6 +290,7 @@ impl Agent for Ddpg {
             return Err(Error::table(dir, "normaliser widths do not match the env"));
         }
         self.state = state;
+        self.bf16.invalidate();
         Ok(())
     }
 }

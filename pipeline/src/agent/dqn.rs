@@ -8,10 +8,10 @@ use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor, nn, nn::Module};
 
 use super::adam::Adam;
-use super::mlp::mlp;
+use super::mlp::{Bf16Copies, bf16_copy, mlp};
 use super::tensors::{self, rows};
 use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
-use crate::config::DqnConfig;
+use crate::config::{DqnConfig, Precision};
 use crate::env::{ActionSpace, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
@@ -32,6 +32,7 @@ pub struct Dqn {
     target: nn::Sequential,
     opt: Adam,
     state: DqnState,
+    bf16: Bf16Copies,
 }
 
 /// Counters saved beside the tensors.
@@ -72,6 +73,7 @@ impl Dqn {
             target,
             opt,
             state: DqnState { updates: 0, episodes_seen: 0 },
+            bf16: Bf16Copies::default(),
         })
     }
 
@@ -88,9 +90,15 @@ impl Dqn {
 
     /// Q-values for `n` rows, `n × n_actions`.
     pub fn q_values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+        self.q_rows(obs, goals, &self.q, Kind::Float)
+    }
+
+    /// Q-values of `net`, whose weights are of `kind`, chunked.
+    fn q_rows(&self, obs: &[f32], goals: &[f32], net: &nn::Sequential, kind: Kind) -> Vec<f32> {
         let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1) * self.n_actions);
         for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
-            out.extend(tensors::to_vec(&tch::no_grad(|| self.q.forward(&self.inputs(o, g)))));
+            let q = tch::no_grad(|| net.forward(&self.inputs(o, g).to_kind(kind)).to_kind(Kind::Float));
+            out.extend(tensors::to_vec(&q));
         }
         out
     }
@@ -126,6 +134,7 @@ impl Agent for Dqn {
         let BatchActions::Discrete(actions) = &batch.action else {
             return Err(Error::input("DQN got a batch of continuous actions"));
         };
+        self.bf16.invalidate();
         let x = self.inputs(&batch.obs, &batch.goal);
         let x_next = self.inputs(&batch.next_obs, &batch.goal);
         let a = Tensor::from_slice(actions).to_device(self.device).unsqueeze(1);
@@ -159,11 +168,24 @@ impl Agent for Dqn {
         self.state.episodes_seen += 1;
     }
 
-    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
-        self.q_values(obs, goals)
-            .chunks_exact(self.n_actions)
+    fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
+        let q = match precision {
+            Precision::F32 => self.q_values(obs, goals),
+            Precision::Bf16 => self.bf16.with(
+                || {
+                    Ok(vec![bf16_copy(
+                        &self.q_vs,
+                        (self.obs_dim + self.goal_dim) as i64,
+                        &self.cfg.hidden,
+                        self.n_actions as i64,
+                    )?])
+                },
+                |nets| self.q_rows(obs, goals, nets[0], Kind::BFloat16),
+            )?,
+        };
+        Ok(q.chunks_exact(self.n_actions)
             .map(|row| row.iter().copied().fold(f32::NEG_INFINITY, f32::max))
-            .collect()
+            .collect())
     }
 
     fn gamma(&self) -> f64 {
@@ -184,6 +206,7 @@ impl Agent for Dqn {
         tensors::import(&saved, "q_target", &self.target_vs)?;
         self.opt.load_state(&tensors::sub(&saved, "opt")).map_err(|m| Error::table(dir, m))?;
         self.state = state;
+        self.bf16.invalidate();
         Ok(())
     }
 }

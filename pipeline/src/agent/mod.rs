@@ -4,7 +4,7 @@ use std::path::Path;
 
 use tch::Device;
 
-use crate::config::{Algo, DistanceKind, ExperimentConfig};
+use crate::config::{Algo, DistanceKind, ExperimentConfig, Precision};
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
 use crate::replay::{Batch, Episode};
@@ -44,8 +44,9 @@ pub trait Agent: Send {
     /// Take in a collected training episode (input statistics, exploration schedule).
     fn observe(&mut self, episode: &Episode);
 
-    /// `V(s, g)` for `n` rows: `max_a Q` (DQN) or `Q(s, π(s, g), g)` (DDPG), chunked.
-    fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32>;
+    /// `V(s, g)` for `n` rows: `max_a Q` (DQN) or `Q(s, π(s, g), g)` (DDPG), chunked, computed
+    /// in `precision`.
+    fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>>;
 
     /// The discount factor the values are computed with.
     fn gamma(&self) -> f64;
@@ -158,10 +159,16 @@ pub fn values_to_distances(values: &mut [f32], gamma: f64, kind: DistanceKind) {
     }
 }
 
-/// Batched distance estimates `d(s, g)` from a learner's values; non-finite values (a
-/// diverged network) are an error.
-pub fn distances(agent: &dyn Agent, obs: &[f32], goals: &[f32], kind: DistanceKind) -> Result<Vec<f32>> {
-    let mut v = finite(agent.values(obs, goals), "the value network")?;
+/// Batched distance estimates `d(s, g)` from a learner's values computed in `precision`;
+/// non-finite values (a diverged network) are an error.
+pub fn distances(
+    agent: &dyn Agent,
+    obs: &[f32],
+    goals: &[f32],
+    kind: DistanceKind,
+    precision: Precision,
+) -> Result<Vec<f32>> {
+    let mut v = finite(agent.values(obs, goals, precision)?, "the value network")?;
     values_to_distances(&mut v, agent.gamma(), kind);
     Ok(v)
 }

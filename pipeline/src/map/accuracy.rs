@@ -2,7 +2,7 @@
 //! (paper §6.1, Fig. 4): the mean distortion error `|D(s, g) − D_gt(s, g)| / D_gt(s, g)` and
 //! the largest estimate, over state–goal pairs drawn from the replay.
 use crate::agent::{Agent, distances};
-use crate::config::DistanceKind;
+use crate::config::{DistanceKind, Precision};
 use crate::env::DistanceOracle;
 use crate::error::Result;
 use crate::replay::ReplayStore;
@@ -62,7 +62,7 @@ pub fn distance_accuracy(
                 continue;
             }
             found += 1;
-            let network = distances(agent, ep.obs(t), &goal, kind)?[0] as f64;
+            let network = distances(agent, ep.obs(t), &goal, kind, Precision::F32)?[0] as f64;
             network_err += (network - truth).abs() / truth;
             max_network = max_network.max(network);
             let planned = planner.distance(agent, ep.obs(t), ep.achieved_goal(t))? as f64;

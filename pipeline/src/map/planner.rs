@@ -100,7 +100,7 @@ pub fn build_map(
         }
         pair_goal.extend_from_slice(&goals);
     }
-    let d = distances(agent, &pair_obs, &pair_goal, kind)?;
+    let d = distances(agent, &pair_obs, &pair_goal, kind, cfg.precision)?;
     let estimates = Weights::from_row_major(k, &d)?;
     let (kept, paths) = connect(&estimates, cfg)?;
     Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
@@ -125,6 +125,9 @@ pub struct Planner {
     to_goal: Vec<f32>,
     /// The minimising `j` of `to_goal[i]`: where the route from `l_i` leaves the map for the goal.
     exit: Vec<u32>,
+    /// The landmarks with a route to the goal, by `to_goal` ascending (then index): the order in
+    /// which a step's search evaluates `d(s, l_i)`.
+    by_to_goal: Vec<u32>,
     /// Success threshold: a landmark within δ (goal-space Euclidean) counts as reached.
     delta: f32,
 }
@@ -133,7 +136,16 @@ impl Planner {
     /// A planner over `map`; landmarks within `delta` of the achieved goal count as reached.
     pub fn new(map: LandmarkMap, cfg: &PlannerConfig, kind: DistanceKind, delta: f32) -> Planner {
         let (to_goal, exit) = (vec![f32::INFINITY; map.k], vec![NO_HOP; map.k]);
-        Planner { cfg: cfg.clone(), kind, to_goal, exit, map, goal: Vec::new(), delta }
+        Planner {
+            cfg: cfg.clone(),
+            kind,
+            to_goal,
+            exit,
+            by_to_goal: Vec::new(),
+            map,
+            goal: Vec::new(),
+            delta,
+        }
     }
 
     /// The map planned over.
@@ -168,22 +180,101 @@ impl Planner {
     pub fn set_goal(&mut self, agent: &dyn Agent, goal: &[f32]) -> Result<()> {
         let k = self.map.k;
         let goals: Vec<f32> = goal.iter().copied().cycle().take(k * goal.len()).collect();
-        let mut d = distances(agent, &self.map.obs, &goals, self.kind)?;
+        let mut d = distances(agent, &self.map.obs, &goals, self.kind, self.cfg.precision)?;
         self.floor_unreached(&mut d, goal);
         let limit = self.trust_limit(&d);
         let last: Vec<f32> = d.iter().map(|x| if *x <= limit { *x } else { f32::INFINITY }).collect();
         (self.to_goal, self.exit) = self.map.paths.min_plus_column(&last);
+        self.by_to_goal = (0..k as u32).filter(|&i| self.to_goal[i as usize].is_finite()).collect();
+        self.by_to_goal
+            .sort_by(|&a, &b| self.to_goal[a as usize].total_cmp(&self.to_goal[b as usize]).then(a.cmp(&b)));
         self.goal = goal.to_vec();
         Ok(())
     }
 
-    /// One batched call for `d(s, l_i)` (all landmarks) and `d(s, g)` (the last entry).
-    fn distances_from(&self, agent: &dyn Agent, obs: &[f32]) -> Result<Vec<f32>> {
-        let k = self.map.k;
-        let rows_obs: Vec<f32> = obs.iter().copied().cycle().take((k + 1) * obs.len()).collect();
-        let mut rows_goal = self.map.goals.clone();
-        rows_goal.extend_from_slice(&self.goal);
-        distances(agent, &rows_obs, &rows_goal, self.kind)
+    /// One batched call for `d(s, l_i)` of the landmarks `which`, then `d(s, g)` when `with_goal`.
+    fn distances_from(
+        &self,
+        agent: &dyn Agent,
+        obs: &[f32],
+        which: &[usize],
+        with_goal: bool,
+    ) -> Result<Vec<f32>> {
+        let rows = which.len() + usize::from(with_goal);
+        let rows_obs: Vec<f32> = obs.iter().copied().cycle().take(rows * obs.len()).collect();
+        let mut rows_goal: Vec<f32> = which.iter().flat_map(|&i| self.map.goal(i).iter().copied()).collect();
+        if with_goal {
+            rows_goal.extend_from_slice(&self.goal);
+        }
+        distances(agent, &rows_obs, &rows_goal, self.kind, self.cfg.precision)
+    }
+
+    /// All landmarks' `d(s, l_i)`, then `d(s, g)` (the last entry).
+    fn all_distances_from(&self, agent: &dyn Agent, obs: &[f32]) -> Result<Vec<f32>> {
+        self.distances_from(agent, obs, &(0..self.map.k).collect::<Vec<_>>(), true)
+    }
+
+    /// The best route from `obs`: [`Route::Direct`] when `d(s, g) ≤ τ`, else the landmark
+    /// minimising the score of [`Planner::scores`] (the first on ties) — found without scoring
+    /// every landmark. Landmarks are evaluated in batches of doubling size by increasing
+    /// `D(l_i, g)`; a landmark not yet reached costs at least `min_edge`, so once one is trusted
+    /// (within τ) the search stops at the first landmark with `min_edge + D(l_i, g)` above the
+    /// best score. Only when none is within τ are all evaluated, for the nearest-landmark rule.
+    fn best_route(&self, agent: &dyn Agent, obs: &[f32], achieved: &[f32]) -> Result<Route> {
+        let (tau, floor, k) = (self.cfg.tau as f32, self.cfg.min_edge as f32, self.map.k);
+        let mut first = vec![f32::NAN; k];
+        let mut best: Option<(usize, f32)> = None;
+        let mut trusted = false;
+        let consider = |i: usize, d: f32, best: &mut Option<(usize, f32)>| {
+            let score = d + self.to_goal[i];
+            if d <= tau && score.is_finite() && best.is_none_or(|(j, b)| score < b || (score == b && i < j)) {
+                *best = Some((i, score));
+            }
+        };
+        for (i, f) in first.iter_mut().enumerate() {
+            if self.reached(i, achieved) {
+                (*f, trusted) = (0.0, true);
+                consider(i, 0.0, &mut best);
+            }
+        }
+        let pending: Vec<usize> =
+            self.by_to_goal.iter().map(|&i| i as usize).filter(|&i| first[i].is_nan()).collect();
+        let (mut next, mut batch, mut direct) = (0, FIRST_BATCH, None);
+        while direct.is_none() || next < pending.len() {
+            if direct.is_some()
+                && trusted
+                && best.is_some_and(|(_, b)| floor + self.to_goal[pending[next]] > b)
+            {
+                break;
+            }
+            let which = &pending[next..(next + batch).min(pending.len())];
+            let d = self.distances_from(agent, obs, which, direct.is_none())?;
+            if direct.is_none() {
+                let to_goal = d[which.len()];
+                if to_goal <= tau {
+                    return Ok(Route::Direct(to_goal));
+                }
+                direct = Some(to_goal);
+            }
+            for (&i, &x) in which.iter().zip(&d) {
+                first[i] = x.max(floor);
+                trusted |= first[i] <= tau;
+                consider(i, first[i], &mut best);
+            }
+            (next, batch) = (next + which.len(), batch * 2);
+        }
+        if !trusted {
+            // Nothing within τ: the nearest landmark is trusted, so every distance is needed.
+            let rest: Vec<usize> = (0..k).filter(|&i| first[i].is_nan()).collect();
+            if !rest.is_empty() {
+                for (&i, &x) in rest.iter().zip(&self.distances_from(agent, obs, &rest, false)?) {
+                    first[i] = x.max(floor);
+                }
+            }
+            let scores = self.scores_of_first(first);
+            best = argmin(&scores).map(|i| (i, scores[i]));
+        }
+        Ok(Route::Map(best))
     }
 
     /// Route scores `d(s, l_i) + D(l_i, g)` over trusted edges `d(s, l_i)` (see `trust_limit`),
@@ -192,6 +283,11 @@ impl Planner {
         let first: Vec<f32> = (0..self.map.k)
             .map(|i| if self.reached(i, achieved) { 0.0 } else { d[i].max(self.cfg.min_edge as f32) })
             .collect();
+        self.scores_of_first(first)
+    }
+
+    /// [`Planner::scores`] from the costs `first[i]` of reaching each landmark.
+    fn scores_of_first(&self, first: Vec<f32>) -> Vec<f32> {
         let limit = self.trust_limit(&first);
         first
             .iter()
@@ -215,14 +311,18 @@ impl Planner {
         achieved: &[f32],
         rng: &mut Rng,
     ) -> Result<Vec<f32>> {
-        let d = self.distances_from(agent, obs)?;
-        if d[self.map.k] <= self.cfg.tau as f32 {
-            return Ok(self.goal.clone());
-        }
-        let scores = self.scores(&d, achieved);
         let choice = match self.cfg.subgoal {
-            SubgoalKind::Argmin => argmin(&scores),
-            SubgoalKind::Softmax => softmax_sample(&scores, self.cfg.subgoal_temperature as f32, rng),
+            SubgoalKind::Argmin => match self.best_route(agent, obs, achieved)? {
+                Route::Direct(_) => return Ok(self.goal.clone()),
+                Route::Map(best) => best.map(|(i, _)| i),
+            },
+            SubgoalKind::Softmax => {
+                let d = self.all_distances_from(agent, obs)?;
+                if d[self.map.k] <= self.cfg.tau as f32 {
+                    return Ok(self.goal.clone());
+                }
+                softmax_sample(&self.scores(&d, achieved), self.cfg.subgoal_temperature as f32, rng)
+            }
         };
         let target = match choice {
             Some(i) if self.reached(i, achieved) => match self.exit[i] {
@@ -241,13 +341,23 @@ impl Planner {
     /// The planner's estimate of the steps from `obs` to the current goal: `d(s, g)` when it is
     /// within τ, else the best route through the map (`+∞` when there is none).
     pub fn distance(&self, agent: &dyn Agent, obs: &[f32], achieved: &[f32]) -> Result<f32> {
-        let d = self.distances_from(agent, obs)?;
-        let direct = d[self.map.k];
-        if direct <= self.cfg.tau as f32 {
-            return Ok(direct);
-        }
-        Ok(self.scores(&d, achieved).into_iter().fold(f32::INFINITY, f32::min))
+        Ok(match self.best_route(agent, obs, achieved)? {
+            Route::Direct(d) => d,
+            Route::Map(best) => best.map_or(f32::INFINITY, |(_, score)| score),
+        })
     }
+}
+
+/// Landmarks a step's route search evaluates first; each further batch is twice as large.
+const FIRST_BATCH: usize = 32;
+
+/// Where a step's best route goes.
+#[derive(Debug, PartialEq)]
+enum Route {
+    /// Straight to the goal, `d(s, g)` ≤ τ away.
+    Direct(f32),
+    /// Through the landmark with the best score, and that score; `None` when no route.
+    Map(Option<(usize, f32)>),
 }
 
 fn euclidean(a: &[f32], b: &[f32]) -> f32 {
@@ -292,6 +402,7 @@ mod tests {
 
     use super::*;
     use crate::agent::Losses;
+    use crate::config::Precision;
     use crate::replay::{Batch, Episode};
     use crate::rollout::ActionValue;
 
@@ -307,8 +418,8 @@ mod tests {
             unreachable!("the planner never trains")
         }
         fn observe(&mut self, _: &Episode) {}
-        fn values(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
-            obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| -(self.0)(s, g)).collect()
+        fn values(&self, obs: &[f32], goals: &[f32], _: Precision) -> Result<Vec<f32>> {
+            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| -(self.0)(s, g)).collect())
         }
         fn gamma(&self) -> f64 {
             1.0
@@ -336,7 +447,8 @@ mod tests {
     fn map_of(points: &[f32], agent: &dyn Agent, cfg: &PlannerConfig) -> LandmarkMap {
         let k = points.len() / 2;
         let at = |i: usize| &points[2 * i..2 * i + 2];
-        let estimates = Weights::from_fn(k, |i, j| -agent.values(at(i), at(j))[0]).unwrap();
+        let estimates =
+            Weights::from_fn(k, |i, j| -agent.values(at(i), at(j), Precision::F32).unwrap()[0]).unwrap();
         let (kept, paths) = connect(&estimates, cfg).unwrap();
         let (obs, goals, sources) = (points.to_vec(), points.to_vec(), vec![(0, 0); k]);
         LandmarkMap { k, obs_dim: 2, goal_dim: 2, obs, goals, sources, estimates, kept, paths }
@@ -350,6 +462,47 @@ mod tests {
 
     fn plan(planner: &Planner, agent: &dyn Agent, at: [f32; 2]) -> Vec<f32> {
         planner.subgoal(agent, &at, &at, &mut crate::rng::rng(1, 0)).unwrap()
+    }
+
+    /// The full scan the route search must agree with: every landmark scored.
+    fn full_route(planner: &Planner, agent: &dyn Agent, at: &[f32]) -> Route {
+        let d = planner.all_distances_from(agent, at).unwrap();
+        if d[planner.map.k] <= planner.cfg.tau as f32 {
+            return Route::Direct(d[planner.map.k]);
+        }
+        let scores = planner.scores(&d, at);
+        Route::Map(argmin(&scores).map(|i| (i, scores[i])))
+    }
+
+    proptest::proptest! {
+        // Landmarks on a half-unit lattice make ties common; up to 150 of them need several
+        // batches.
+        #[test]
+        fn the_route_search_finds_the_full_scans_argmin(
+            cells in proptest::collection::vec((0u8..13, 0u8..13), 2..150),
+            goal in (0u8..13, 0u8..13),
+            states in proptest::collection::vec((0u8..13, 0u8..13), 1..8),
+            tau in 0.5f32..6.0,
+            min_edge in 0.0f32..2.0,
+            delta in 0.0f32..0.6,
+        ) {
+            let half = |(x, y): (u8, u8)| [f32::from(x) * 0.5, f32::from(y) * 0.5];
+            let points: Vec<f32> = cells.iter().flat_map(|&c| half(c)).collect();
+            let agent = KnownDistance(walled);
+            let cfg = PlannerConfig {
+                tau: tau.into(),
+                min_edge: min_edge.into(),
+                best_incoming: false,
+                ..PlannerConfig::default()
+            };
+            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, delta);
+            planner.set_goal(&agent, &half(goal)).unwrap();
+            for s in states {
+                let at = half(s);
+                let (got, want) = (planner.best_route(&agent, &at, &at).unwrap(), full_route(&planner, &agent, &at));
+                proptest::prop_assert_eq!(got, want);
+            }
+        }
     }
 
     #[test]
