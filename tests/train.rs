@@ -96,6 +96,19 @@ fn checkpoints_restore_actions_and_values_exactly() {
     }
 }
 
+#[test]
+fn distortion_is_recorded_only_where_the_oracle_counts_steps() {
+    for (name, counts_steps) in [("fourroom", true), ("reach2d", false)] {
+        let (tmp, _, _) = short_run(name);
+        let log = MetricsLog::read(&tmp.path().join("run/metrics.parquet")).unwrap();
+        let mde: Vec<f64> =
+            log.rows().iter().filter(|r| r.metric == "mde_network").map(|r| r.value).collect();
+        // Evaluations at episodes 4 and 8.
+        assert_eq!(mde.len(), if counts_steps { 2 } else { 0 }, "{name}");
+        assert!(mde.iter().all(|e| e.is_finite() && *e >= 0.0), "{name}: {mde:?}");
+    }
+}
+
 /// The bfloat16 values of `agent` on the probes, checked against its `f32` values: within
 /// bfloat16 rounding (2% of the value plus 0.05).
 fn bf16_values(agent: &dyn Agent, env_name: &str) -> Vec<f32> {

@@ -537,14 +537,14 @@ impl Trainer {
             tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner)?;
         }
         let accuracy = match self.env.oracle() {
-            Some(oracle) => {
+            Some(oracle) if oracle.counts_steps() => {
                 let mut r = rng(self.config.train.seed, STREAM_ACCURACY | self.progress.episode);
                 let (goals, per_goal) = ACCURACY_PAIRS;
                 let kind = self.config.distance;
                 distance_accuracy(&mut planner, agent, &self.store, oracle, kind, goals, per_goal, &mut r)
                     .map_err(|e| self.stopped(e))?
             }
-            None => None,
+            _ => None,
         };
         Ok((out, accuracy))
     }

@@ -76,6 +76,10 @@ impl DistanceOracle for FourRoomOracle {
     fn distance(&self, from: &[f32], to: &[f32]) -> f32 {
         self.0.distance(from, to)
     }
+
+    fn counts_steps(&self) -> bool {
+        true
+    }
 }
 
 /// The four-rooms env: a [`GridWorld`] named `fourroom` on [`LAYOUT`] with horizon

@@ -211,6 +211,10 @@ impl DistanceOracle for GridOracle {
             _ => f32::INFINITY,
         }
     }
+
+    fn counts_steps(&self) -> bool {
+        true
+    }
 }
 
 /// A grid-world env. Train and test modes both draw the start and the goal uniformly over

@@ -324,6 +324,10 @@ impl DistanceOracle for Maze {
             _ => f32::INFINITY,
         }
     }
+
+    fn counts_steps(&self) -> bool {
+        false
+    }
 }
 
 /// The difficulty level (1..=[`LEVELS`]) of a goal at oracle distance `distance` when the

@@ -180,6 +180,11 @@ pub trait DistanceOracle: Send + Sync {
     /// Shortest feasible distance from goal-space point `from` to `to` (`f32::INFINITY` when
     /// unreachable). The unit is the env's own (documented per env).
     fn distance(&self, from: &[f32], to: &[f32]) -> f32;
+
+    /// Whether [`DistanceOracle::distance`] counts env steps (grid BFS), so that it can be
+    /// compared with learned distances, which are in steps (the distortion error). Path lengths
+    /// in the plane or a maze are not: an agent covers a varying length per step.
+    fn counts_steps(&self) -> bool;
 }
 
 /// A goal-conditioned environment.

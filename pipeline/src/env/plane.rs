@@ -76,6 +76,10 @@ impl DistanceOracle for PlaneOracle {
             _ => f32::INFINITY,
         }
     }
+
+    fn counts_steps(&self) -> bool {
+        false
+    }
 }
 
 /// Episode bookkeeping shared by both envs.
