@@ -189,8 +189,8 @@ pub enum SubgoalKind {
     Softmax,
 }
 
-/// Number format of the planner's distance calls (the network forward passes over landmark
-/// pairs). Training and acting always use `f32`.
+/// Number format of the planner's large distance calls: the landmark pairs of a map refresh
+/// and the goal column. A step's small batches, training and acting always use `f32`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {

@@ -6,7 +6,7 @@
 use rand::Rng as _;
 
 use crate::agent::{Agent, distances};
-use crate::config::{DistanceKind, PlannerConfig, Sampler, ShortestPathKind, SubgoalKind};
+use crate::config::{DistanceKind, PlannerConfig, Precision, Sampler, ShortestPathKind, SubgoalKind};
 use crate::error::{Error, Result};
 use crate::replay::ReplayStore;
 use crate::rng::Rng;
@@ -193,6 +193,8 @@ impl Planner {
     }
 
     /// One batched call for `d(s, l_i)` of the landmarks `which`, then `d(s, g)` when `with_goal`.
+    /// Always in `f32`: on these small batches bfloat16 was measured slower, not faster
+    /// (`benches/planner_latency.rs`).
     fn distances_from(
         &self,
         agent: &dyn Agent,
@@ -206,7 +208,7 @@ impl Planner {
         if with_goal {
             rows_goal.extend_from_slice(&self.goal);
         }
-        distances(agent, &rows_obs, &rows_goal, self.kind, self.cfg.precision)
+        distances(agent, &rows_obs, &rows_goal, self.kind, Precision::F32)
     }
 
     /// All landmarks' `d(s, l_i)`, then `d(s, g)` (the last entry).
@@ -402,7 +404,6 @@ mod tests {
 
     use super::*;
     use crate::agent::Losses;
-    use crate::config::Precision;
     use crate::replay::{Batch, Episode};
     use crate::rollout::ActionValue;
 
