@@ -7,7 +7,7 @@ use crate::env::GoalEnv;
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 
-use super::{ActionKind, Actions, ReplayStore};
+use super::{ActionKind, Actions, Episode, ReplayStore};
 
 /// HER options (the `[her]` table of a config).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -19,16 +19,23 @@ pub struct HerConfig {
     /// How far ahead a relabeled goal may come from: the future index is uniform in
     /// `[t + 1, min(T, t + future_window)]`. The authors use 80–200.
     pub future_window: u32,
+    /// Share of each batch drawn from episodes whose achieved goal ended more than δ from where
+    /// it started; 0 (the default) is plain HER. Where the goal is an object's position
+    /// (push2d), most early episodes never touch it, and all their relabeled goals are its
+    /// resting place, already achieved: they teach nothing about moving it. Rows are found by
+    /// rejection, up to 64 draws each, else any transition is taken.
+    pub moved_share: f64,
 }
 
 impl Default for HerConfig {
     fn default() -> Self {
-        HerConfig { relabel_prob: 0.8, future_window: 80 }
+        HerConfig { relabel_prob: 0.8, future_window: 80, moved_share: 0.0 }
     }
 }
 
 impl HerConfig {
-    /// Fail with [`Error::Input`] unless `relabel_prob ∈ [0, 1]` and `future_window ≥ 1`.
+    /// Fail with [`Error::Input`] unless `relabel_prob` and `moved_share` are in `[0, 1]` and
+    /// `future_window ≥ 1`.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.relabel_prob) {
             return Err(Error::input(format!(
@@ -38,6 +45,12 @@ impl HerConfig {
         }
         if self.future_window == 0 {
             return Err(Error::input("`her.future_window` = 0 is out of range; it must be at least 1"));
+        }
+        if !(0.0..=1.0).contains(&self.moved_share) {
+            return Err(Error::input(format!(
+                "`her.moved_share` = {:?} is out of range [0, 1]",
+                self.moved_share
+            )));
         }
         Ok(())
     }
@@ -202,8 +215,9 @@ impl HerSampler {
         }
         out.clear();
         let window = self.config.future_window as usize;
+        let delta = env.spec().delta;
         for _ in 0..batch_size {
-            let (i, t) = store.sample_index(rng);
+            let (i, t) = self.draw(store, delta, rng);
             let e = store.episode(i);
             let relabel = rng.random_bool(self.config.relabel_prob);
             out.obs.extend_from_slice(e.obs(t));
@@ -234,6 +248,29 @@ impl HerSampler {
         env.compute_rewards(&out.next_achieved_goal, &out.goal, &mut out.reward);
         Ok(())
     }
+
+    /// A transition: uniform, or with probability `moved_share` uniform among the episodes whose
+    /// achieved goal moved more than `delta` (when 64 draws find one). No extra draw at share 0.
+    fn draw(&self, store: &ReplayStore, delta: f32, rng: &mut Rng) -> (usize, usize) {
+        if self.config.moved_share > 0.0 && rng.random_bool(self.config.moved_share) {
+            for _ in 0..MOVED_TRIES {
+                let (i, t) = store.sample_index(rng);
+                if moved(store.episode(i), delta) {
+                    return (i, t);
+                }
+            }
+        }
+        store.sample_index(rng)
+    }
+}
+
+/// Draws [`HerSampler`] tries per row for an episode whose achieved goal moved.
+const MOVED_TRIES: usize = 64;
+
+/// Whether `e`'s achieved goal ended more than `delta` from where it started.
+fn moved(e: &Episode, delta: f32) -> bool {
+    let (first, last) = (e.achieved_goal(0), e.achieved_goal(e.len()));
+    first.iter().zip(last).map(|(a, b)| (a - b) * (a - b)).sum::<f32>() > delta * delta
 }
 
 #[cfg(test)]
@@ -252,7 +289,32 @@ mod tests {
     }
 
     fn sampler(relabel_prob: f64, future_window: u32) -> HerSampler {
-        HerSampler::new(HerConfig { relabel_prob, future_window }).unwrap()
+        HerSampler::new(HerConfig { relabel_prob, future_window, moved_share: 0.0 }).unwrap()
+    }
+
+    #[test]
+    fn moved_share_draws_that_share_from_episodes_whose_goal_moved() {
+        let spec = line_spec();
+        let still = |id: u64, len: usize| {
+            let mut e = coded_episode(id, len, &spec);
+            let start = e.achieved_goal[..spec.goal_dim].to_vec();
+            for g in e.achieved_goal.chunks_mut(spec.goal_dim) {
+                g.copy_from_slice(&start);
+            }
+            e
+        };
+        // Only episode 2 moves its goal (by 10 ≫ δ = 0.5): 10 of the 100 transitions.
+        let episodes = [still(1, 40), coded_episode(2, 10, &spec), still(3, 50)];
+        let s = ReplayStore::from_episodes(spec.clone(), 1000, episodes).unwrap();
+        let env = Line::new();
+        for share in [0.0, 0.5, 1.0] {
+            let her = HerSampler::new(HerConfig { moved_share: share, ..HerConfig::default() }).unwrap();
+            let b = her.sample(&s, &env, 20_000, &mut rng(3, 1)).unwrap();
+            let from_moved = b.episode.iter().filter(|&&id| id == 2).count() as f64 / 20_000.0;
+            let want = share + (1.0 - share) * 0.1;
+            assert!((from_moved - want).abs() < 0.015, "share {share}: {from_moved} from the moving episode");
+        }
+        assert!(HerSampler::new(HerConfig { moved_share: 1.5, ..HerConfig::default() }).is_err());
     }
 
     #[test]
@@ -385,11 +447,18 @@ mod tests {
 
     #[test]
     fn config_validation_and_serde() {
-        assert!(HerSampler::new(HerConfig { relabel_prob: 1.5, future_window: 3 }).is_err());
-        assert!(HerSampler::new(HerConfig { relabel_prob: f64::NAN, future_window: 3 }).is_err());
-        assert!(HerSampler::new(HerConfig { relabel_prob: 0.5, future_window: 0 }).is_err());
+        assert!(
+            HerSampler::new(HerConfig { relabel_prob: 1.5, future_window: 3, moved_share: 0.0 }).is_err()
+        );
+        assert!(
+            HerSampler::new(HerConfig { relabel_prob: f64::NAN, future_window: 3, moved_share: 0.0 })
+                .is_err()
+        );
+        assert!(
+            HerSampler::new(HerConfig { relabel_prob: 0.5, future_window: 0, moved_share: 0.0 }).is_err()
+        );
         let c: HerConfig = toml::from_str("future_window = 200").unwrap();
-        assert_eq!(c, HerConfig { relabel_prob: 0.8, future_window: 200 });
+        assert_eq!(c, HerConfig { relabel_prob: 0.8, future_window: 200, moved_share: 0.0 });
         assert!(toml::from_str::<HerConfig>("future_windw = 2").is_err());
         let empty = crate::replay::ReplayStore::new(line_spec(), 10).unwrap();
         assert!(sampler(0.5, 2).sample(&empty, &Line::new(), 4, &mut rng(0, 0)).is_err());
