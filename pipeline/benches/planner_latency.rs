@@ -10,6 +10,9 @@
 //! that mean something, set `PLANNER_BENCH_RUN` to a trained run folder: its config, latest
 //! checkpoint and replay are used instead (its own network sizes and env).
 //!
+//! First it prints how far the bfloat16 landmark-pair distances are from the `f32` ones (only
+//! meaningful for a trained run).
+//!
 //! `cargo test --bench planner_latency` (needs `make setup` for the ant model), or
 //! `PLANNER_BENCH_RUN=runs/quick/pointmaze/seed-1 cargo test --bench planner_latency`.
 use std::path::Path;
@@ -73,6 +76,33 @@ fn trained(run: &Path) -> Setup {
     Setup { config, env, store, agent }
 }
 
+/// How far bfloat16 landmark-pair distances are from `f32` ones on the same landmarks: mean and
+/// largest absolute difference in steps, and how many pairs change side of the τ clip.
+fn bf16_agreement(config: &ExperimentConfig, store: &ReplayStore, agent: &dyn Agent) {
+    println!("landmarks pairs mean_abs_diff max_abs_diff tau_flips");
+    for k in LANDMARKS {
+        let [exact, low] = [Precision::F32, Precision::Bf16].map(|precision| {
+            let cfg = PlannerConfig { landmarks: k, precision, ..config.planner.clone() };
+            build_map(store, agent, &cfg, config.distance, &mut rng(3, k as u64)).expect("map")
+        });
+        let tau = config.planner.tau as f32;
+        let (mut sum, mut max, mut flips, mut pairs) = (0.0f64, 0.0f32, 0, 0);
+        for i in 0..exact.k {
+            for j in (0..exact.k).filter(|&j| j != i) {
+                let (a, b) = (exact.estimates.get(i, j), low.estimates.get(i, j));
+                if !(a.is_finite() && b.is_finite()) {
+                    continue;
+                }
+                sum += f64::from((a - b).abs());
+                max = max.max((a - b).abs());
+                flips += usize::from((a <= tau) != (b <= tau));
+                pairs += 1;
+            }
+        }
+        println!("{} {pairs} {:.3} {max:.3} {flips}", exact.k, sum / pairs as f64);
+    }
+}
+
 fn main() {
     let Setup { config, mut env, store, agent } = match std::env::var_os("PLANNER_BENCH_RUN") {
         Some(run) => trained(Path::new(&run)),
@@ -80,6 +110,7 @@ fn main() {
     };
     let hidden = config.ddpg.as_ref().map(|d| d.hidden.clone()).unwrap_or_default();
     println!("env {} (obs {}), DDPG hidden layers {hidden:?}", config.env, env.spec().obs_dim());
+    bf16_agreement(&config, &store, agent.as_ref());
     println!("landmarks threads precision refresh_ms goal_ms step_ms");
     let settings = [1, 2].into_iter().flat_map(|t| [Precision::F32, Precision::Bf16].map(|p| (t, p)));
     for (threads, precision) in settings {
