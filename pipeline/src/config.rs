@@ -242,6 +242,12 @@ pub struct PlannerConfig {
     /// replay (the authors rebuild the map for every test episode): success then averages over
     /// landmark draws instead of hanging on one map.
     pub eval_maps: u32,
+    /// In test episodes, drop the subgoal landmark and plan again when the observation repeats
+    /// exactly while heading for it: env and greedy policy are deterministic, so the agent
+    /// would stay there for good (on the plane, pressed into a wall towards a landmark round a
+    /// corner). Observations with velocities or time never repeat, so MuJoCo envs are
+    /// unaffected.
+    pub replan_stuck: bool,
     /// Fraction of training episodes driven by the planner once warm.
     pub plan_prob: f64,
     /// Training episodes before the planner drives any.
@@ -266,6 +272,7 @@ impl Default for PlannerConfig {
             subgoal_temperature: 1.0,
             refresh_every: 1,
             eval_maps: 10,
+            replan_stuck: true,
             plan_prob: 0.5,
             warmup_episodes: 20,
         }

@@ -600,6 +600,9 @@ fn planned_policy<'a>(
     timings: &'a mut PlanTimings,
 ) -> impl FnMut(&crate::env::Observation, &mut Rng) -> Result<crate::rollout::ActionValue> + 'a {
     let mut goal: Option<Vec<f32>> = None;
+    // The previous step's observation and subgoal, to see the greedy policy stuck.
+    let mut last: Option<(Vec<f32>, Vec<f32>)> = None;
+    let replan_stuck = !explore && planner.config().replan_stuck;
     move |obs, r| {
         if goal.as_deref() != Some(obs.desired_goal.as_slice()) {
             let t = Instant::now();
@@ -607,12 +610,23 @@ fn planned_policy<'a>(
             timings.goal.0 += ms(t);
             timings.goal.1 += 1;
             goal = Some(obs.desired_goal.clone());
+            last = None;
         }
         let t = Instant::now();
-        let sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
+        let mut sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
+        if replan_stuck
+            && last.as_ref().is_some_and(|(o, s)| *o == obs.obs && *s == sub)
+            && planner.block(&sub)?
+        {
+            sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
+        }
         timings.step.0 += ms(t);
         timings.step.1 += 1;
-        Ok(agent.act(&obs.obs, &sub, explore, r)?.remove(0))
+        let action = agent.act(&obs.obs, &sub, explore, r)?.remove(0);
+        if replan_stuck {
+            last = Some((obs.obs.clone(), sub));
+        }
+        Ok(action)
     }
 }
 

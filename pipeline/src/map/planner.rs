@@ -128,6 +128,12 @@ pub struct Planner {
     /// The landmarks with a route to the goal, by `to_goal` ascending (then index): the order in
     /// which a step's search evaluates `d(s, l_i)`.
     by_to_goal: Vec<u32>,
+    /// Distances `d(l_j, g)` of the landmarks to the goal (raised to `min_edge` where not within δ).
+    goal_links: Vec<f32>,
+    /// Landmarks taken out for the current goal by [`Planner::block`].
+    blocked: Vec<bool>,
+    /// Shortest paths without the blocked landmarks, once any is.
+    rerouted: Option<ShortestPaths>,
     /// Success threshold: a landmark within δ (goal-space Euclidean) counts as reached.
     delta: f32,
 }
@@ -142,10 +148,18 @@ impl Planner {
             to_goal,
             exit,
             by_to_goal: Vec::new(),
+            goal_links: vec![f32::INFINITY; map.k],
+            blocked: vec![false; map.k],
+            rerouted: None,
             map,
             goal: Vec::new(),
             delta,
         }
+    }
+
+    /// The planner's options.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.cfg
     }
 
     /// The map planned over.
@@ -177,19 +191,61 @@ impl Planner {
     }
 
     /// Start planning for `goal`: one batched call for `d(l_j, g)` and an `O(k²)` min-plus.
+    /// Forgets the landmarks blocked for the previous goal.
     pub fn set_goal(&mut self, agent: &dyn Agent, goal: &[f32]) -> Result<()> {
         let k = self.map.k;
         let goals: Vec<f32> = goal.iter().copied().cycle().take(k * goal.len()).collect();
         let mut d = distances(agent, &self.map.obs, &goals, self.kind, self.cfg.precision)?;
         self.floor_unreached(&mut d, goal);
-        let limit = self.trust_limit(&d);
-        let last: Vec<f32> = d.iter().map(|x| if *x <= limit { *x } else { f32::INFINITY }).collect();
-        (self.to_goal, self.exit) = self.map.paths.min_plus_column(&last);
-        self.by_to_goal = (0..k as u32).filter(|&i| self.to_goal[i as usize].is_finite()).collect();
+        (self.goal_links, self.blocked, self.rerouted) = (d, vec![false; k], None);
+        self.goal = goal.to_vec();
+        self.solve_column();
+        Ok(())
+    }
+
+    /// The shortest paths planned over: the map's, or those without the blocked landmarks.
+    fn paths(&self) -> &ShortestPaths {
+        self.rerouted.as_ref().unwrap_or(&self.map.paths)
+    }
+
+    /// `to_goal`, `exit` and `by_to_goal` from the goal links of the landmarks not blocked
+    /// (trusted up to `trust_limit` among them) and the current paths.
+    fn solve_column(&mut self) {
+        let open: Vec<f32> = self
+            .goal_links
+            .iter()
+            .zip(&self.blocked)
+            .map(|(&x, &b)| if b { f32::INFINITY } else { x })
+            .collect();
+        let limit = self.trust_limit(&open);
+        let links: Vec<f32> = open.iter().map(|&x| if x <= limit { x } else { f32::INFINITY }).collect();
+        (self.to_goal, self.exit) = self.paths().min_plus_column(&links);
+        let k = self.map.k as u32;
+        self.by_to_goal = (0..k).filter(|&i| self.to_goal[i as usize].is_finite()).collect();
         self.by_to_goal
             .sort_by(|&a, &b| self.to_goal[a as usize].total_cmp(&self.to_goal[b as usize]).then(a.cmp(&b)));
-        self.goal = goal.to_vec();
-        Ok(())
+    }
+
+    /// Take the landmarks at `subgoal` out of the map until the next [`Planner::set_goal`]: the
+    /// policy was seen unable to reach them (see `planner.replan_stuck`). Routes are solved
+    /// again without them (one all-pairs shortest-path solve). Returns whether a landmark was
+    /// newly blocked (the episode's goal itself cannot be).
+    pub fn block(&mut self, subgoal: &[f32]) -> Result<bool> {
+        let k = self.map.k;
+        let newly: Vec<usize> = (0..k).filter(|&i| !self.blocked[i] && self.map.goal(i) == subgoal).collect();
+        if newly.is_empty() {
+            return Ok(false);
+        }
+        for &i in &newly {
+            self.blocked[i] = true;
+        }
+        let (kept, blocked) = (&self.map.kept, &self.blocked);
+        let without = Weights::from_fn(k, |a, b| {
+            if a != b && (blocked[a] || blocked[b]) { f32::INFINITY } else { kept.get(a, b) }
+        })?;
+        self.rerouted = Some(without.shortest_paths(shortest_path_method(&self.cfg)));
+        self.solve_column();
+        Ok(true)
     }
 
     /// One batched call for `d(s, l_i)` of the landmarks `which`, then `d(s, g)` when `with_goal`.
@@ -224,7 +280,9 @@ impl Planner {
     /// best score. Only when none is within τ are all evaluated, for the nearest-landmark rule.
     fn best_route(&self, agent: &dyn Agent, obs: &[f32], achieved: &[f32]) -> Result<Route> {
         let (tau, floor, k) = (self.cfg.tau as f32, self.cfg.min_edge as f32, self.map.k);
-        let mut first = vec![f32::NAN; k];
+        // NaN: not evaluated yet; a blocked landmark is never a first hop.
+        let mut first: Vec<f32> =
+            self.blocked.iter().map(|&b| if b { f32::INFINITY } else { f32::NAN }).collect();
         let mut best: Option<(usize, f32)> = None;
         let mut trusted = false;
         let consider = |i: usize, d: f32, best: &mut Option<(usize, f32)>| {
@@ -234,7 +292,7 @@ impl Planner {
             }
         };
         for (i, f) in first.iter_mut().enumerate() {
-            if self.reached(i, achieved) {
+            if f.is_nan() && self.reached(i, achieved) {
                 (*f, trusted) = (0.0, true);
                 consider(i, 0.0, &mut best);
             }
@@ -280,10 +338,15 @@ impl Planner {
     }
 
     /// Route scores `d(s, l_i) + D(l_i, g)` over trusted edges `d(s, l_i)` (see `trust_limit`),
-    /// `+∞` elsewhere; a landmark already reached (within δ of `achieved`) costs 0 to reach.
+    /// `+∞` elsewhere and for blocked landmarks; a landmark already reached (within δ of
+    /// `achieved`) costs 0 to reach.
     fn scores(&self, d: &[f32], achieved: &[f32]) -> Vec<f32> {
         let first: Vec<f32> = (0..self.map.k)
-            .map(|i| if self.reached(i, achieved) { 0.0 } else { d[i].max(self.cfg.min_edge as f32) })
+            .map(|i| match (self.blocked[i], self.reached(i, achieved)) {
+                (true, _) => f32::INFINITY,
+                (false, true) => 0.0,
+                (false, false) => d[i].max(self.cfg.min_edge as f32),
+            })
             .collect();
         self.scores_of_first(first)
     }
@@ -330,7 +393,7 @@ impl Planner {
             Some(i) if self.reached(i, achieved) => match self.exit[i] {
                 NO_HOP => None,
                 exit if exit as usize == i => None,
-                exit => self.map.paths.next_hop(i, exit as usize),
+                exit => self.paths().next_hop(i, exit as usize),
             },
             other => other,
         };
@@ -483,6 +546,7 @@ mod tests {
             cells in proptest::collection::vec((0u8..13, 0u8..13), 2..150),
             goal in (0u8..13, 0u8..13),
             states in proptest::collection::vec((0u8..13, 0u8..13), 1..8),
+            blocked in proptest::collection::vec((0u8..13, 0u8..13), 0..6),
             tau in 0.5f32..6.0,
             min_edge in 0.0f32..2.0,
             delta in 0.0f32..0.6,
@@ -498,11 +562,91 @@ mod tests {
             };
             let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, delta);
             planner.set_goal(&agent, &half(goal)).unwrap();
+            for b in blocked {
+                planner.block(&half(b)).unwrap();
+            }
             for s in states {
                 let at = half(s);
                 let (got, want) = (planner.best_route(&agent, &at, &at).unwrap(), full_route(&planner, &agent, &at));
                 proptest::prop_assert_eq!(got, want);
             }
+        }
+    }
+
+    #[test]
+    fn a_blocked_landmark_leaves_the_map_until_the_next_goal() {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        // At C (reached) the route goes on to D (see below).
+        assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+        assert!(planner.block(&[2.0, 2.0]).unwrap());
+        assert!(!planner.block(&[2.0, 2.0]).unwrap(), "already blocked");
+        assert!(!planner.block(&[1.0, 1.0]).unwrap(), "not a landmark");
+        // D was the only way round the wall: no route is left, so straight for the goal.
+        assert_eq!(planner.to_goal(), &[f32::INFINITY, f32::INFINITY, f32::INFINITY, 0.0]);
+        assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![0.0, 2.0]);
+        assert_eq!(planner.distance(&agent, &[2.0, 0.0], &[2.0, 0.0]).unwrap(), f32::INFINITY);
+        // A new goal brings D back.
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        assert_eq!(planner.to_goal(), &[6.0, 4.0, 2.0, 0.0]);
+        assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+    }
+
+    /// Heads straight for its goal at full speed and believes the straight line is the
+    /// distance: it presses into any wall between.
+    struct Straight;
+
+    impl Agent for Straight {
+        fn act(&self, obs: &[f32], goals: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
+            let step = |s: &[f32], g: &[f32]| {
+                let d = [g[0] - s[0], g[1] - s[1]];
+                let scale = d[0].abs().max(d[1].abs()).max(1.0);
+                ActionValue::Continuous(vec![d[0] / scale, d[1] / scale])
+            };
+            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| step(s, g)).collect())
+        }
+        fn update(&mut self, _: &Batch) -> Result<Losses> {
+            unreachable!("never trained")
+        }
+        fn observe(&mut self, _: &Episode) {}
+        fn values(&self, obs: &[f32], goals: &[f32], _: Precision) -> Result<Vec<f32>> {
+            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| -euclidean(s, g)).collect())
+        }
+        fn gamma(&self) -> f64 {
+            1.0
+        }
+        fn save(&self, _: &Path) -> Result<()> {
+            unreachable!("never saved")
+        }
+        fn load(&mut self, _: &Path) -> Result<()> {
+            unreachable!("never loaded")
+        }
+    }
+
+    #[test]
+    fn a_test_episode_stuck_at_a_wall_drops_the_landmark_and_plans_again() {
+        use crate::env::{GoalEnv, plane::Reach2d};
+        // 2DReach's test, (2.5, 2.5) → (2.5, 12.5), round the U: P1 (11.5, 3.5), P2 (11, 7) up
+        // the right arm, then P3 (9.5, 10.5) just over the obstacle's top-right corner (10, 10),
+        // or P4 (10.8, 10.8) a little further out, then P5 (7.2, 12.5) and P6 (4.5, 12.2) along
+        // the top arm. From P2 the straight line to P3 cuts the corner: the agent stops against
+        // the right face and, pressing on, never moves again.
+        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
+        for replan_stuck in [false, true] {
+            let cfg =
+                PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
+            let mut planner = Planner::new(map_of(&points, &Straight, &cfg), &cfg, DistanceKind::NegV, 1.0);
+            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
+            let outcome = crate::train::planned_test_outcome(
+                env.as_mut(),
+                &mut crate::rng::rng(1, 0),
+                &Straight,
+                &mut planner,
+            )
+            .unwrap();
+            assert_eq!(outcome.success, replan_stuck, "replan_stuck = {replan_stuck}: {outcome:?}");
         }
     }
 
