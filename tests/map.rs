@@ -113,6 +113,17 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert_exit(&o, 2, "build-map");
     let o = evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "2"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    // With --maps it builds its own maps from the checkpoint and replay: 3 maps for 4 episodes.
+    let o = evaluate_bin(&["--run", r, "--planner", "on", "--episodes", "4", "--maps", "3"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("with planner"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap().num_rows(), 4);
+    let o = evaluate_bin(&["--run", r, "--episodes", "2", "--maps", "0"]);
+    assert_exit(&o, 2, "--maps");
 
     let o = build_map_bin(&["--run", r, "--landmarks", "12", "--tau", "3.5", "--sampler", "uniform"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));

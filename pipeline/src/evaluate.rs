@@ -12,10 +12,10 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
 use crate::config::ExperimentConfig;
-use crate::env::{self, Mode};
+use crate::env::{self, EnvSpec, Mode};
 use crate::error::{Error, Result};
 use crate::eval::run_until_success;
-use crate::map::planner::Planner;
+use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
 use crate::rng::rng;
 use crate::table::{self, TableMeta, vector_array, vector_field};
@@ -29,6 +29,8 @@ pub const FILE: &str = "eval.parquet";
 
 /// RNG stream family of the `evaluate` stage's episodes (high bits, as in `train`).
 const STREAM_EVALUATE: u64 = 9 << 60;
+/// Streams of the maps `evaluate --maps` builds.
+const STREAM_EVALUATE_MAP: u64 = 12 << 60;
 
 /// Which settings to evaluate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -113,42 +115,41 @@ impl EvalReport {
 
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
-/// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the map comes from `RUN/map/` (see
-/// [`tables::read_map`]; `build-map` must have run) and the planner uses the settings it was
-/// built with.
+/// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the
+/// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run) and the
+/// planner uses the settings it was built with — or, with `maps`, that many maps are built
+/// afresh from the latest checkpoint and replay with the run's planner settings, and each
+/// setting's episodes are spread evenly over them, as training evaluations do (`planner.eval_maps`):
+/// where the test start and goal are fixed and the env deterministic (2DReach, 2DPush), one map
+/// makes every episode the same.
 pub fn evaluate(
     run: &Path,
     setting: PlannerSetting,
     episodes: Option<u32>,
     levels: bool,
+    maps: Option<u32>,
 ) -> Result<EvalReport> {
     let config = ExperimentConfig::load_resolved(run)?;
     tch::set_num_threads(config.train.threads as i32);
     let mut env = env::make(&config.env, &config.env_config)?;
     let (_, ckpt) = train::latest_checkpoint(run)?;
     let progress = train::read_progress(&ckpt)?;
-    let mut planner = if setting.settings().contains(&true) {
-        let cfg = tables::map_planner_config(run, &config.planner)?;
-        let map = tables::read_map(run, &cfg)?;
-        let spec = env.spec();
-        if map.obs_dim != spec.obs_dim() || map.goal_dim != spec.goal_dim() {
-            return Err(Error::table(
-                tables::landmarks_path(run),
-                format!(
-                    "map has obs_dim {} and goal_dim {}, but env `{}` has {} and {}",
-                    map.obs_dim,
-                    map.goal_dim,
-                    config.env,
-                    spec.obs_dim(),
-                    spec.goal_dim()
-                ),
-            ));
-        }
-        Some(Planner::new(map, &cfg, config.distance, spec.delta))
-    } else {
-        None
-    };
     let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
+    let mut planners = match maps {
+        Some(0) => return Err(Error::input("--maps must be at least 1")),
+        _ if !setting.settings().contains(&true) => Vec::new(),
+        Some(m) => {
+            let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
+            (0..u64::from(m))
+                .map(|j| {
+                    let mut r = rng(config.train.seed, STREAM_EVALUATE_MAP | j);
+                    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &mut r)?;
+                    Ok(Planner::new(map, &config.planner, config.distance, env.spec().delta))
+                })
+                .collect::<Result<Vec<_>>>()?
+        }
+        None => vec![built_map_planner(run, &config, env.spec())?],
+    };
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
     let level_list: Vec<Option<u8>> = match levels {
         true if env.test_levels() == 0 => {
@@ -164,7 +165,9 @@ pub fn evaluate(
             for i in 0..n {
                 let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
                 let mut r = rng(config.train.seed, stream);
-                let outcome = match planner.as_mut().filter(|_| with_planner) {
+                // Episode i's map: the i-th of n shares of the maps, in order.
+                let m = planners.len() as u64;
+                let outcome = match planners.get_mut((i * m / n.max(1)) as usize).filter(|_| with_planner) {
                     Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
                     None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
                         Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
@@ -187,6 +190,26 @@ pub fn evaluate(
         }
     }
     Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
+}
+
+/// The planner over the map `build-map` wrote in `RUN/map/`, with the settings it was built with.
+fn built_map_planner(run: &Path, config: &ExperimentConfig, spec: &EnvSpec) -> Result<Planner> {
+    let cfg = tables::map_planner_config(run, &config.planner)?;
+    let map = tables::read_map(run, &cfg)?;
+    if map.obs_dim != spec.obs_dim() || map.goal_dim != spec.goal_dim() {
+        return Err(Error::table(
+            tables::landmarks_path(run),
+            format!(
+                "map has obs_dim {} and goal_dim {}, but env `{}` has {} and {}",
+                map.obs_dim,
+                map.goal_dim,
+                config.env,
+                spec.obs_dim(),
+                spec.goal_dim()
+            ),
+        ));
+    }
+    Ok(Planner::new(map, &cfg, config.distance, spec.delta))
 }
 
 /// Write `report` as `RUN/eval.parquet`, atomically replacing any older file.

@@ -21,13 +21,17 @@ struct Args {
     /// Draw test goals at each difficulty level of the env (maze envs; paper Fig. 7).
     #[arg(long)]
     levels: bool,
+    /// Build this many landmark maps afresh from the latest checkpoint and replay and spread
+    /// the planned episodes over them (as training evaluations do), instead of RUN/map/.
+    #[arg(long)]
+    maps: Option<u32>,
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
-        let report = evaluate(&args.run, setting, args.episodes, args.levels)?;
+        let report = evaluate(&args.run, setting, args.episodes, args.levels, args.maps)?;
         let path = write_eval(&args.run, &report)?;
         for &planner in setting.settings() {
             if let Some(rate) = report.success_rate(planner) {
