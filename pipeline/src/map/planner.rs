@@ -471,12 +471,18 @@ mod tests {
     use crate::rollout::ActionValue;
 
     /// A learner whose value is minus a known distance between the observation (a point in the
-    /// plane, equal to its achieved goal) and the goal: no learning involved.
+    /// plane, equal to its achieved goal) and the goal: no learning involved. It acts by heading
+    /// straight for the goal at full speed, pressing into any wall between.
     struct KnownDistance(fn(&[f32], &[f32]) -> f32);
 
     impl Agent for KnownDistance {
-        fn act(&self, _: &[f32], _: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
-            unreachable!("the planner never acts")
+        fn act(&self, obs: &[f32], goals: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
+            let step = |s: &[f32], g: &[f32]| {
+                let d = [g[0] - s[0], g[1] - s[1]];
+                let scale = d[0].abs().max(d[1].abs()).max(1.0);
+                ActionValue::Continuous(vec![d[0] / scale, d[1] / scale])
+            };
+            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| step(s, g)).collect())
         }
         fn update(&mut self, _: &Batch) -> Result<Losses> {
             unreachable!("the planner never trains")
@@ -522,6 +528,15 @@ mod tests {
     fn square_map(agent: &dyn Agent, tau: f32) -> (LandmarkMap, PlannerConfig) {
         let cfg = PlannerConfig { tau: tau as f64, best_incoming: false, ..PlannerConfig::default() };
         (map_of(&[0.0, 0.0, 2.0, 0.0, 2.0, 2.0, 0.0, 2.0], agent, &cfg), cfg)
+    }
+
+    /// The square map under the walled distance, τ 2.5, planning for B (0, 2).
+    fn planner_to_b() -> (KnownDistance, Planner) {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        (agent, planner)
     }
 
     fn plan(planner: &Planner, agent: &dyn Agent, at: [f32; 2]) -> Vec<f32> {
@@ -575,10 +590,7 @@ mod tests {
 
     #[test]
     fn a_blocked_landmark_leaves_the_map_until_the_next_goal() {
-        let agent = KnownDistance(walled);
-        let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
-        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        let (agent, mut planner) = planner_to_b();
         // At C (reached) the route goes on to D (see below).
         assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
         assert!(planner.block(&[2.0, 2.0]).unwrap());
@@ -594,37 +606,6 @@ mod tests {
         assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
     }
 
-    /// Heads straight for its goal at full speed and believes the straight line is the
-    /// distance: it presses into any wall between.
-    struct Straight;
-
-    impl Agent for Straight {
-        fn act(&self, obs: &[f32], goals: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
-            let step = |s: &[f32], g: &[f32]| {
-                let d = [g[0] - s[0], g[1] - s[1]];
-                let scale = d[0].abs().max(d[1].abs()).max(1.0);
-                ActionValue::Continuous(vec![d[0] / scale, d[1] / scale])
-            };
-            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| step(s, g)).collect())
-        }
-        fn update(&mut self, _: &Batch) -> Result<Losses> {
-            unreachable!("never trained")
-        }
-        fn observe(&mut self, _: &Episode) {}
-        fn values(&self, obs: &[f32], goals: &[f32], _: Precision) -> Result<Vec<f32>> {
-            Ok(obs.chunks(2).zip(goals.chunks(2)).map(|(s, g)| -euclidean(s, g)).collect())
-        }
-        fn gamma(&self) -> f64 {
-            1.0
-        }
-        fn save(&self, _: &Path) -> Result<()> {
-            unreachable!("never saved")
-        }
-        fn load(&mut self, _: &Path) -> Result<()> {
-            unreachable!("never loaded")
-        }
-    }
-
     #[test]
     fn a_test_episode_stuck_at_a_wall_drops_the_landmark_and_plans_again() {
         use crate::env::{GoalEnv, plane::Reach2d};
@@ -637,12 +618,13 @@ mod tests {
         for replan_stuck in [false, true] {
             let cfg =
                 PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
-            let mut planner = Planner::new(map_of(&points, &Straight, &cfg), &cfg, DistanceKind::NegV, 1.0);
+            let agent = KnownDistance(euclidean);
+            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, 1.0);
             let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
             let outcome = crate::train::planned_test_outcome(
                 env.as_mut(),
                 &mut crate::rng::rng(1, 0),
-                &Straight,
+                &agent,
                 &mut planner,
             )
             .unwrap();
@@ -652,10 +634,7 @@ mod tests {
 
     #[test]
     fn subgoals_go_around_the_wall() {
-        let agent = KnownDistance(walled);
-        let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
-        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        let (agent, planner) = planner_to_b();
         // D(l, g) by hand: A 6 (A→C→D→B), C 4, D 2, B 0.
         assert_eq!(planner.to_goal(), &[6.0, 4.0, 2.0, 0.0]);
         // At A (reached): its route A → C → D → B goes on to C; D is 2.83 > τ away and B is
