@@ -151,6 +151,8 @@ pub fn evaluate(
         None => vec![built_map_planner(run, &config, env.spec())?],
     };
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
+    // Episode i's map: the i-th of n equal shares of the maps, in order.
+    let maps_held = planners.len() as u64;
     let level_list: Vec<Option<u8>> = match levels {
         true if env.test_levels() == 0 => {
             return Err(Error::input(format!("env `{}` has no difficulty levels (--levels)", config.env)));
@@ -165,9 +167,7 @@ pub fn evaluate(
             for i in 0..n {
                 let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
                 let mut r = rng(config.train.seed, stream);
-                // Episode i's map: the i-th of n shares of the maps, in order.
-                let m = planners.len() as u64;
-                let outcome = match planners.get_mut((i * m / n.max(1)) as usize).filter(|_| with_planner) {
+                let outcome = match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
                     Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
                     None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
                         Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
