@@ -324,6 +324,12 @@ pub struct TrainConfig {
     pub eval_every: u64,
     /// Episodes per evaluation, in each of test and train mode.
     pub eval_episodes: u32,
+    /// Evaluation episodes (with or without the planner, in `train` and `evaluate`): a step
+    /// that would repeat the previous one exactly, observation and action, is replaced by one
+    /// uniformly random action, since the deterministic env would repeat it to the horizon
+    /// (see [`crate::eval::run_until_success`]). Observations with velocities or time never
+    /// repeat, so MuJoCo envs are unaffected.
+    pub escape_stuck: bool,
     /// Episodes between checkpoints.
     pub checkpoint_every: u64,
     /// How many checkpoints to keep.
@@ -348,6 +354,7 @@ impl Default for TrainConfig {
             replay_capacity: 1_000_000,
             eval_every: 10,
             eval_episodes: 10,
+            escape_stuck: false,
             checkpoint_every: 50,
             keep_checkpoints: 2,
             device: "cpu".into(),

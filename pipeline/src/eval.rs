@@ -2,7 +2,7 @@
 use crate::env::{GoalEnv, Mode, Observation};
 use crate::error::Result;
 use crate::rng::Rng;
-use crate::rollout::ActionValue;
+use crate::rollout::{ActionValue, random_action};
 
 /// How one evaluation episode ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,18 +21,32 @@ pub struct Outcome {
 
 /// Run one episode of `env` in `mode` from a reset drawn with `rng`, stopping at the first
 /// success; `policy` sees each observation, and its first error ends the episode.
+///
+/// With `escape_stuck`, a step that would repeat the previous one exactly (the same observation
+/// and the same action) takes one uniformly random action instead. The envs are deterministic,
+/// so a greedy policy that repeats a step which left its observation unchanged — pressing into a
+/// wall, say — would repeat it to the horizon; the random step is its only way out.
 pub fn run_until_success(
     env: &mut dyn GoalEnv,
     mode: Mode,
     rng: &mut Rng,
+    escape_stuck: bool,
     mut policy: impl FnMut(&Observation, &mut Rng) -> Result<ActionValue>,
 ) -> Result<Outcome> {
     let mut obs = env.reset(mode, rng);
     let start = obs.achieved_goal.clone();
     let goal = obs.desired_goal.clone();
     let mut steps = 0;
+    let mut last: Option<(Vec<f32>, ActionValue)> = None;
     loop {
-        let action = policy(&obs, rng)?;
+        let mut action = policy(&obs, rng)?;
+        if escape_stuck {
+            let stuck = last.as_ref().is_some_and(|(o, a)| *o == obs.obs && *a == action);
+            last = Some((obs.obs.clone(), action.clone()));
+            if stuck {
+                action = random_action(&env.spec().action, rng);
+            }
+        }
         let step = env.step(action.as_action());
         steps += 1;
         if step.is_success || step.truncated {
@@ -49,4 +63,46 @@ pub fn success_rate(outcomes: &[Outcome]) -> f64 {
         return 0.0;
     }
     outcomes.iter().filter(|o| o.success).count() as f64 / outcomes.len() as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{EnvConfig, make};
+    use crate::rng::rng;
+
+    /// Reach2d's test episode under a policy that always moves `d`; returns the outcome and the
+    /// agent positions the policy saw.
+    fn constant(d: [f32; 2], escape_stuck: bool, seed: u64) -> (Outcome, Vec<Vec<f32>>) {
+        let mut env = make("reach2d", &EnvConfig::default()).unwrap();
+        let mut seen = Vec::new();
+        let outcome =
+            run_until_success(env.as_mut(), Mode::Test, &mut rng(seed, 0), escape_stuck, |obs, _| {
+                seen.push(obs.obs.clone());
+                Ok(ActionValue::Continuous(d.to_vec()))
+            })
+            .unwrap();
+        (outcome, seen)
+    }
+
+    #[test]
+    fn a_repeated_step_against_a_wall_is_replaced_by_a_random_one() {
+        // Straight up from (2.5, 2.5) stops for good under the obstacle at y = 5.
+        let (stuck, seen) = constant([0.0, 1.0], false, 3);
+        assert!(!stuck.success);
+        assert!(seen.iter().skip(3).all(|o| o == &vec![2.5, 5.0]), "{:?}", &seen[..5]);
+        let (escaped, seen) = constant([0.0, 1.0], true, 3);
+        assert!(seen.iter().any(|o| o[0] != 2.5), "random steps move the agent sideways");
+        assert_ne!(escaped.final_distance, stuck.final_distance);
+        // Deterministic under the episode's RNG.
+        assert_eq!(constant([0.0, 1.0], true, 3), (escaped, seen));
+    }
+
+    #[test]
+    fn escaping_leaves_an_episode_that_never_repeats_unchanged() {
+        // Along the lower arm: moving (0.2, 0.0) never stops within the horizon.
+        let (moving, escaped) = (constant([0.2, 0.0], false, 4), constant([0.2, 0.0], true, 4));
+        assert!(moving.1.windows(2).all(|w| w[0] != w[1]));
+        assert_eq!(moving, escaped);
+    }
 }

@@ -167,9 +167,10 @@ pub fn evaluate(
             for i in 0..n {
                 let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
                 let mut r = rng(config.train.seed, stream);
+                let escape = config.train.escape_stuck;
                 let outcome = match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
-                    Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, agent.as_ref(), p)?,
-                    None => run_until_success(env.as_mut(), Mode::Test, &mut r, |obs, r| {
+                    Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), p)?,
+                    None => run_until_success(env.as_mut(), Mode::Test, &mut r, escape, |obs, r| {
                         Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
                     })?,
                 };

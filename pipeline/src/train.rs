@@ -168,14 +168,15 @@ pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -
 }
 
 /// One test-mode episode driven by `planner` with the deterministic policy (as the trainer's
-/// planned evaluation runs them).
+/// planned evaluation runs them); `escape_stuck` as in [`run_until_success`].
 pub(crate) fn planned_test_outcome(
     env: &mut dyn GoalEnv,
     r: &mut Rng,
+    escape_stuck: bool,
     agent: &dyn Agent,
     planner: &mut Planner,
 ) -> Result<Outcome> {
-    planned_outcome(env, r, agent, planner, &mut PlanTimings::default())
+    planned_outcome(env, r, escape_stuck, agent, planner, &mut PlanTimings::default())
 }
 
 /// A training run in progress.
@@ -523,8 +524,15 @@ impl Trainer {
             let mut planner = self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16) | j)?;
             for i in (j * n).div_ceil(maps)..((j + 1) * n).div_ceil(maps) {
                 let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
-                let agent = self.agent.as_ref();
-                let o = planned_outcome(self.env.as_mut(), &mut r, agent, &mut planner, &mut self.timings);
+                let (agent, escape) = (self.agent.as_ref(), self.config.train.escape_stuck);
+                let o = planned_outcome(
+                    self.env.as_mut(),
+                    &mut r,
+                    escape,
+                    agent,
+                    &mut planner,
+                    &mut self.timings,
+                );
                 out.push(o.map_err(|e| self.stopped(e))?);
             }
             last = Some(planner);
@@ -550,11 +558,11 @@ impl Trainer {
     }
 
     fn eval_episodes(&mut self, mode: Mode, stream: u64, n: u64) -> Result<Vec<Outcome>> {
-        let agent = self.agent.as_ref();
+        let (agent, escape) = (self.agent.as_ref(), self.config.train.escape_stuck);
         (0..n)
             .map(|i| {
                 let mut r: Rng = rng(self.config.train.seed, stream | i);
-                run_until_success(self.env.as_mut(), mode, &mut r, |obs, r| {
+                run_until_success(self.env.as_mut(), mode, &mut r, escape, |obs, r| {
                     Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
                 })
             })
@@ -647,9 +655,10 @@ fn planned_episode(
 fn planned_outcome(
     env: &mut dyn GoalEnv,
     r: &mut Rng,
+    escape_stuck: bool,
     agent: &dyn Agent,
     planner: &mut Planner,
     timings: &mut PlanTimings,
 ) -> Result<Outcome> {
-    run_until_success(env, Mode::Test, r, planned_policy(agent, planner, false, timings))
+    run_until_success(env, Mode::Test, r, escape_stuck, planned_policy(agent, planner, false, timings))
 }

@@ -624,6 +624,7 @@ mod tests {
             let outcome = crate::train::planned_test_outcome(
                 env.as_mut(),
                 &mut crate::rng::rng(1, 0),
+                false,
                 &agent,
                 &mut planner,
             )
