@@ -293,10 +293,10 @@ pub fn ablate(
         let map =
             build_map(&store, agent.as_ref(), &cfg, config.distance, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
         let mut planner = Planner::new(map, &cfg, config.distance, env.spec().delta);
+        let escape = config.train.escape_stuck;
         let (mut successes, mut steps) = (0u32, 0u64);
         for e in 0..u64::from(n) {
             let mut r = rng(cell.seed, STREAM_ABLATE_EPISODES | e);
-            let escape = config.train.escape_stuck;
             let o = train::planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), &mut planner)?;
             successes += u32::from(o.success);
             steps += u64::from(o.steps);

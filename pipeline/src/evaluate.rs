@@ -151,6 +151,7 @@ pub fn evaluate(
         None => vec![built_map_planner(run, &config, env.spec())?],
     };
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
+    let escape = config.train.escape_stuck;
     // Episode i's map: the i-th of n equal shares of the maps, in order.
     let maps_held = planners.len() as u64;
     let level_list: Vec<Option<u8>> = match levels {
@@ -167,7 +168,6 @@ pub fn evaluate(
             for i in 0..n {
                 let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
                 let mut r = rng(config.train.seed, stream);
-                let escape = config.train.escape_stuck;
                 let outcome = match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
                     Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), p)?,
                     None => run_until_success(env.as_mut(), Mode::Test, &mut r, escape, |obs, r| {

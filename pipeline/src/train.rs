@@ -518,13 +518,14 @@ impl Trainer {
     fn eval_planned(&mut self, n: u64) -> Result<(Vec<Outcome>, Option<Accuracy>)> {
         // Map j serves episodes ⌈j·n/maps⌉ ..< ⌈(j+1)·n/maps⌉ (n ≥ 1: the config asks for it).
         let maps = u64::from(self.config.planner.eval_maps).min(n);
+        let escape = self.config.train.escape_stuck;
         let mut out = Vec::new();
         let mut last = None;
         for j in 0..maps {
             let mut planner = self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16) | j)?;
             for i in (j * n).div_ceil(maps)..((j + 1) * n).div_ceil(maps) {
                 let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
-                let (agent, escape) = (self.agent.as_ref(), self.config.train.escape_stuck);
+                let agent = self.agent.as_ref();
                 let o = planned_outcome(
                     self.env.as_mut(),
                     &mut r,
