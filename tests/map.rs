@@ -336,3 +336,112 @@ fn ablate_resumes_and_shards_partition_the_grid() {
     let o = ablate_bin(&["--run", empty.to_str().unwrap(), "--taus", "2", "--landmarks", "8"]);
     assert_exit(&o, 2, "no checkpoint");
 }
+
+/// The `(episode, env_steps)` a run's `map/` records as the checkpoint it was built from.
+fn map_built_from(run: &Path) -> (u64, u64) {
+    let c = tables::map_checkpoint(run).unwrap().expect("the map records its checkpoint");
+    (c.episode, c.env_steps)
+}
+
+#[test]
+fn a_map_older_than_the_learner_is_refused_until_rebuilt() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let r = run.to_str().unwrap();
+    let cfg = config(
+        "reach2d",
+        &[
+            "env=plane-open",
+            "ddpg.hidden=[32, 32]",
+            "train.episodes=12",
+            "train.warmup_episodes=1",
+            "train.updates_per_episode=3",
+            "train.batch_size=32",
+            "train.eval_every=6",
+            "train.eval_episodes=2",
+            "train.checkpoint_every=6",
+            "planner.landmarks=20",
+            "planner.candidates=100",
+        ],
+    );
+    // Interrupted after its first checkpoint (episode 6); the map is built from that one.
+    Trainer::open(&cfg, &run, false).unwrap().run(Some(6), &ProgressBar::hidden()).unwrap();
+    assert_eq!(build_map_bin(&["--run", r]).status.code(), Some(0));
+    let at_6 = train::read_progress(&train::latest_checkpoint(&run).unwrap().1).unwrap();
+    assert_eq!(map_built_from(&run), (6, at_6.env_steps));
+    let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+
+    // Resumed to the end: the learner moved on, the map did not.
+    Trainer::open(&cfg, &run, true).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
+    assert_exit(&o, 2, &format!("episode 6 ({} env steps)", at_6.env_steps));
+    assert!(stderr(&o).contains("episode 12") && stderr(&o).contains("build-map --run"), "{}", stderr(&o));
+    // Without the planner, or with maps built afresh, no stored map is read.
+    assert_eq!(evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "2"]).status.code(), Some(0));
+    assert_eq!(evaluate_bin(&["--run", r, "--maps", "1", "--episodes", "2"]).status.code(), Some(0));
+
+    assert_eq!(build_map_bin(&["--run", r]).status.code(), Some(0));
+    assert_eq!(map_built_from(&run).0, 12);
+    let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    // The trainer's stage maps record their checkpoints too.
+    let f = TableFile::open(&tables::stage_map_dir(&run, 12).join("edges.parquet"), tables::EDGES_SCHEMA)
+        .unwrap();
+    assert_eq!(f.meta_parse::<u64>("checkpoint_episode").unwrap(), 12);
+}
+
+#[test]
+fn a_second_writer_on_a_run_folder_is_refused_at_once() {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let r = run.to_str().unwrap();
+    let cfg = experiment("reach2d");
+    let c = cfg.to_str().unwrap();
+    let mut args = vec!["--config", c, "--out", r];
+    for set in [
+        "env=plane-open",
+        "planner.enabled=false",
+        "train.episodes=100000",
+        "train.warmup_episodes=1",
+        "train.updates_per_episode=5",
+        "train.checkpoint_every=2",
+        "train.eval_every=50000",
+    ] {
+        args.extend(["--set", set]);
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_train"))
+        .env_clear()
+        .env("LANDMARK_LOG", "warn")
+        .args(&args)
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while train::checkpoints(&run).map(|c| c.len()).unwrap_or(0) < 2 {
+        assert!(
+            Instant::now() < deadline && child.try_wait().unwrap().is_none(),
+            "no checkpoints from train"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let holder = format!("pid {} (train)", child.id());
+    let mut resumed = args.clone();
+    resumed.push("--resume");
+    let shards_before = landmark::replay::list_shards(&landmark::replay::replay_dir(&run)).unwrap();
+    let second = bin(env!("CARGO_BIN_EXE_train"), &resumed);
+    assert_exit(&second, 2, &holder);
+    assert_exit(&build_map_bin(&["--run", r]), 2, &holder);
+    assert_exit(&evaluate_bin(&["--run", r, "--planner", "off"]), 2, &holder);
+    assert_exit(&ablate_bin(&["--run", r, "--taus", "4", "--landmarks", "8", "--shard", "1/2"]), 2, &holder);
+    // The refused writer removed nothing of the first one's replay.
+    let shards_after = landmark::replay::list_shards(&landmark::replay::replay_dir(&run)).unwrap();
+    assert!(shards_before.iter().all(|s| shards_after.contains(s)), "{shards_before:?} vs {shards_after:?}");
+
+    // kill -9 leaves no stale lock: the kernel released it with the process.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "1"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    assert!(std::fs::read_to_string(run.join(landmark::lock::FILE)).unwrap().ends_with(" evaluate\n"));
+}

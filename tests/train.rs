@@ -400,7 +400,8 @@ fn her_dqn_learns_an_open_grid() {
         ],
     );
     // Random pairs in a 7×7 room within 30 steps: a random walk manages about a fifth.
-    assert!(s.success_rate >= 0.9, "grid-open success {}", s.success_rate);
+    let rate = s.success_rate.expect("evaluated");
+    assert!(rate >= 0.9, "grid-open success {rate}");
 }
 
 #[test]
@@ -418,8 +419,9 @@ fn her_ddpg_learns_an_open_plane() {
             "her.future_window=20",
         ],
     );
-    assert!(s.success_rate_train_mode >= 0.8, "plane-open train-mode success {}", s.success_rate_train_mode);
-    assert!(s.success_rate >= 0.8, "plane-open corner-to-corner success {}", s.success_rate);
+    let (test, train) = (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"));
+    assert!(train >= 0.8, "plane-open train-mode success {train}");
+    assert!(test >= 0.8, "plane-open corner-to-corner success {test}");
 }
 
 #[test]

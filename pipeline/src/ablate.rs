@@ -18,6 +18,7 @@ use arrow::record_batch::RecordBatch;
 use crate::config::{ExperimentConfig, Sampler};
 use crate::env;
 use crate::error::{Error, Result};
+use crate::lock::{Access, RunLock};
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables::{parse_sampler, sampler_name};
 use crate::rng::rng;
@@ -148,6 +149,21 @@ pub fn table_path(run: &Path, shard: Option<Shard>) -> PathBuf {
     }
 }
 
+/// The run-folder locks a sweep holds: the whole folder, or for a shard the folder shared with
+/// the other shards and the shard's own table exclusively (see [`crate::lock`]).
+fn lock_run(run: &Path, shard: Option<Shard>) -> Result<Vec<RunLock>> {
+    match shard {
+        None => Ok(vec![RunLock::acquire(run, "ablate", Access::Exclusive)?]),
+        Some(s) => {
+            let stage = format!("ablate --shard {}/{}", s.index, s.count);
+            let shared = RunLock::acquire(run, &stage, Access::Shared)?;
+            let own =
+                RunLock::acquire_named(run, &format!(".lock-ablation-{}-of-{}", s.index, s.count), &stage)?;
+            Ok(vec![shared, own])
+        }
+    }
+}
+
 /// The shard tables present in `run`.
 fn shard_tables(run: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
@@ -251,6 +267,7 @@ pub fn ablate(
 ) -> Result<AblationReport> {
     grid.validate()?;
     let config = ExperimentConfig::load_resolved(run)?;
+    let _locks = lock_run(run, shard)?;
     tch::set_num_threads(config.train.threads as i32);
     let mut env = env::make(&config.env, &config.env_config)?;
     let (_, ckpt) = train::latest_checkpoint(run)?;

@@ -5,6 +5,7 @@ use indicatif::ProgressBar;
 
 use crate::env::{self, EnvConfig, Mode};
 use crate::error::{Error, Result};
+use crate::lock::{Access, RunLock};
 use crate::replay::{self, ReplaySpec, ReplayWriter};
 use crate::rng::rng;
 use crate::rollout::{random_action, run_episode};
@@ -54,6 +55,7 @@ pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectS
     let spec = ReplaySpec::from_env(env.spec());
     let dir = replay::replay_dir(&opts.out);
     prepare_out(&opts.out)?;
+    let _lock = RunLock::acquire(&opts.out, "collect", Access::Exclusive)?;
     let existing = replay::list_shards(&dir)?;
     let first_episode = match existing.last() {
         None => 0,

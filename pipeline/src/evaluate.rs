@@ -15,6 +15,7 @@ use crate::config::ExperimentConfig;
 use crate::env::{self, EnvSpec, Mode};
 use crate::error::{Error, Result};
 use crate::eval::run_until_success;
+use crate::lock::{Access, RunLock};
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
 use crate::rng::rng;
@@ -116,8 +117,9 @@ impl EvalReport {
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
 /// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the
-/// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run) and the
-/// planner uses the settings it was built with — or, with `maps`, that many maps are built
+/// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run on the latest
+/// checkpoint, else this is an [`Error::Input`] saying so) and the planner uses the settings it
+/// was built with — or, with `maps`, that many maps are built
 /// afresh from the latest checkpoint and replay with the run's planner settings, and each
 /// setting's episodes are spread evenly over them, as training evaluations do (`planner.eval_maps`):
 /// where the test start and goal are fixed and the env deterministic (2DReach, 2DPush), one map
@@ -148,7 +150,10 @@ pub fn evaluate(
                 })
                 .collect::<Result<Vec<_>>>()?
         }
-        None => vec![built_map_planner(run, &config, env.spec())?],
+        None => {
+            tables::check_map_current(run, tables::MapCheckpoint::of(&progress))?;
+            vec![built_map_planner(run, &config, env.spec())?]
+        }
     };
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
     let escape = config.train.escape_stuck;
@@ -191,6 +196,22 @@ pub fn evaluate(
         }
     }
     Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
+}
+
+/// The `evaluate` stage: [`evaluate`] under the run-folder lock, written as `RUN/eval.parquet`
+/// (see [`write_eval`]); returns the report and the table's path.
+pub fn evaluate_run(
+    run: &Path,
+    setting: PlannerSetting,
+    episodes: Option<u32>,
+    levels: bool,
+    maps: Option<u32>,
+) -> Result<(EvalReport, PathBuf)> {
+    ExperimentConfig::load_resolved(run)?;
+    let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
+    let report = evaluate(run, setting, episodes, levels, maps)?;
+    let path = write_eval(run, &report)?;
+    Ok((report, path))
 }
 
 /// The planner over the map `build-map` wrote in `RUN/map/`, with the settings it was built with.

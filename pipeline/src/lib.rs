@@ -17,6 +17,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod evaluate;
+pub mod lock;
 pub mod map;
 pub mod metrics;
 pub mod replay;

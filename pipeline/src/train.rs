@@ -16,6 +16,7 @@ use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::{Outcome, run_until_success, success_rate};
+use crate::lock::{Access, RunLock};
 use crate::map::accuracy::{Accuracy, distance_accuracy};
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
@@ -62,10 +63,19 @@ pub struct Progress {
 pub struct TrainSummary {
     /// Final counters.
     pub progress: Progress,
-    /// Test-mode success rate at the last evaluation.
-    pub success_rate: f64,
-    /// Train-mode success rate (deterministic policy) at the last evaluation.
-    pub success_rate_train_mode: f64,
+    /// Test-mode success rate at the run's last evaluation (`None` before its first).
+    pub success_rate: Option<f64>,
+    /// Train-mode success rate (deterministic policy) at the run's last evaluation.
+    pub success_rate_train_mode: Option<f64>,
+}
+
+/// Test-mode and train-mode success of the last evaluation recorded in `log`.
+fn last_evaluation(log: &MetricsLog) -> Option<(f64, f64)> {
+    let last = |metric| log.series(Phase::Eval, metric).last().copied();
+    match (last(metrics::SUCCESS_RATE), last(metrics::SUCCESS_RATE_TRAIN_MODE)) {
+        (Some((a, test)), Some((b, train))) if a == b => Some((test, train)),
+        _ => None,
+    }
 }
 
 /// The checkpoint folder for `episode` under `run`.
@@ -193,7 +203,9 @@ pub struct Trainer {
     progress: Progress,
     /// Train-episode successes and losses since the last evaluation.
     window: Window,
-    last_eval: (f64, f64),
+    /// Test-mode and train-mode success of the run's last evaluation, from its metrics on
+    /// resume, so a finished run reopened reports what it measured.
+    last_eval: Option<(f64, f64)>,
     /// Mean critic and actor losses over the last evaluation window.
     last_losses: (f64, f64),
     /// The exploration planner and the episode its map was built at.
@@ -201,6 +213,8 @@ pub struct Trainer {
     /// Planner timings since the last evaluation: (refresh ms, per-goal ms, per-step ms) sums
     /// and counts.
     timings: PlanTimings,
+    /// The run folder is ours while the trainer lives.
+    _lock: RunLock,
 }
 
 #[derive(Default)]
@@ -237,7 +251,7 @@ impl Trainer {
         let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;
         push_warm_start(&mut store, config, env.as_ref())?;
         let replay_dir = replay::replay_dir(run);
-        let (progress, ckpt, metrics) = if resume {
+        let (lock, progress, ckpt, metrics) = if resume {
             let saved = ExperimentConfig::load_resolved(run)?;
             if &saved != config {
                 return Err(Error::input(format!(
@@ -246,6 +260,8 @@ impl Trainer {
                     run.join("config.toml").display()
                 )));
             }
+            // Before anything is removed: another writer may be using these shards.
+            let lock = RunLock::acquire(run, "train", Access::Exclusive)?;
             let (_, ckpt) = latest_checkpoint(run)?;
             let progress = read_progress(&ckpt)?;
             // Shards written after the checkpoint are dropped: the resumed run regenerates them.
@@ -255,8 +271,9 @@ impl Trainer {
                 }
             }
             let metrics = MetricsLog::read(&ckpt.join(METRICS_FILE))?;
-            (progress, Some(ckpt), metrics)
+            (lock, progress, Some(ckpt), metrics)
         } else {
+            let lock = RunLock::acquire(run, "train", Access::Exclusive)?;
             if run.join("config.toml").exists() || !checkpoints(run)?.is_empty() {
                 return Err(Error::input(format!(
                     "{} already holds a run; pass --resume to continue it or choose another --out",
@@ -269,10 +286,8 @@ impl Trainer {
                     run.display()
                 )));
             }
-            std::fs::create_dir_all(run)
-                .map_err(|e| Error::input(format!("cannot write to {}: {e}", run.display())))?;
             config.save_resolved(run)?;
-            (Progress::default(), None, MetricsLog::new(&config.env))
+            (lock, Progress::default(), None, MetricsLog::new(&config.env))
         };
         if progress.replay_shards > 0 {
             let (own_spec, episodes) = replay::read_replay(&replay_dir)?;
@@ -291,13 +306,14 @@ impl Trainer {
             sampler: HerSampler::new(config.her.clone())?,
             writer: ReplayWriter::open(&replay_dir, spec)?,
             pending: Vec::new(),
+            last_eval: last_evaluation(&metrics),
             metrics,
             progress,
             window: Window::default(),
-            last_eval: (0.0, 0.0),
             last_losses: (f64::NAN, f64::NAN),
             planner: None,
             timings: PlanTimings::default(),
+            _lock: lock,
         })
     }
 
@@ -336,13 +352,10 @@ impl Trainer {
             let e = self.progress.episode;
             if e.is_multiple_of(self.config.train.eval_every) || e == total {
                 self.evaluate()?;
+                let (test, train) = self.last_eval.unwrap_or((f64::NAN, f64::NAN));
                 bar.set_message(format!(
-                    "steps {} test {:.2} train-mode {:.2} critic {:.3} actor {:.3}",
-                    self.progress.env_steps,
-                    self.last_eval.0,
-                    self.last_eval.1,
-                    self.last_losses.0,
-                    self.last_losses.1
+                    "steps {} test {test:.2} train-mode {train:.2} critic {:.3} actor {:.3}",
+                    self.progress.env_steps, self.last_losses.0, self.last_losses.1
                 ));
             }
             if e.is_multiple_of(self.config.train.checkpoint_every) || e == total {
@@ -355,8 +368,8 @@ impl Trainer {
         }
         Ok(TrainSummary {
             progress: self.progress.clone(),
-            success_rate: self.last_eval.0,
-            success_rate_train_mode: self.last_eval.1,
+            success_rate: self.last_eval.map(|e| e.0),
+            success_rate_train_mode: self.last_eval.map(|e| e.1),
         })
     }
 
@@ -503,7 +516,7 @@ impl Trainer {
                 row(&mut self.metrics, Phase::Map, name, mean(v));
             }
         }
-        self.last_eval = (test_rate, train_rate);
+        self.last_eval = Some((test_rate, train_rate));
         tracing::info!(
             episode = p.episode,
             env_steps = p.env_steps,
@@ -543,7 +556,8 @@ impl Trainer {
         let episode = self.progress.episode;
         if episode.is_multiple_of(self.config.train.checkpoint_every) {
             let dir = tables::stage_map_dir(&self.run, episode);
-            tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner)?;
+            let from = tables::MapCheckpoint::of(&self.progress);
+            tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner, from)?;
         }
         let accuracy = match self.env.oracle() {
             Some(oracle) if oracle.counts_steps() => {

@@ -7,7 +7,7 @@ use landmark::config::{PlannerConfig, Sampler};
 use landmark::evaluate::{EvalReport, EvalRow, write_eval};
 use landmark::map::Weights;
 use landmark::map::planner::{LandmarkMap, connect};
-use landmark::map::tables::{map_dir, stage_map_dir, write_map};
+use landmark::map::tables::{MapCheckpoint, map_dir, stage_map_dir, write_map};
 use landmark::metrics::{MetricsLog, Phase};
 
 pub fn run_dir(root: &Path, exp: &str, seed: u64, env: &str, planner: bool, episodes: u64) -> PathBuf {
@@ -49,7 +49,7 @@ pub fn map(dir: &Path, env: &str, n: u32, center: [f32; 2], radius: f32) {
     let (kept, paths) = connect(&estimates, &cfg).unwrap();
     let (obs, sources) = (goals.clone(), vec![(0, 0); k]);
     let map = LandmarkMap { k, obs_dim: 2, goal_dim: 2, obs, goals, sources, estimates, kept, paths };
-    write_map(dir, env, &map, &cfg).unwrap();
+    write_map(dir, env, &map, &cfg, MapCheckpoint { episode: 10, env_steps: 500 }).unwrap();
 }
 
 /// Eval rows: `(planner, level, success, steps)`, all at `trained` env steps, written by the

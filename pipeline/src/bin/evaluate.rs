@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use landmark::evaluate::{PlannerSetting, evaluate, write_eval};
+use landmark::evaluate::{PlannerSetting, evaluate_run};
 
 /// Evaluate a trained run in the env's test setting.
 #[derive(Parser)]
@@ -31,8 +31,7 @@ fn main() -> ExitCode {
     let args = Args::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
-        let report = evaluate(&args.run, setting, args.episodes, args.levels, args.maps)?;
-        let path = write_eval(&args.run, &report)?;
+        let (report, path) = evaluate_run(&args.run, setting, args.episodes, args.levels, args.maps)?;
         for &planner in setting.settings() {
             if let Some(rate) = report.success_rate(planner) {
                 let n = report.rows.iter().filter(|r| r.planner == planner).count();

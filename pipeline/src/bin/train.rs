@@ -35,14 +35,16 @@ fn main() -> ExitCode {
         let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
         let bar = landmark::cli::progress(config.train.episodes, "episodes");
         let s = trainer.run(None, &bar)?;
+        let last = match (s.success_rate, s.success_rate_train_mode) {
+            (Some(test), Some(train)) => format!("test success {test:.2}, train-mode success {train:.2}"),
+            _ => "no evaluation recorded".to_string(),
+        };
         tracing::info!(
-            "trained {} episodes ({} env steps, {} updates, {:.0} s): test success {:.2}, train-mode success {:.2}",
+            "trained {} episodes ({} env steps, {} updates, {:.0} s): {last}",
             s.progress.episode,
             s.progress.env_steps,
             s.progress.updates,
             s.progress.wall_s,
-            s.success_rate,
-            s.success_rate_train_mode
         );
         Ok(())
     })

@@ -16,6 +16,7 @@ use arrow::record_batch::RecordBatch;
 use crate::config::{ExperimentConfig, PlannerConfig, Sampler, ShortestPathKind};
 use crate::env;
 use crate::error::{Error, Result};
+use crate::lock::{Access, RunLock};
 use crate::rng::rng;
 use crate::table::{self, ColumnType, TableFile, TableMeta, vector_array, vector_field};
 use crate::train;
@@ -87,8 +88,34 @@ pub fn parse_sampler(s: &str) -> Result<Sampler> {
     }
 }
 
-fn meta(schema: &str, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> TableMeta {
+/// The checkpoint a map was built from: its learner measured the edges, and the replay it
+/// covered gave the landmarks. Recorded in every map table (`checkpoint_episode`,
+/// `checkpoint_env_steps`), so a map older than the run's learner is recognised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MapCheckpoint {
+    /// Training episodes of the checkpoint.
+    pub episode: u64,
+    /// Training env steps of the checkpoint.
+    pub env_steps: u64,
+}
+
+impl MapCheckpoint {
+    /// The checkpoint of a trainer at `progress`.
+    pub fn of(progress: &train::Progress) -> Self {
+        MapCheckpoint { episode: progress.episode, env_steps: progress.env_steps }
+    }
+}
+
+fn meta(
+    schema: &str,
+    env_name: &str,
+    map: &LandmarkMap,
+    cfg: &PlannerConfig,
+    from: MapCheckpoint,
+) -> TableMeta {
     TableMeta::new(schema, env_name)
+        .with("checkpoint_episode", from.episode)
+        .with("checkpoint_env_steps", from.env_steps)
         .with("obs_dim", map.obs_dim)
         .with("goal_dim", map.goal_dim)
         .with("k", map.k)
@@ -106,9 +133,16 @@ fn u32_index(i: usize) -> u32 {
     u32::try_from(i).expect("landmark index fits in u32")
 }
 
-/// Write the three map tables of `map` (built with `cfg` on env `env_name`) into folder `dir`
-/// (`RUN/map/` for `build-map`, see [`map_dir`]), each atomically replacing any older file.
-pub fn write_map(dir: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerConfig) -> Result<()> {
+/// Write the three map tables of `map` (built with `cfg` on env `env_name` from the checkpoint
+/// `from`) into folder `dir` (`RUN/map/` for `build-map`, see [`map_dir`]), each atomically
+/// replacing any older file.
+pub fn write_map(
+    dir: &Path,
+    env_name: &str,
+    map: &LandmarkMap,
+    cfg: &PlannerConfig,
+    from: MapCheckpoint,
+) -> Result<()> {
     let k = map.k;
     let batch = |fields: Vec<Field>, columns: Vec<ArrayRef>| {
         RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
@@ -167,9 +201,10 @@ pub fn write_map(dir: &Path, env_name: &str, map: &LandmarkMap, cfg: &PlannerCon
 
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let path = |name: &str| dir.join(name);
-    table::write_table(&path(LANDMARKS_FILE), &landmarks, &meta(LANDMARKS_SCHEMA, env_name, map, cfg))?;
-    table::write_table(&path(EDGES_FILE), &edges, &meta(EDGES_SCHEMA, env_name, map, cfg))?;
-    table::write_table(&path(DISTANCES_FILE), &distances, &meta(DISTANCES_SCHEMA, env_name, map, cfg))?;
+    let meta = |schema| meta(schema, env_name, map, cfg, from);
+    table::write_table(&path(LANDMARKS_FILE), &landmarks, &meta(LANDMARKS_SCHEMA))?;
+    table::write_table(&path(EDGES_FILE), &edges, &meta(EDGES_SCHEMA))?;
+    table::write_table(&path(DISTANCES_FILE), &distances, &meta(DISTANCES_SCHEMA))?;
     Ok(())
 }
 
@@ -204,6 +239,41 @@ pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConf
     out.soft_rounds = file.meta_parse("soft_rounds")?;
     out.soft_temperature = file.meta_parse("soft_temperature")?;
     Ok(out)
+}
+
+/// The checkpoint `RUN/map/` was built from, as its landmarks table records it (`None` for a
+/// map written before maps recorded it).
+pub fn map_checkpoint(run: &Path) -> Result<Option<MapCheckpoint>> {
+    let file = open(&landmarks_path(run), LANDMARKS_SCHEMA)?;
+    if file.meta().get("checkpoint_episode").is_none() {
+        return Ok(None);
+    }
+    Ok(Some(MapCheckpoint {
+        episode: file.meta_parse("checkpoint_episode")?,
+        env_steps: file.meta_parse("checkpoint_env_steps")?,
+    }))
+}
+
+/// Fail with [`Error::Input`] unless `RUN/map/` was built from the checkpoint `latest` (the
+/// learner a stage is about to plan with): a map built from an older learner, or one that
+/// records no checkpoint, has stale edges.
+pub fn check_map_current(run: &Path, latest: MapCheckpoint) -> Result<()> {
+    let built = map_checkpoint(run)?;
+    if built == Some(latest) {
+        return Ok(());
+    }
+    let was = match built {
+        Some(b) => format!("the checkpoint at episode {} ({} env steps)", b.episode, b.env_steps),
+        None => "a checkpoint it does not record".to_string(),
+    };
+    Err(Error::input(format!(
+        "{} was built from {was}, but the run's latest checkpoint is at episode {} ({} env steps); \
+         `build-map --run {}` rebuilds it",
+        map_dir(run).display(),
+        latest.episode,
+        latest.env_steps,
+        run.display()
+    )))
 }
 
 /// Check that a pair table holds every `(src, dst)` of `0..k` exactly once; returns each row's
@@ -373,6 +443,7 @@ pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
     if let Some(s) = overrides.sampler {
         config.planner.sampler = s;
     }
+    let _lock = RunLock::acquire(run, "build-map", Access::Exclusive)?;
     tch::set_num_threads(config.train.threads as i32);
     let env = env::make(&config.env, &config.env_config)?;
     let (_, ckpt) = train::latest_checkpoint(run)?;
@@ -381,7 +452,7 @@ pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
     let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
     let mut r = rng(config.train.seed, STREAM_BUILD_MAP);
     let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &mut r)?;
-    write_map(&map_dir(run), &config.env, &map, &config.planner)?;
+    write_map(&map_dir(run), &config.env, &map, &config.planner, MapCheckpoint::of(&progress))?;
     let summary = GraphSummary::new(&map.kept, &map.paths);
     Ok(BuiltMap { map, planner: config.planner, summary })
 }
