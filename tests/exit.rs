@@ -1,10 +1,55 @@
-//! Stage binaries end by returning an exit code, never by a signal: many short runs of `train`
-//! (with and without the planner, 1 and 2 threads), `build-map` and `evaluate`, each of which
-//! must exit 0. A process that dies at teardown (a library's exit-time destructor crashing
-//! after all the work is written) fails here, not in a user's `make reproduce`.
+//! Stage binaries end with an exit code, never by a signal. They leave through
+//! `landmark::cli::exit`, which skips the exit-time finalisers of the native libraries they link
+//! (one of them intermittently crashed `train` after its work was written): the first test shows
+//! that a crashing finaliser cannot kill a process that ends that way, and would kill one that
+//! ends through a plain `exit`; the second runs the stage binaries many times (short runs of
+//! `train` with and without the planner, 1 and 2 threads, resumed, `build-map`, `evaluate`, bad
+//! flags) and fails on any death by signal.
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set only in a child run of this test binary: then its finaliser aborts, as a crashing
+/// library finaliser would.
+static ARMED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn crashing_finaliser() {
+    if ARMED.load(Ordering::SeqCst) {
+        std::process::abort();
+    }
+}
+
+// An entry in this executable's `.fini_array`: the dynamic loader's finaliser pass (`_dl_fini`,
+// where the reported crash was) runs it after `main`, as it runs the libraries' finalisers.
+#[used]
+#[unsafe(link_section = ".fini_array")]
+static FINALISER: extern "C" fn() = crashing_finaliser;
+
+const CHILD: &str = "LANDMARK_EXIT_TEST_CHILD";
+
+#[test]
+fn ending_through_cli_exit_skips_a_crashing_finaliser() {
+    if let Ok(how) = std::env::var(CHILD) {
+        ARMED.store(true, Ordering::SeqCst);
+        match how.as_str() {
+            "cli" => landmark::cli::exit(3),
+            _ => std::process::exit(3),
+        }
+    }
+    let child = |how: &str| {
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "ending_through_cli_exit_skips_a_crashing_finaliser", "--test-threads=1"])
+            .env(CHILD, how)
+            .output()
+            .unwrap()
+    };
+    let quick = child("cli");
+    assert_eq!((quick.status.code(), quick.status.signal()), (Some(3), None));
+    // The control: a plain exit runs the finaliser, which aborts.
+    let plain = child("std");
+    assert_eq!(plain.status.signal(), Some(libc::SIGABRT), "{:?}", plain.status);
+}
 
 fn experiment(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -74,4 +119,10 @@ fn stage_binaries_never_die_by_signal() {
         }
     }
     assert_eq!(runs, 18);
+    // Help, and bad flags (exit 2), end the same way.
+    for exe in [env!("CARGO_BIN_EXE_train"), env!("CARGO_BIN_EXE_evaluate"), env!("CARGO_BIN_EXE_ablate")] {
+        clean_exit(exe, &["--help"]);
+        let bad = Command::new(exe).env_clear().arg("--no-such-flag").output().unwrap();
+        assert_eq!((bad.status.code(), bad.status.signal()), (Some(2), None), "{exe}");
+    }
 }

@@ -377,36 +377,59 @@ fn distances_come_from_values() {
     assert!(d.iter().all(|x| *x >= 0.0));
 }
 
-/// Train `name`'s config on a small instance and return the final evaluation.
-fn learn(name: &str, sets: &[&str]) -> train::TrainSummary {
-    let tmp = tempfile::tempdir().unwrap();
-    let cfg = config(name, sets);
-    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
-    t.run(None, &ProgressBar::hidden()).unwrap()
+/// Train `name`'s config on a small instance with each of `seeds` and return the final test
+/// and train-mode success rates, one pair per seed.
+fn learn(name: &str, sets: &[&str], seeds: &[u64]) -> Vec<(f64, f64)> {
+    seeds
+        .iter()
+        .map(|seed| {
+            let tmp = tempfile::tempdir().unwrap();
+            let seed = format!("train.seed={seed}");
+            let mut all = sets.to_vec();
+            all.push(seed.as_str());
+            let cfg = config(name, &all);
+            let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+            let s = t.run(None, &ProgressBar::hidden()).unwrap();
+            (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
+        })
+        .collect()
 }
+
+fn mean(xs: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = xs.collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+// Budgets and bars of the two learning tests were measured under the numeric variations one
+// machine can produce (MKL_CBWR=AVX2 and COMPATIBLE, ATEN_CPU_CAPABILITY=avx2, 1 and 2
+// threads, four seeds; BENCHMARKS.md "Learning tests across numerics"): each asserts the mean
+// over seeds, with the bar well below the worst mean measured, and a floor per seed.
 
 #[test]
 fn her_dqn_learns_an_open_grid() {
-    let s = learn(
+    let rates = learn(
         "fourroom",
         &[
             "env=grid-open",
-            "train.episodes=120",
+            "planner.enabled=false",
+            "train.episodes=300",
             "train.updates_per_episode=40",
-            "train.eval_every=120",
+            "train.eval_every=300",
             "train.eval_episodes=50",
             "dqn.epsilon_decay_episodes=30",
             "her.future_window=30",
         ],
+        &[1, 2, 3],
     );
     // Random pairs in a 7×7 room within 30 steps: a random walk manages about a fifth.
-    let rate = s.success_rate.expect("evaluated");
-    assert!(rate >= 0.9, "grid-open success {rate}");
+    let test = mean(rates.iter().map(|r| r.0));
+    assert!(test >= 0.85, "grid-open success {rates:?}");
+    assert!(rates.iter().all(|r| r.0 >= 0.7), "grid-open success {rates:?}");
 }
 
 #[test]
 fn her_ddpg_learns_an_open_plane() {
-    let s = learn(
+    let rates = learn(
         "reach2d",
         &[
             "env=plane-open",
@@ -418,10 +441,12 @@ fn her_ddpg_learns_an_open_plane() {
             "ddpg.hidden=[64, 64]",
             "her.future_window=20",
         ],
+        &[1, 2],
     );
-    let (test, train) = (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"));
-    assert!(train >= 0.8, "plane-open train-mode success {train}");
-    assert!(test >= 0.8, "plane-open corner-to-corner success {test}");
+    // Test mode goes corner to corner; train mode draws random goals.
+    assert!(mean(rates.iter().map(|r| r.0)) >= 0.9, "plane-open corner-to-corner success {rates:?}");
+    assert!(mean(rates.iter().map(|r| r.1)) >= 0.9, "plane-open train-mode success {rates:?}");
+    assert!(rates.iter().all(|r| r.0 >= 0.7 && r.1 >= 0.7), "plane-open success {rates:?}");
 }
 
 #[test]

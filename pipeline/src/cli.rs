@@ -1,7 +1,8 @@
-//! What every stage binary shares: logging, progress bars, and turning errors into exit codes.
-use std::io::IsTerminal;
-use std::process::ExitCode;
+//! What every stage binary shares: parsing flags, logging, progress bars, and ending the
+//! process with an exit code.
+use std::io::{IsTerminal, Write};
 
+use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
@@ -19,17 +20,44 @@ pub fn init_tracing() {
         .try_init();
 }
 
-/// Run a stage's body: set up logging, print any error as `error: ...` and return its exit
-/// code (0 success, 2 bad input, 1 anything else).
-pub fn run(body: impl FnOnce() -> Result<()>) -> ExitCode {
+/// Run a stage's body: set up logging, print any error as `error: ...` and end the process
+/// with its exit code (0 success, 2 bad input, 1 anything else) through [`exit`].
+pub fn run(body: impl FnOnce() -> Result<()>) -> ! {
     init_tracing();
     match body() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => exit(0),
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
+            exit(e.exit_code())
         }
     }
+}
+
+/// Parse a stage's flags; `--help` and `--version` print and exit 0, bad flags print usage and
+/// exit 2, both through [`exit`].
+pub fn parse<A: Parser>() -> A {
+    A::try_parse().unwrap_or_else(|e| {
+        let _ = e.print();
+        exit(if e.use_stderr() { 2 } else { 0 })
+    })
+}
+
+/// End the process now with `code`, after flushing stdout and stderr, without running the
+/// exit-time finalisers of the libraries we link.
+///
+/// After `main`, libc's `exit` runs every `atexit` handler and then the dynamic loader's
+/// finaliser pass (`_dl_fini`) over libtorch (with MKL and oneDNN inside), libgomp, the CUDA
+/// runtime and CUPTI that libtorch pulls in, and libmujoco. On an Intel Xeon that pass
+/// intermittently jumped to address 0 after `train` had written all its files, and the run was
+/// reported as crashed. A stage needs none of it: every table, shard and checkpoint is written,
+/// synced and renamed before the stage's body returns, its file handles are dropped with it,
+/// and the run-folder lock is the kernel's to release. So the process leaves through `_exit`,
+/// which hands it straight to the kernel.
+pub fn exit(code: u8) -> ! {
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // SAFETY: `_exit` has no preconditions; it ends the process without returning.
+    unsafe { libc::_exit(i32::from(code)) }
 }
 
 /// A progress bar over `len` units on stderr, drawn only when stderr is a terminal, so logs

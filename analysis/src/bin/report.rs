@@ -2,7 +2,6 @@
 //! from `OUT/index.md`. Exit code 2 for bad input (missing runs folder, corrupt or mis-shaped
 //! table), 1 for any other failure.
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 
@@ -18,16 +17,11 @@ struct Args {
     out: PathBuf,
 }
 
-fn main() -> ExitCode {
-    let args = match Args::try_parse() {
-        Ok(a) => a,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
-        }
-    };
-    match landmark_analysis::report::write_report(&args.runs, &args.out) {
+/// Ends through `landmark::cli`, as the stage binaries do: the process links the same native
+/// libraries, whose exit-time finalisers are skipped.
+fn main() {
+    let args: Args = landmark::cli::parse();
+    let code = match landmark_analysis::report::write_report(&args.runs, &args.out) {
         Ok(r) => {
             println!(
                 "report: wrote {} ({} files, {} missing inputs)",
@@ -35,11 +29,12 @@ fn main() -> ExitCode {
                 r.files.len(),
                 r.missing.len()
             );
-            ExitCode::SUCCESS
+            0
         }
         Err(e) => {
             eprintln!("report: error: {e}");
-            ExitCode::from(e.exit_code())
+            e.exit_code()
         }
-    }
+    };
+    landmark::cli::exit(code)
 }

@@ -1,7 +1,6 @@
 //! `ablate`: evaluate a trained run over a τ × landmarks × sampler × seed grid of planner
 //! settings without retraining, into `RUN/ablation.parquet` (resumable, shardable).
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 use landmark::ablate::{Grid, Shard, ablate};
@@ -34,8 +33,8 @@ struct Args {
     shard: Option<String>,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
+fn main() {
+    let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let samplers = args.samplers.iter().map(|s| parse_sampler(s)).collect::<landmark::Result<_>>()?;
         let grid = Grid { taus: args.taus, landmarks: args.landmarks, samplers, seeds: args.seeds };

@@ -1,7 +1,6 @@
 //! `build-map`: landmarks, the τ-clipped distance graph and its shortest paths, written as the
 //! map tables of a trained run (`RUN/map/*.parquet`).
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 use landmark::map::tables::{MapOverrides, build_run_map, parse_sampler};
@@ -24,8 +23,8 @@ struct Args {
     sampler: Option<String>,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
+fn main() {
+    let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let overrides = MapOverrides {
             landmarks: args.landmarks.map(|k| k as usize),

@@ -1,6 +1,5 @@
 //! `collect`: roll out a uniform random policy in an env's train mode and write replay shards.
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 use landmark::collect::{CollectOptions, collect};
@@ -29,8 +28,8 @@ struct Args {
     shard_episodes: u64,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
+fn main() {
+    let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let opts = CollectOptions {
             env: args.env,

@@ -1,6 +1,5 @@
 //! `evaluate`: test-mode episodes with and without the planner, written as `RUN/eval.parquet`.
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 use landmark::evaluate::{PlannerSetting, evaluate_run};
@@ -27,8 +26,8 @@ struct Args {
     maps: Option<u32>,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
+fn main() {
+    let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
         let (report, path) = evaluate_run(&args.run, setting, args.episodes, args.levels, args.maps)?;

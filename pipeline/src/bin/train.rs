@@ -1,6 +1,5 @@
 //! `train`: fit a goal-conditioned learner (HER-DQN or HER-DDPG) from a TOML experiment config.
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Parser;
 use landmark::config::ExperimentConfig;
@@ -27,8 +26,8 @@ struct Args {
     resume: bool,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
+fn main() {
+    let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let config = ExperimentConfig::load(&args.config, &args.profile, &args.overrides)?;
         landmark::cli::set_threads(config.train.threads);
