@@ -424,7 +424,7 @@ fn her_dqn_learns_an_open_grid() {
     // Random pairs in a 7×7 room within 30 steps: a random walk manages about a fifth.
     let test = mean(rates.iter().map(|r| r.0));
     assert!(test >= 0.85, "grid-open success {rates:?}");
-    assert!(rates.iter().all(|r| r.0 >= 0.7), "grid-open success {rates:?}");
+    assert!(rates.iter().all(|r| r.0 >= 0.75), "grid-open success {rates:?}");
 }
 
 #[test]
