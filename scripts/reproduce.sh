@@ -9,6 +9,9 @@
 #
 # JOBS runs go in parallel (default 2, one per core; each run is single-threaded). Each run's
 # output goes to its folder's log.txt; this script prints one line per run started and done.
+# A run that fails (a stage exits non-zero or dies by a signal) is reported FAILED and the
+# script exits 1 after the report; re-running resumes it, and `train --resume` on a run whose
+# training had finished returns at once.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 profile=${1:-quick}
@@ -18,7 +21,9 @@ case "$profile" in
 esac
 jobs=${JOBS:-2}
 bin="${CARGO_TARGET_DIR:-target}/debug"
-root="runs/$profile"
+# RUNS and REPORT move the runs and the report elsewhere (tests use them).
+root=${RUNS:-runs/$profile}
+report_dir=${REPORT:-report/$profile}
 
 # name | config | seeds (quick) | HER baseline too | extra step
 # The quick seeds keep the whole profile near an hour on 2 cores; the paper profile uses the
@@ -98,16 +103,18 @@ wait_one() {
     echo "reproduce: [$finished/$total] FAILED ${names[$pid]}: see its log.txt" >&2
   fi
 }
+# Count outstanding runs ourselves: `jobs -r` omits a run that has ended but not been waited
+# for, and its status (a crash) would then never be counted.
 for item in "${queue[@]}"; do
   IFS='|' read -r name config seed extra planner <<< "$item"
-  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait_one; done
+  while [ $((started - finished)) -ge "$jobs" ]; do wait_one; done
   started=$((started + 1))
   echo "reproduce: [$started/$total] start $root/$name/seed-$seed"
   one_run "$name" "$config" "$seed" "$extra" "$planner" &
   names[$!]="$root/$name/seed-$seed"
 done
-while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait_one; done
+while [ "$finished" -lt "$started" ]; do wait_one; done
 
 echo "reproduce: $total runs, $failed failed, $((SECONDS - t0)) s; writing the report"
-"$bin/report" --runs "$root" --out "report/$profile"
+"$bin/report" --runs "$root" --out "$report_dir"
 [ "$failed" -eq 0 ] || { echo "reproduce: $failed run(s) failed; re-run to resume them" >&2; exit 1; }
