@@ -203,6 +203,25 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn a_finished_run_resumed_reports_its_recorded_last_evaluation() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let cfg = small_reach(&["env=plane-open", "planner.enabled=false", "train.eval_episodes=10"]);
+    let done = Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let train_mode = done.success_rate_train_mode.expect("evaluated at the last episode");
+    // A non-zero rate, so a summary that forgot the run's state (0.00) is told apart.
+    assert!(train_mode > 0.0, "{done:?}");
+    let again = Trainer::open(&cfg, &run, true).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    assert_eq!(again, done);
+    // Before its first evaluation a run has nothing to report, and says so.
+    let early = tmp.path().join("early");
+    let cfg = small_reach(&["train.eval_every=100"]);
+    let mut t = Trainer::open(&cfg, &early, false).unwrap();
+    let partial = t.run(Some(4), &ProgressBar::hidden()).unwrap();
+    assert_eq!((partial.success_rate, partial.success_rate_train_mode), (None, None));
+}
+
+#[test]
 fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let (whole, killed) = (tmp.path().join("whole"), tmp.path().join("killed"));
