@@ -24,12 +24,18 @@ fn config(name: &str, overrides: &[&str]) -> ExperimentConfig {
 }
 
 fn tiny() -> ExperimentConfig {
+    tiny_for(6)
+}
+
+/// The tiny config trained for `episodes` episodes (checkpoints and evaluations every 6).
+fn tiny_for(episodes: u64) -> ExperimentConfig {
+    let episodes = format!("train.episodes={episodes}");
     config(
         "reach2d",
         &[
             "env=plane-open",
             "ddpg.hidden=[32, 32]",
-            "train.episodes=6",
+            episodes.as_str(),
             "train.warmup_episodes=1",
             "train.updates_per_episode=3",
             "train.batch_size=32",
@@ -348,22 +354,7 @@ fn a_map_older_than_the_learner_is_refused_until_rebuilt() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     let r = run.to_str().unwrap();
-    let cfg = config(
-        "reach2d",
-        &[
-            "env=plane-open",
-            "ddpg.hidden=[32, 32]",
-            "train.episodes=12",
-            "train.warmup_episodes=1",
-            "train.updates_per_episode=3",
-            "train.batch_size=32",
-            "train.eval_every=6",
-            "train.eval_episodes=2",
-            "train.checkpoint_every=6",
-            "planner.landmarks=20",
-            "planner.candidates=100",
-        ],
-    );
+    let cfg = tiny_for(12);
     // Interrupted after its first checkpoint (episode 6); the map is built from that one.
     Trainer::open(&cfg, &run, false).unwrap().run(Some(6), &ProgressBar::hidden()).unwrap();
     assert_eq!(build_map_bin(&["--run", r]).status.code(), Some(0));
