@@ -1,7 +1,7 @@
 //! The `build-map` and `evaluate` stages: the map tables round-trip to the map that was built,
 //! the eval table has one row per episode and setting, and missing inputs exit 2 with a message.
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 
 use arrow::array::{Array, Float32Array, UInt32Array};
 use arrow::datatypes::{DataType, UInt32Type, UInt64Type};
@@ -382,6 +382,16 @@ fn a_map_older_than_the_learner_is_refused_until_rebuilt() {
     assert_eq!(f.meta_parse::<u64>("checkpoint_episode").unwrap(), 12);
 }
 
+/// A child process that is killed when dropped.
+struct KillOnDrop(std::process::Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 #[test]
 fn a_second_writer_on_a_run_folder_is_refused_at_once() {
     use std::time::{Duration, Instant};
@@ -402,21 +412,26 @@ fn a_second_writer_on_a_run_folder_is_refused_at_once() {
     ] {
         args.extend(["--set", set]);
     }
-    let mut child = Command::new(env!("CARGO_BIN_EXE_train"))
-        .env_clear()
-        .env("LANDMARK_LOG", "warn")
-        .args(&args)
-        .spawn()
-        .unwrap();
+    // Killed on drop as well, so a failed assertion leaves no endless run behind.
+    let mut child = KillOnDrop(
+        Command::new(env!("CARGO_BIN_EXE_train"))
+            .env_clear()
+            .env("LANDMARK_LOG", "warn")
+            .args(&args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let deadline = Instant::now() + Duration::from_secs(120);
     while train::checkpoints(&run).map(|c| c.len()).unwrap_or(0) < 2 {
         assert!(
-            Instant::now() < deadline && child.try_wait().unwrap().is_none(),
+            Instant::now() < deadline && child.0.try_wait().unwrap().is_none(),
             "no checkpoints from train"
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    let holder = format!("pid {} (train)", child.id());
+    let holder = format!("pid {} (train)", child.0.id());
     let mut resumed = args.clone();
     resumed.push("--resume");
     let shards_before = landmark::replay::list_shards(&landmark::replay::replay_dir(&run)).unwrap();
@@ -430,8 +445,8 @@ fn a_second_writer_on_a_run_folder_is_refused_at_once() {
     assert!(shards_before.iter().all(|s| shards_after.contains(s)), "{shards_before:?} vs {shards_after:?}");
 
     // kill -9 leaves no stale lock: the kernel released it with the process.
-    child.kill().unwrap();
-    child.wait().unwrap();
+    child.0.kill().unwrap();
+    child.0.wait().unwrap();
     let o = evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "1"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     assert!(std::fs::read_to_string(run.join(landmark::lock::FILE)).unwrap().ends_with(" evaluate\n"));
