@@ -207,6 +207,7 @@ pub fn evaluate_run(
     levels: bool,
     maps: Option<u32>,
 ) -> Result<(EvalReport, PathBuf)> {
+    // A folder without a run is reported as such before a lock file is made in it.
     ExperimentConfig::load_resolved(run)?;
     let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
     let report = evaluate(run, setting, episodes, levels, maps)?;
