@@ -20,8 +20,8 @@ use std::time::Instant;
 
 use landmark::agent::Agent;
 
-use landmark::config::{DistanceKind, ExperimentConfig, PlannerConfig, Precision};
-use landmark::env::{self, EnvConfig, GoalEnv, Mode};
+use landmark::config::{ExperimentConfig, PlannerConfig, Precision};
+use landmark::env::{self, EnvConfig, GoalEnv, GoalMetric, Mode};
 use landmark::map::planner::{Planner, build_map};
 use landmark::replay::{ReplaySpec, ReplayStore};
 use landmark::rng::rng;
@@ -78,12 +78,12 @@ fn trained(run: &Path) -> Setup {
 
 /// How far bfloat16 landmark-pair distances are from `f32` ones on the same landmarks: mean and
 /// largest absolute difference in steps, and how many pairs change side of the τ clip.
-fn bf16_agreement(config: &ExperimentConfig, store: &ReplayStore, agent: &dyn Agent) {
+fn bf16_agreement(config: &ExperimentConfig, store: &ReplayStore, agent: &dyn Agent, metric: &GoalMetric) {
     println!("landmarks pairs mean_abs_diff max_abs_diff tau_flips");
     for k in LANDMARKS {
         let [exact, low] = [Precision::F32, Precision::Bf16].map(|precision| {
             let cfg = PlannerConfig { landmarks: k, precision, ..config.planner.clone() };
-            build_map(store, agent, &cfg, config.distance, &mut rng(3, k as u64)).expect("map")
+            build_map(store, agent, &cfg, config.distance, metric, &mut rng(3, k as u64)).expect("map")
         });
         let tau = config.planner.tau as f32;
         let (mut sum, mut max, mut flips, mut pairs) = (0.0f64, 0.0f32, 0, 0);
@@ -110,7 +110,7 @@ fn main() {
     };
     let hidden = config.ddpg.as_ref().map(|d| d.hidden.clone()).unwrap_or_default();
     println!("env {} (obs {}), DDPG hidden layers {hidden:?}", config.env, env.spec().obs_dim());
-    bf16_agreement(&config, &store, agent.as_ref());
+    bf16_agreement(&config, &store, agent.as_ref(), &env.goal_metric());
     println!("landmarks threads precision refresh_ms goal_ms step_ms");
     let settings = [1, 2].into_iter().flat_map(|t| [Precision::F32, Precision::Bf16].map(|p| (t, p)));
     for (threads, precision) in settings {
@@ -122,9 +122,9 @@ fn main() {
             let mut planner = None;
             for _ in 0..3 {
                 let t = Instant::now();
-                let map = build_map(&store, agent.as_ref(), &cfg, DistanceKind::NegV, &mut r).expect("map");
+                let map = build_map(&store, agent.as_ref(), &cfg, config.distance, &env.goal_metric(), &mut r).expect("map");
                 refresh.push(ms(t));
-                planner = Some(Planner::new(map, &cfg, DistanceKind::NegV, env.spec().delta));
+                planner = Some(Planner::new(map, &cfg, config.distance, env.goal_metric(), env.spec().delta));
             }
             let mut planner = planner.expect("a planner");
             let mut obs = env.reset(Mode::Test, &mut r);

@@ -294,6 +294,7 @@ pub fn ablate(
     let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
     let mut rows = Vec::new();
     let mut ran = 0;
+    let metric = env.goal_metric();
     for (i, cell) in grid.cells().into_iter().enumerate() {
         if shard.is_some_and(|s| !s.holds(i)) {
             continue;
@@ -308,8 +309,8 @@ pub fn ablate(
         cfg.candidates = cfg.candidates.max(cfg.landmarks);
         cfg.sampler = cell.sampler;
         let map =
-            build_map(&store, agent.as_ref(), &cfg, config.distance, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
-        let mut planner = Planner::new(map, &cfg, config.distance, env.spec().delta);
+            build_map(&store, agent.as_ref(), &cfg, config.distance, &metric, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
+        let mut planner = Planner::new(map, &cfg, config.distance, metric.clone(), env.spec().delta);
         let escape = config.train.escape_stuck;
         let (mut successes, mut steps) = (0u32, 0u64);
         for e in 0..u64::from(n) {

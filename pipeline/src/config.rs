@@ -59,15 +59,31 @@ impl fmt::Display for Algo {
     }
 }
 
-/// How a value `V(s, g)` (expected discounted return of −1 rewards) becomes a distance in steps.
+/// How a value `V(s, g)` becomes the planner's distance `d(s, g)`, the unit of every map
+/// distance and of `planner.tau` / `planner.min_edge`.
+///
+/// Under the sparse reward (−1 per step until within δ) a goal `k` steps away has value
+/// `V = −(1 − γᵏ)/(1 − γ)`. `discount-inverse` solves that for `k`, so distances are steps and
+/// add up along a path, as the shortest-path solve assumes. `neg-v` is the paper's `d = −V`,
+/// which counts steps only for `k ≪ 1/(1 − γ)`: at γ = 0.99 a value of −38 is 48 steps
+/// ([`neg_v_in_steps`]). Under the dense reward `−‖ag − g‖` no conversion gives steps: `V` is a
+/// discounted sum of goal distances, only `neg-v` is accepted, and τ is in that unit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DistanceKind {
-    /// `d = −V`, the paper's approximation for γ ≈ 1.
-    #[default]
+    /// `d = −V`, the paper's approximation for γ ≈ 1 (and the only reading of a dense value).
     NegV,
-    /// `d = ln(1 + (1 − γ)·V) / ln γ`, the exact inverse of a discounted −1 stream.
+    /// `d = ln(1 + (1 − γ)·V) / ln γ`, the exact inverse of a discounted −1 stream: steps.
+    #[default]
     DiscountInverse,
+}
+
+/// The steps `k` behind a `neg-v` distance `d = −V` at discount `gamma`: the `k` with
+/// `(1 − γᵏ)/(1 − γ) = d` (`+∞` at and beyond `1/(1 − γ)`). Converts the authors' thresholds,
+/// which are in `−V` units, into steps.
+pub fn neg_v_in_steps(d: f64, gamma: f64) -> f64 {
+    let inner = 1.0 - (1.0 - gamma) * d;
+    if inner <= 0.0 { f64::INFINITY } else { inner.ln() / gamma.ln() }
 }
 
 /// DDPG settings (`[ddpg]`).
@@ -90,7 +106,8 @@ pub struct DdpgConfig {
     pub random_eps: f64,
     /// Weight of the L2 penalty on the (normalised) actor output.
     pub action_l2: f64,
-    /// Clamp TD targets to `[−1/(1−γ), 0]` (valid for rewards in `[−1, 0]`).
+    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
+    /// with the sparse reward (refused with the dense one, which is unbounded below).
     pub clip_target: bool,
     /// Normalise observations and goals with running statistics.
     pub normalize: bool,
@@ -136,7 +153,8 @@ pub struct DqnConfig {
     pub epsilon_decay_episodes: u64,
     /// Choose the target's action with the online network (double DQN).
     pub double_dqn: bool,
-    /// Clamp TD targets to `[−1/(1−γ), 0]`.
+    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
+    /// with the sparse reward (refused with the dense one, which is unbounded below).
     pub clip_target: bool,
 }
 
@@ -212,7 +230,8 @@ pub struct PlannerConfig {
     pub landmarks: usize,
     /// Replay states drawn uniformly as candidates before sampling landmarks.
     pub candidates: usize,
-    /// Edge clip threshold τ in steps: estimated distances above it are not trusted.
+    /// Edge clip threshold τ in the distance's unit (steps under the default `discount-inverse`;
+    /// see [`DistanceKind`]): estimated distances above it are not trusted.
     pub tau: f64,
     /// Landmark sampler.
     pub sampler: Sampler,
@@ -378,7 +397,7 @@ pub struct ExperimentConfig {
     /// Env options (`[env_config]`).
     #[serde(default)]
     pub env_config: EnvConfig,
-    /// Distance conversion (`distance = "neg-v" | "discount-inverse"`).
+    /// Distance conversion (`distance = "discount-inverse" | "neg-v"`); see [`DistanceKind`].
     #[serde(default)]
     pub distance: DistanceKind,
     /// DDPG settings (only with `algo = "ddpg"`).
@@ -598,7 +617,41 @@ impl ExperimentConfig {
         }
         self.her.validate().map_err(|e| Invalid::new("her", e.to_string()))?;
         self.train.check()?;
-        self.planner.check()
+        self.planner.check()?;
+        self.check_reward_meaning()
+    }
+
+    /// Combinations that give the critic's value no meaning: the TD clamp `[−1/(1−γ), 0]` and
+    /// the step conversion both assume −1 per step, while the dense reward `−‖ag − g‖` is
+    /// unbounded below by it and counts no steps (see [`DistanceKind`]).
+    fn check_reward_meaning(&self) -> Check {
+        if self.env_config.reward != env::RewardKind::Dense {
+            return Ok(());
+        }
+        let (clip, table) = match self.algo {
+            Algo::Ddpg => (self.ddpg().clip_target, "ddpg"),
+            Algo::Dqn => (self.dqn().clip_target, "dqn"),
+        };
+        if clip {
+            let key = format!("{table}.clip_target");
+            return Err(Invalid::across(
+                &[&key, "env_config.reward"],
+                format!(
+                    "`{key}` = true with `env_config.reward` = \"dense\": the clamp [−1/(1−γ), 0] holds \
+                     only for rewards in [−1, 0], and the dense reward −‖ag − g‖ is not; set `{key} = false`"
+                ),
+            ));
+        }
+        if self.distance == DistanceKind::DiscountInverse {
+            return Err(Invalid::across(
+                &["distance", "env_config.reward"],
+                "`distance` = \"discount-inverse\" with `env_config.reward` = \"dense\": the \
+                 conversion inverts a stream of −1 rewards, which a dense value is not; set \
+                 `distance = \"neg-v\"` (distances and `planner.tau` are then −V, a discounted sum \
+                 of goal distances)",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -1123,6 +1176,46 @@ episodes = 30
     }
 
     #[test]
+    fn dense_reward_refuses_the_step_clamp_and_the_step_conversion() {
+        // Defaults (clip on, discount-inverse) are meaningless under the dense reward.
+        let msg = load_err(CONTINUOUS, "quick", &["env_config.reward=dense"]);
+        assert!(msg.contains("`ddpg.clip_target` = true") && msg.contains("dense"), "{msg}");
+        let msg = load_err(DISCRETE, "quick", &["env_config.reward=dense"]);
+        assert!(msg.contains("`dqn.clip_target` = true"), "{msg}");
+        let msg = load_err(CONTINUOUS, "quick", &["env_config.reward=dense", "ddpg.clip_target=false"]);
+        assert!(msg.contains("`distance` = \"discount-inverse\"") && msg.contains("neg-v"), "{msg}");
+        // The combination with a meaning loads; the sparse reward keeps both defaults.
+        let dense = &["env_config.reward=dense", "ddpg.clip_target=false", "distance=neg-v"];
+        assert_eq!(load(CONTINUOUS, "quick", dense).unwrap().distance, DistanceKind::NegV);
+        let sparse = load(CONTINUOUS, "quick", &[]).unwrap();
+        assert_eq!((sparse.distance, sparse.ddpg().clip_target), (DistanceKind::DiscountInverse, true));
+    }
+
+    #[test]
+    fn the_antmaze_taus_in_steps_keep_the_authors_value_clip() {
+        for name in ["antmaze", "antmaze-large", "antmaze-complex"] {
+            let c = ExperimentConfig::load(&experiment(name), "paper", &[]).unwrap();
+            assert_eq!(c.distance, DistanceKind::DiscountInverse, "{name}");
+            let authors = neg_v_in_steps(38.0, c.train.gamma);
+            assert!((c.planner.tau - authors).abs() < 0.5, "{name}: τ {} vs {authors}", c.planner.tau);
+        }
+        let dense = ExperimentConfig::load(&experiment("antmaze-large-dense"), "paper", &[]).unwrap();
+        assert_eq!((dense.distance, dense.ddpg().clip_target), (DistanceKind::NegV, false));
+    }
+
+    #[test]
+    fn neg_v_thresholds_convert_to_the_steps_they_stand_for() {
+        // The authors' AntMaze clip −38 at γ = 0.99: (1 − 0.99ᵏ)/0.01 = 38 at k ≈ 47.6.
+        let k = neg_v_in_steps(38.0, 0.99);
+        assert!((k - 47.56).abs() < 0.01, "{k}");
+        let back = (1.0 - 0.99f64.powf(k)) / 0.01;
+        assert!((back - 38.0).abs() < 1e-9, "{back}");
+        assert!((neg_v_in_steps(4.0, 0.99) - 4.06).abs() < 0.01);
+        assert_eq!(neg_v_in_steps(0.0, 0.98), 0.0);
+        assert_eq!(neg_v_in_steps(100.0, 0.99), f64::INFINITY, "−V at the floor is never reached");
+    }
+
+    #[test]
     fn set_overrides_nested_keys_arrays_and_strings() {
         let c = load(
             CONTINUOUS,
@@ -1135,7 +1228,7 @@ episodes = 30
                 "train.warm_start=runs/collect/seed-1",
                 "ddpg.clip_target=false",
                 "ddpg.action_noise = 0.5",
-                "distance=discount-inverse",
+                "distance=neg-v",
                 "her={relabel_prob = 0.5}",
                 "seeds=[7]",
                 "train.gamma=0.9",
@@ -1151,7 +1244,7 @@ episodes = 30
         assert_eq!(c.train.warm_start.as_deref(), Some("runs/collect/seed-1"));
         assert!(!c.ddpg().clip_target);
         assert_eq!(c.ddpg().action_noise, 0.5);
-        assert_eq!(c.distance, DistanceKind::DiscountInverse);
+        assert_eq!(c.distance, DistanceKind::NegV);
         assert_eq!(c.her, HerConfig { relabel_prob: 0.5, ..HerConfig::default() });
         assert_eq!(c.seeds, [7]);
         assert_eq!(c.train.gamma, 0.95);

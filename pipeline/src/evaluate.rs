@@ -12,7 +12,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
 use crate::config::ExperimentConfig;
-use crate::env::{self, EnvSpec, Mode};
+use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::run_until_success;
 use crate::lock::{Access, RunLock};
@@ -145,14 +145,15 @@ pub fn evaluate(
             (0..u64::from(m))
                 .map(|j| {
                     let mut r = rng(config.train.seed, STREAM_EVALUATE_MAP | j);
-                    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &mut r)?;
-                    Ok(Planner::new(map, &config.planner, config.distance, env.spec().delta))
+                    let metric = env.goal_metric();
+                    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &metric, &mut r)?;
+                    Ok(Planner::new(map, &config.planner, config.distance, metric, env.spec().delta))
                 })
                 .collect::<Result<Vec<_>>>()?
         }
         None => {
             tables::check_map_current(run, tables::MapCheckpoint::of(&progress))?;
-            vec![built_map_planner(run, &config, env.spec())?]
+            vec![built_map_planner(run, &config, env.as_ref())?]
         }
     };
     let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
@@ -216,7 +217,8 @@ pub fn evaluate_run(
 }
 
 /// The planner over the map `build-map` wrote in `RUN/map/`, with the settings it was built with.
-fn built_map_planner(run: &Path, config: &ExperimentConfig, spec: &EnvSpec) -> Result<Planner> {
+fn built_map_planner(run: &Path, config: &ExperimentConfig, env: &dyn GoalEnv) -> Result<Planner> {
+    let spec = env.spec();
     let cfg = tables::map_planner_config(run, &config.planner)?;
     let map = tables::read_map(run, &cfg)?;
     if map.obs_dim != spec.obs_dim() || map.goal_dim != spec.goal_dim() {
@@ -232,7 +234,7 @@ fn built_map_planner(run: &Path, config: &ExperimentConfig, spec: &EnvSpec) -> R
             ),
         ));
     }
-    Ok(Planner::new(map, &cfg, config.distance, spec.delta))
+    Ok(Planner::new(map, &cfg, config.distance, env.goal_metric(), spec.delta))
 }
 
 /// Write `report` as `RUN/eval.parquet`, atomically replacing any older file.

@@ -438,12 +438,12 @@ impl Trainer {
     fn fresh_planner(&mut self, stream: u64) -> Result<Planner> {
         let mut r = rng(self.config.train.seed, stream);
         let t = Instant::now();
-        let map =
-            build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &mut r)
-                .map_err(|e| self.stopped(e))?;
+        let metric = self.env.goal_metric();
+        let map = build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &metric, &mut r)
+            .map_err(|e| self.stopped(e))?;
         self.timings.refresh.0 += ms(t);
         self.timings.refresh.1 += 1;
-        Ok(Planner::new(map, &self.config.planner, self.config.distance, self.env.spec().delta))
+        Ok(Planner::new(map, &self.config.planner, self.config.distance, metric, self.env.spec().delta))
     }
 
     /// Say where the last good state is when training has to stop.

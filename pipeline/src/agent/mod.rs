@@ -141,17 +141,18 @@ fn load_cuda() {
     }
 }
 
-/// Turn values into distances in steps, in place, by `kind` (DESIGN §1). Values are clamped
-/// to `[−1/(1−γ), 0]` first; a value at the lower bound is infinitely far under
-/// `discount-inverse`.
+/// Turn values into the planner's distances, in place, by `kind` (see [`DistanceKind`]):
+/// steps under `discount-inverse`, `−V` under `neg-v`. Positive values count as 0.
+/// `discount-inverse` clamps to the sparse value floor `−1/(1−γ)` first, where a goal is
+/// infinitely far; `neg-v` has no floor, since a dense value goes below it.
 pub fn values_to_distances(values: &mut [f32], gamma: f64, kind: DistanceKind) {
     let floor = -1.0 / (1.0 - gamma);
     for v in values.iter_mut() {
-        let x = (*v as f64).clamp(floor, 0.0);
+        let x = (*v as f64).min(0.0);
         *v = match kind {
             DistanceKind::NegV => -x,
             DistanceKind::DiscountInverse => {
-                let inner = 1.0 + (1.0 - gamma) * x;
+                let inner = 1.0 + (1.0 - gamma) * x.max(floor);
                 // Within rounding of the floor counts as the floor: 1 − γ is inexact in binary.
                 if inner <= 4.0 * f64::EPSILON { f64::INFINITY } else { inner.ln() / gamma.ln() }
             }
@@ -207,6 +208,9 @@ mod tests {
         values_to_distances(&mut neg, gamma, DistanceKind::NegV);
         assert_eq!(neg[5], 3.0);
         assert_eq!(neg[4], 10.0);
+        let mut dense = vec![-250.0f32];
+        values_to_distances(&mut dense, gamma, DistanceKind::NegV);
+        assert_eq!(dense[0], 250.0, "a dense value below the sparse floor keeps its size");
         assert_eq!(neg[6], 0.0);
     }
 

@@ -11,7 +11,7 @@ use std::sync::LazyLock;
 
 pub use super::grid::Cell;
 use super::grid::{GridLayout, GridOracle, GridWorld};
-use super::{Action, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step};
+use super::{Action, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, GoalMetric, Mode, Observation, Step};
 use crate::rng::Rng;
 
 /// Grid height (rows), walls included.
@@ -145,8 +145,8 @@ impl GoalEnv for FourRoom {
         self.0.step(action)
     }
 
-    fn goal_distance(&self, a: &[f32], b: &[f32]) -> f32 {
-        self.0.goal_distance(a, b)
+    fn goal_metric(&self) -> GoalMetric {
+        self.0.goal_metric()
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {

@@ -12,7 +12,7 @@ use std::collections::VecDeque;
 use rand::Rng as _;
 
 use super::{
-    Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
+    Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, GoalMetric, Mode, Observation, Step,
 };
 use crate::error::{Error, Result};
 use crate::rng::Rng;
@@ -117,6 +117,15 @@ impl GridLayout {
         match (hot.next(), hot.next()) {
             (Some((i, _)), None) => Some((i / self.cols, i % self.cols)),
             _ => None,
+        }
+    }
+
+    /// Euclidean distance between the cells `a` and `b` encode (in cells); vectors that do not
+    /// decode fall back to the Euclidean distance between the raw vectors.
+    pub fn cell_distance(&self, a: &[f32], b: &[f32]) -> f32 {
+        match (self.cell_of(a), self.cell_of(b)) {
+            (Some((ra, ca)), Some((rb, cb))) => (ra as f32 - rb as f32).hypot(ca as f32 - cb as f32),
+            _ => super::euclidean(a, b),
         }
     }
 
@@ -227,6 +236,8 @@ pub struct GridWorld {
     goal: Cell,
     mode: Option<Mode>,
     steps: u32,
+    /// The layout's cell metric, built once: rewards are scored with it on every relabel.
+    metric: GoalMetric,
 }
 
 impl GridWorld {
@@ -249,7 +260,9 @@ impl GridWorld {
             reward: config.reward,
         };
         let (pos, goal) = (free[0], free[1]);
-        GridWorld { spec, oracle: GridOracle::new(layout), pos, goal, mode: None, steps: 0 }
+        let cells = layout.clone();
+        let metric = GoalMetric::new(move |a, b| cells.cell_distance(a, b));
+        GridWorld { spec, oracle: GridOracle::new(layout), pos, goal, mode: None, steps: 0, metric }
     }
 
     /// `grid-open`: the open 7×7 room [`OPEN_LAYOUT`], horizon [`OPEN_HORIZON`].
@@ -330,17 +343,9 @@ impl GoalEnv for GridWorld {
         Step::scored(self, self.observe(), truncated)
     }
 
-    /// Euclidean distance between the decoded cells (in cells); vectors that do not decode
-    /// fall back to the Euclidean distance between the raw vectors.
-    fn goal_distance(&self, a: &[f32], b: &[f32]) -> f32 {
-        match (self.layout().cell_of(a), self.layout().cell_of(b)) {
-            (Some((ra, ca)), Some((rb, cb))) => {
-                let dr = ra as f32 - rb as f32;
-                let dc = ca as f32 - cb as f32;
-                dr.hypot(dc)
-            }
-            _ => a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt(),
-        }
+    /// [`GridLayout::cell_distance`]: one-hot goals are all √2 apart as raw vectors.
+    fn goal_metric(&self) -> GoalMetric {
+        self.metric.clone()
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {

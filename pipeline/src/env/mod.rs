@@ -4,6 +4,9 @@
 //! convention), a sparse or dense reward computed from goals alone (so hindsight relabeling can
 //! recompute it), a train mode and a test mode with their own start/goal distributions and
 //! horizons, and optionally a ground-truth [`DistanceOracle`].
+use std::fmt;
+use std::sync::{Arc, LazyLock};
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -187,6 +190,42 @@ pub trait DistanceOracle: Send + Sync {
     fn counts_steps(&self) -> bool;
 }
 
+/// Euclidean distance between two goal-space points.
+pub fn euclidean(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+}
+
+/// An env's goal-space metric as a value of its own: what [`GoalEnv::goal_distance`] measures,
+/// kept by what outlives a borrow of the env (the landmark map's sampler, the planner's
+/// "reached" test). Cloning shares it.
+#[derive(Clone)]
+pub struct GoalMetric(Arc<dyn Fn(&[f32], &[f32]) -> f32 + Send + Sync>);
+
+impl GoalMetric {
+    /// The metric `distance`.
+    pub fn new(distance: impl Fn(&[f32], &[f32]) -> f32 + Send + Sync + 'static) -> GoalMetric {
+        GoalMetric(Arc::new(distance))
+    }
+
+    /// The Euclidean metric, every env's unless it says otherwise (one shared instance: it is
+    /// asked for on every reward).
+    pub fn euclidean() -> GoalMetric {
+        static EUCLIDEAN: LazyLock<GoalMetric> = LazyLock::new(|| GoalMetric::new(euclidean));
+        EUCLIDEAN.clone()
+    }
+
+    /// The distance between goal-space points `a` and `b`.
+    pub fn distance(&self, a: &[f32], b: &[f32]) -> f32 {
+        (self.0)(a, b)
+    }
+}
+
+impl fmt::Debug for GoalMetric {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("GoalMetric")
+    }
+}
+
 /// A goal-conditioned environment.
 pub trait GoalEnv: Send {
     /// Static facts: spaces, horizons, δ, reward kind.
@@ -201,10 +240,16 @@ pub trait GoalEnv: Send {
     /// programming errors, not input errors.
     fn step(&mut self, action: Action<'_>) -> Step;
 
-    /// Distance between two goal-space points, used for success and dense rewards.
-    /// Euclidean unless the env says otherwise.
+    /// The env's goal-space metric: Euclidean unless the env says otherwise. Success, dense
+    /// rewards, landmark sampling (FPS) and the planner's "reached" all measure with it.
+    fn goal_metric(&self) -> GoalMetric {
+        GoalMetric::euclidean()
+    }
+
+    /// Distance between two goal-space points under [`GoalEnv::goal_metric`] (an env defines
+    /// its metric there, not here).
     fn goal_distance(&self, a: &[f32], b: &[f32]) -> f32 {
-        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+        self.goal_metric().distance(a, b)
     }
 
     /// Whether `achieved` is within δ of `desired`.

@@ -31,19 +31,27 @@ pub fn uniform_landmarks(n: usize, k: usize, rng: &mut Rng) -> Vec<usize> {
     sample_candidates(n, k, rng)
 }
 
-/// Farthest point sampling of `k` rows of `points` (`dim` values per row) under the Euclidean
-/// metric; see [`farthest_point_sampling_with`] for the order of picks and ties.
+/// Farthest point sampling of `k` rows of `points` (`dim` values per row) under the goal-space
+/// `metric` (the env's [`crate::env::GoalEnv::goal_metric`]); see
+/// [`farthest_point_sampling_with`] for the order of picks and ties.
 ///
-/// Squared distances are compared, which picks the same points as plain distances (the square
-/// is monotone) and matches the authors' squared-L2 FPS. Fails with [`Error::Input`] when
+/// Under the Euclidean metric this picks what the authors' squared-L2 FPS picks (the square is
+/// monotone); under FourRoom's cell metric it spreads over the grid, where raw one-hot vectors
+/// are all √2 apart and would make FPS a draw in index order. Fails with [`Error::Input`] when
 /// `dim` is 0 or does not divide `points.len()`, and [`Error::NonFinite`] on NaN coordinates.
-pub fn farthest_point_sampling(points: &[f32], dim: usize, k: usize, rng: &mut Rng) -> Result<Vec<usize>> {
+pub fn farthest_point_sampling(
+    points: &[f32],
+    dim: usize,
+    metric: impl Fn(&[f32], &[f32]) -> f32,
+    k: usize,
+    rng: &mut Rng,
+) -> Result<Vec<usize>> {
     let n = rows(points, dim)?;
     if points.iter().any(|x| x.is_nan()) {
         return Err(Error::NonFinite("NaN coordinate in FPS candidates".into()));
     }
     farthest_point_sampling_with(n, k, rng, |chosen, out| {
-        squared_distances_from(points, dim, chosen, out);
+        distances_from(points, dim, &metric, chosen, out);
         Ok(())
     })
 }
@@ -107,10 +115,15 @@ where
     }
 }
 
-/// The covering radius of `chosen` over all rows of `points`: the largest Euclidean distance
+/// The covering radius of `chosen` over all rows of `points`: the largest `metric` distance
 /// from a row to its nearest chosen row (`+∞` when `chosen` is empty and there are rows).
 /// FPS keeps this within twice the best possible radius for the same number of landmarks.
-pub fn covering_radius(points: &[f32], dim: usize, chosen: &[usize]) -> Result<f32> {
+pub fn covering_radius(
+    points: &[f32],
+    dim: usize,
+    metric: impl Fn(&[f32], &[f32]) -> f32,
+    chosen: &[usize],
+) -> Result<f32> {
     let n = rows(points, dim)?;
     if let Some(&bad) = chosen.iter().find(|&&c| c >= n) {
         return Err(Error::input(format!("landmark index {bad} is out of range for {n} candidates")));
@@ -118,12 +131,12 @@ pub fn covering_radius(points: &[f32], dim: usize, chosen: &[usize]) -> Result<f
     let mut nearest = vec![f32::INFINITY; n];
     let mut scratch = vec![0.0f32; n];
     for &c in chosen {
-        squared_distances_from(points, dim, c, &mut scratch);
+        distances_from(points, dim, &metric, c, &mut scratch);
         for (m, &d) in nearest.iter_mut().zip(&scratch) {
             *m = m.min(d);
         }
     }
-    Ok(nearest.iter().fold(0.0f32, |acc, &d| acc.max(d)).sqrt())
+    Ok(nearest.iter().fold(0.0f32, |acc, &d| acc.max(d)))
 }
 
 /// The number of rows in `points`, checking the shape.
@@ -140,11 +153,11 @@ fn rows(points: &[f32], dim: usize) -> Result<usize> {
     Ok(points.len() / dim)
 }
 
-/// `out[j] = ‖points[c] − points[j]‖²` for every row `j`.
-fn squared_distances_from(points: &[f32], dim: usize, c: usize, out: &mut [f32]) {
+/// `out[j] = metric(points[c], points[j])` for every row `j`.
+fn distances_from(points: &[f32], dim: usize, metric: impl Fn(&[f32], &[f32]) -> f32, c: usize, out: &mut [f32]) {
     let centre = &points[c * dim..(c + 1) * dim];
     for (o, row) in out.iter_mut().zip(points.chunks_exact(dim)) {
-        *o = row.iter().zip(centre).map(|(a, b)| (a - b) * (a - b)).sum();
+        *o = metric(centre, row);
     }
 }
 
@@ -153,6 +166,8 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
+    use crate::env::euclidean;
+    use crate::env::grid::GridLayout;
     use crate::rng::rng;
 
     #[test]
@@ -197,7 +212,7 @@ mod tests {
         // The first pick is the same draw `random_range(0..n)` makes on a fresh copy of the RNG.
         for seed in 0..20 {
             let first = rng(seed, 0).random_range(0..5usize);
-            let picks = farthest_point_sampling(&LINE, 1, 3, &mut rng(seed, 0)).unwrap();
+            let picks = farthest_point_sampling(&LINE, 1, euclidean, 3, &mut rng(seed, 0)).unwrap();
             assert_eq!(picks[0], first);
             let expected: &[usize] = match first {
                 // From 0, 1 or 2 the farthest is 11 (index 4); from 10 or 11 it is 0. The third pick is
@@ -222,19 +237,19 @@ mod tests {
         while rng(seed, 0).random_range(0..4usize) != 0 {
             seed += 1;
         }
-        let picks = farthest_point_sampling(&square, 2, 4, &mut rng(seed, 0)).unwrap();
+        let picks = farthest_point_sampling(&square, 2, euclidean, 4, &mut rng(seed, 0)).unwrap();
         assert_eq!(picks, vec![0, 3, 1, 2]);
     }
 
     #[test]
     fn fps_with_duplicates_never_repeats_and_caps_at_n() {
         let same = [1.0f32; 6];
-        let picks = farthest_point_sampling(&same, 2, 10, &mut rng(0, 0)).unwrap();
+        let picks = farthest_point_sampling(&same, 2, euclidean, 10, &mut rng(0, 0)).unwrap();
         let mut sorted = picks.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, vec![0, 1, 2]);
-        assert!(farthest_point_sampling(&same, 2, 0, &mut rng(0, 0)).unwrap().is_empty());
-        assert!(farthest_point_sampling(&[], 2, 3, &mut rng(0, 0)).unwrap().is_empty());
+        assert!(farthest_point_sampling(&same, 2, euclidean, 0, &mut rng(0, 0)).unwrap().is_empty());
+        assert!(farthest_point_sampling(&[], 2, euclidean, 3, &mut rng(0, 0)).unwrap().is_empty());
     }
 
     #[test]
@@ -255,13 +270,32 @@ mod tests {
     }
 
     #[test]
+    fn fps_spreads_one_hot_goals_under_the_cell_metric() {
+        // Five cells of a corridor, one-hot: every raw pair is √2 apart, so Euclidean FPS takes
+        // the lowest indices after its first draw; the cell metric takes the corridor's ends.
+        let layout = GridLayout::parse(&["#######", "#.....#", "#######"]);
+        let cells: Vec<f32> = (1..=5).flat_map(|c| layout.one_hot((1, c))).collect();
+        let dim = layout.cells();
+        let mut seed = 0;
+        while rng(seed, 0).random_range(0..5usize) != 2 {
+            seed += 1;
+        }
+        let by_cells = farthest_point_sampling(&cells, dim, |a, b| layout.cell_distance(a, b), 3, &mut rng(seed, 0));
+        assert_eq!(by_cells.unwrap(), vec![2, 0, 4], "middle, then both ends");
+        let raw = farthest_point_sampling(&cells, dim, euclidean, 3, &mut rng(seed, 0)).unwrap();
+        assert_eq!(raw, vec![2, 0, 1], "ties everywhere: index order");
+        let r = covering_radius(&cells, dim, |a, b| layout.cell_distance(a, b), &[2, 0, 4]).unwrap();
+        assert_eq!(r, 1.0);
+    }
+
+    #[test]
     fn fps_rejects_bad_input() {
         assert!(matches!(
-            farthest_point_sampling(&[1.0, 2.0, 3.0], 2, 1, &mut rng(0, 0)),
+            farthest_point_sampling(&[1.0, 2.0, 3.0], 2, euclidean, 1, &mut rng(0, 0)),
             Err(Error::Input(_))
         ));
-        assert!(matches!(farthest_point_sampling(&[1.0], 0, 1, &mut rng(0, 0)), Err(Error::Input(_))));
-        let nan = farthest_point_sampling(&[0.0, f32::NAN], 1, 2, &mut rng(0, 0));
+        assert!(matches!(farthest_point_sampling(&[1.0], 0, euclidean, 1, &mut rng(0, 0)), Err(Error::Input(_))));
+        let nan = farthest_point_sampling(&[0.0, f32::NAN], 1, euclidean, 2, &mut rng(0, 0));
         assert!(matches!(nan, Err(Error::NonFinite(_))));
         let nan_metric = farthest_point_sampling_with(3, 3, &mut rng(0, 0), |_, out| {
             out.fill(f32::NAN);
@@ -275,10 +309,10 @@ mod tests {
 
     #[test]
     fn covering_radius_of_the_line() {
-        assert_eq!(covering_radius(&LINE, 1, &[0, 4]).unwrap(), 2.0);
-        assert_eq!(covering_radius(&LINE, 1, &[0, 1, 2, 3, 4]).unwrap(), 0.0);
-        assert_eq!(covering_radius(&LINE, 1, &[]).unwrap(), f32::INFINITY);
-        assert!(covering_radius(&LINE, 1, &[5]).is_err());
+        assert_eq!(covering_radius(&LINE, 1, euclidean, &[0, 4]).unwrap(), 2.0);
+        assert_eq!(covering_radius(&LINE, 1, euclidean, &[0, 1, 2, 3, 4]).unwrap(), 0.0);
+        assert_eq!(covering_radius(&LINE, 1, euclidean, &[]).unwrap(), f32::INFINITY);
+        assert!(covering_radius(&LINE, 1, euclidean, &[5]).is_err());
     }
 
     /// The best covering radius over all `k`-subsets (the k-center optimum), for tiny inputs.
@@ -288,7 +322,7 @@ mod tests {
         for mask in 0u32..(1 << n) {
             if mask.count_ones() as usize == k {
                 let chosen: Vec<usize> = (0..n).filter(|i| mask & (1 << i) != 0).collect();
-                best = best.min(covering_radius(points, dim, &chosen).unwrap());
+                best = best.min(covering_radius(points, dim, euclidean, &chosen).unwrap());
             }
         }
         best
@@ -303,16 +337,16 @@ mod tests {
         #[test]
         fn fps_radius_never_grows_and_prefixes_agree((dim, pts) in cloud(60), seed in 0u64..1000) {
             let n = pts.len() / dim;
-            let all = farthest_point_sampling(&pts, dim, n, &mut rng(seed, 0)).unwrap();
+            let all = farthest_point_sampling(&pts, dim, euclidean, n, &mut rng(seed, 0)).unwrap();
             let mut distinct = all.clone();
             distinct.sort_unstable();
             distinct.dedup();
             prop_assert_eq!(distinct.len(), n);
             let mut last = f32::INFINITY;
             for k in 1..=n {
-                let picks = farthest_point_sampling(&pts, dim, k, &mut rng(seed, 0)).unwrap();
+                let picks = farthest_point_sampling(&pts, dim, euclidean, k, &mut rng(seed, 0)).unwrap();
                 prop_assert_eq!(&picks[..], &all[..k]);
-                let r = covering_radius(&pts, dim, &picks).unwrap();
+                let r = covering_radius(&pts, dim, euclidean, &picks).unwrap();
                 prop_assert!(r <= last, "radius grew from {} to {} at k = {}", last, r, k);
                 last = r;
             }
@@ -323,8 +357,8 @@ mod tests {
         fn fps_is_within_twice_the_optimal_radius((dim, pts) in cloud(9), k in 1usize..4, seed in 0u64..1000) {
             let n = pts.len() / dim;
             let k = k.min(n);
-            let picks = farthest_point_sampling(&pts, dim, k, &mut rng(seed, 0)).unwrap();
-            let r = covering_radius(&pts, dim, &picks).unwrap();
+            let picks = farthest_point_sampling(&pts, dim, euclidean, k, &mut rng(seed, 0)).unwrap();
+            let r = covering_radius(&pts, dim, euclidean, &picks).unwrap();
             let opt = optimal_radius(&pts, dim, k);
             prop_assert!(r <= 2.0 * opt + 1e-4, "FPS radius {} vs optimum {}", r, opt);
         }

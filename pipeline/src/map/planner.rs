@@ -7,6 +7,7 @@ use rand::Rng as _;
 
 use crate::agent::{Agent, distances};
 use crate::config::{DistanceKind, PlannerConfig, Precision, Sampler, ShortestPathKind, SubgoalKind};
+use crate::env::GoalMetric;
 use crate::error::{Error, Result};
 use crate::replay::ReplayStore;
 use crate::rng::Rng;
@@ -55,13 +56,15 @@ pub fn shortest_path_method(cfg: &PlannerConfig) -> ShortestPath {
 }
 
 /// Build the map of `agent` over the states in `store`: draw `cfg.candidates` transitions
-/// uniformly, pick `cfg.landmarks` of them (FPS on achieved goals, or uniformly), estimate all
-/// pairwise distances in one batched call, clip at τ and solve all-pairs shortest paths.
+/// uniformly, pick `cfg.landmarks` of them (FPS on achieved goals under the env's goal
+/// `metric`, or uniformly), estimate all pairwise distances in one batched call, clip at τ and
+/// solve all-pairs shortest paths.
 pub fn build_map(
     store: &ReplayStore,
     agent: &dyn Agent,
     cfg: &PlannerConfig,
     kind: DistanceKind,
+    metric: &GoalMetric,
     rng: &mut Rng,
 ) -> Result<LandmarkMap> {
     if store.is_empty() {
@@ -82,7 +85,7 @@ pub fn build_map(
     }
     let k = cfg.landmarks.min(n);
     let picked = match cfg.sampler {
-        Sampler::Fps => landmarks::farthest_point_sampling(&cand_goal, gd, k, rng)?,
+        Sampler::Fps => landmarks::farthest_point_sampling(&cand_goal, gd, |a, b| metric.distance(a, b), k, rng)?,
         Sampler::Uniform => landmarks::uniform_landmarks(n, k, rng),
     };
     let rows = |src: &[f32], w: usize| -> Vec<f32> {
@@ -134,13 +137,16 @@ pub struct Planner {
     blocked: Vec<bool>,
     /// Shortest paths without the blocked landmarks, once any is.
     rerouted: Option<ShortestPaths>,
-    /// Success threshold: a landmark within δ (goal-space Euclidean) counts as reached.
+    /// The env's goal metric, by which a landmark within `delta` counts as reached.
+    metric: GoalMetric,
+    /// Success threshold δ.
     delta: f32,
 }
 
 impl Planner {
-    /// A planner over `map`; landmarks within `delta` of the achieved goal count as reached.
-    pub fn new(map: LandmarkMap, cfg: &PlannerConfig, kind: DistanceKind, delta: f32) -> Planner {
+    /// A planner over `map`; landmarks within `delta` of the achieved goal under the env's goal
+    /// `metric` count as reached.
+    pub fn new(map: LandmarkMap, cfg: &PlannerConfig, kind: DistanceKind, metric: GoalMetric, delta: f32) -> Planner {
         let (to_goal, exit) = (vec![f32::INFINITY; map.k], vec![NO_HOP; map.k]);
         Planner {
             cfg: cfg.clone(),
@@ -153,6 +159,7 @@ impl Planner {
             rerouted: None,
             map,
             goal: Vec::new(),
+            metric,
             delta,
         }
     }
@@ -184,7 +191,7 @@ impl Planner {
     fn floor_unreached(&self, d: &mut [f32], target: &[f32]) {
         let floor = self.cfg.min_edge as f32;
         for (i, x) in d.iter_mut().enumerate() {
-            if euclidean(self.map.goal(i), target) > self.delta {
+            if self.metric.distance(self.map.goal(i), target) > self.delta {
                 *x = x.max(floor);
             }
         }
@@ -362,7 +369,7 @@ impl Planner {
     }
 
     fn reached(&self, i: usize, achieved: &[f32]) -> bool {
-        euclidean(achieved, self.map.goal(i)) <= self.delta
+        self.metric.distance(achieved, self.map.goal(i)) <= self.delta
     }
 
     /// The goal to pursue from observation `obs` (achieved goal `achieved`): the episode's
@@ -425,10 +432,6 @@ enum Route {
     Map(Option<(usize, f32)>),
 }
 
-fn euclidean(a: &[f32], b: &[f32]) -> f32 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
-}
-
 /// Index of the smallest finite score (the first on ties).
 fn argmin(scores: &[f32]) -> Option<usize> {
     let mut best: Option<usize> = None;
@@ -467,6 +470,7 @@ mod tests {
 
     use super::*;
     use crate::agent::Losses;
+    use crate::env::euclidean;
     use crate::replay::{Batch, Episode};
     use crate::rollout::ActionValue;
 
@@ -534,7 +538,7 @@ mod tests {
     fn planner_to_b() -> (KnownDistance, Planner) {
         let agent = KnownDistance(walled);
         let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         (agent, planner)
     }
@@ -575,7 +579,7 @@ mod tests {
                 best_incoming: false,
                 ..PlannerConfig::default()
             };
-            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, delta);
+            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), delta);
             planner.set_goal(&agent, &half(goal)).unwrap();
             for b in blocked {
                 planner.block(&half(b)).unwrap();
@@ -619,7 +623,7 @@ mod tests {
             let cfg =
                 PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
             let agent = KnownDistance(euclidean);
-            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, 1.0);
+            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 1.0);
             let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
             let outcome = crate::train::planned_test_outcome(
                 env.as_mut(),
@@ -658,10 +662,26 @@ mod tests {
     }
 
     #[test]
+    fn landmarks_count_as_reached_by_the_envs_goal_metric() {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let at = [2.0, 0.3];
+        // Euclidean: C is 0.3 away, beyond δ, so D (1.7 + 2) beats C (raised to 1, + 4).
+        let mut planner = Planner::new(map.clone(), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        assert_eq!(plan(&planner, &agent, at), vec![2.0, 2.0]);
+        // A metric that sees only x: C and D are both reached, D's route leaves for the goal.
+        let x_only = GoalMetric::new(|a, b| (a[0] - b[0]).abs());
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, x_only, 0.1);
+        planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        assert_eq!(plan(&planner, &agent, at), vec![0.0, 2.0]);
+    }
+
+    #[test]
     fn an_unmapped_goal_is_approached_through_its_nearest_landmark() {
         let agent = KnownDistance(walled);
         let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, 0.1);
+        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
         // (2, 6) is 4 from D, more than τ from every landmark: D is its only trusted link.
         planner.set_goal(&agent, &[2.0, 6.0]).unwrap();
         assert_eq!(planner.to_goal(), &[8.0, 6.0, 4.0, 6.0]);
@@ -684,7 +704,7 @@ mod tests {
         let goal = [5.0, 0.0];
         let to_goal = |min_edge: f64| {
             let cfg = PlannerConfig { tau: 2.0, best_incoming: false, min_edge, ..PlannerConfig::default() };
-            let mut planner = Planner::new(map_of(&line, &agent, &cfg), &cfg, DistanceKind::NegV, 0.1);
+            let mut planner = Planner::new(map_of(&line, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
             planner.set_goal(&agent, &goal).unwrap();
             planner.to_goal().to_vec()
         };
