@@ -3,7 +3,7 @@
 PROFILE ?= quick
 CARGO ?= cargo
 
-.PHONY: setup build test reproduce lint fmt clean bench bench-python
+.PHONY: setup build test reproduce results report-results lint fmt clean bench bench-python
 
 setup:
 	@bash scripts/setup.sh
@@ -16,6 +16,15 @@ test: setup
 
 reproduce: build
 	@bash scripts/reproduce.sh $(PROFILE)
+
+# The committed results (README, "Results kept in the repository"): copy the small tables of
+# the runs under RUNS into results/paper, and render them as report/paper/index.md.
+RUNS ?= runs/paper
+results:
+	@bash scripts/keep-results.sh $(RUNS) results/paper
+
+report-results: build
+	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/paper --out report/paper
 
 # Benchmarks (see BENCHMARKS.md), built with the optimised dev profile (`cargo bench` would
 # build a second, release profile). bench-python installs a full torch (2.7 GB) in .venv-bench:

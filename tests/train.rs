@@ -203,6 +203,24 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn step_times_account_for_the_run_part_by_part() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small_reach(&["planner.warmup_episodes=2", "planner.plan_prob=1.0", "planner.candidates=200"]);
+    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+    assert_eq!(t.step_times().total(), 0.0);
+    let started = Instant::now();
+    t.run(None, &ProgressBar::hidden()).unwrap();
+    let wall = started.elapsed().as_secs_f64();
+    let s = t.step_times();
+    for (name, v) in s.parts() {
+        assert!(v > 0.0, "{name} took no time: {s}");
+    }
+    // Parts are disjoint spans of the run: together no more than its wall time, and most of it.
+    assert!(s.total() <= wall, "{s} accounted in {wall:.3} s");
+    assert!(s.total() >= 0.5 * wall, "{s} accounted in {wall:.3} s");
+}
+
+#[test]
 fn a_finished_run_resumed_reports_its_recorded_last_evaluation() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");

@@ -122,7 +122,9 @@ fn main() {
             let mut planner = None;
             for _ in 0..3 {
                 let t = Instant::now();
-                let map = build_map(&store, agent.as_ref(), &cfg, config.distance, &env.goal_metric(), &mut r).expect("map");
+                let map =
+                    build_map(&store, agent.as_ref(), &cfg, config.distance, &env.goal_metric(), &mut r)
+                        .expect("map");
                 refresh.push(ms(t));
                 planner = Some(Planner::new(map, &cfg, config.distance, env.goal_metric(), env.spec().delta));
             }

@@ -308,8 +308,14 @@ pub fn ablate(
         cfg.landmarks = cell.landmarks as usize;
         cfg.candidates = cfg.candidates.max(cfg.landmarks);
         cfg.sampler = cell.sampler;
-        let map =
-            build_map(&store, agent.as_ref(), &cfg, config.distance, &metric, &mut rng(cell.seed, STREAM_ABLATE_MAP))?;
+        let map = build_map(
+            &store,
+            agent.as_ref(),
+            &cfg,
+            config.distance,
+            &metric,
+            &mut rng(cell.seed, STREAM_ABLATE_MAP),
+        )?;
         let mut planner = Planner::new(map, &cfg, config.distance, metric.clone(), env.spec().delta);
         let escape = config.train.escape_stuck;
         let (mut successes, mut steps) = (0u32, 0u64);

@@ -146,7 +146,8 @@ pub fn evaluate(
                 .map(|j| {
                     let mut r = rng(config.train.seed, STREAM_EVALUATE_MAP | j);
                     let metric = env.goal_metric();
-                    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &metric, &mut r)?;
+                    let map =
+                        build_map(&store, agent.as_ref(), &config.planner, config.distance, &metric, &mut r)?;
                     Ok(Planner::new(map, &config.planner, config.distance, metric, env.spec().delta))
                 })
                 .collect::<Result<Vec<_>>>()?

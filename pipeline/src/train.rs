@@ -69,6 +69,59 @@ pub struct TrainSummary {
     pub success_rate_train_mode: Option<f64>,
 }
 
+/// Where a trainer's wall-clock time went since it was opened, in seconds. Training episodes
+/// split into env stepping (`physics`, with the episode's bookkeeping), the learner's action
+/// calls (`policy`) and the planner (map refreshes, goal columns, per-step routes); then HER
+/// batch sampling, gradient updates, evaluations (every evaluation episode and its maps) and
+/// checkpoints (replay shards, weights, metrics).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    /// Env steps and episode bookkeeping in training episodes.
+    pub physics: f64,
+    /// Learner action calls in training episodes.
+    pub policy: f64,
+    /// Planner work for training episodes: refreshes, goal columns and subgoal searches.
+    pub planner: f64,
+    /// Drawing relabelled batches from the replay.
+    pub sampling: f64,
+    /// Gradient updates.
+    pub update: f64,
+    /// Evaluations.
+    pub evaluation: f64,
+    /// Checkpoints.
+    pub checkpoint: f64,
+}
+
+impl StepTimes {
+    /// The parts by name, in display order.
+    pub fn parts(&self) -> [(&'static str, f64); 7] {
+        [
+            ("physics", self.physics),
+            ("policy", self.policy),
+            ("planner", self.planner),
+            ("sampling", self.sampling),
+            ("update", self.update),
+            ("evaluation", self.evaluation),
+            ("checkpoint", self.checkpoint),
+        ]
+    }
+
+    /// All parts together.
+    pub fn total(&self) -> f64 {
+        self.parts().iter().map(|(_, s)| s).sum()
+    }
+}
+
+impl std::fmt::Display for StepTimes {
+    /// `physics 12.0 s (31%), policy …`
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let total = self.total().max(f64::MIN_POSITIVE);
+        let parts: Vec<String> =
+            self.parts().iter().map(|(n, s)| format!("{n} {s:.1} s ({:.0}%)", 100.0 * s / total)).collect();
+        f.write_str(&parts.join(", "))
+    }
+}
+
 /// Test-mode and train-mode success of the last evaluation recorded in `log`.
 fn last_evaluation(log: &MetricsLog) -> Option<(f64, f64)> {
     let last = |metric| log.series(Phase::Eval, metric).last().copied();
@@ -213,11 +266,13 @@ pub struct Trainer {
     /// Planner timings since the last evaluation: (refresh ms, per-goal ms, per-step ms) sums
     /// and counts.
     timings: PlanTimings,
+    /// Where the time went since the trainer was opened.
+    times: StepTimes,
     /// The run folder is ours while the trainer lives.
     _lock: RunLock,
 }
 
-#[derive(Default)]
+#[derive(Clone, Default)]
 struct PlanTimings {
     refresh: (f64, u64),
     goal: (f64, u64),
@@ -230,6 +285,18 @@ fn mean((sum, n): (f64, u64)) -> f64 {
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
+}
+
+fn secs(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// `f()`, adding its wall-clock seconds to `total`.
+fn timed<T>(total: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let out = f();
+    *total += secs(t);
+    out
 }
 
 #[derive(Default)]
@@ -313,6 +380,7 @@ impl Trainer {
             last_losses: (f64::NAN, f64::NAN),
             planner: None,
             timings: PlanTimings::default(),
+            times: StepTimes::default(),
             _lock: lock,
         })
     }
@@ -337,6 +405,11 @@ impl Trainer {
         &self.store
     }
 
+    /// Where the wall-clock time went since the trainer was opened.
+    pub fn step_times(&self) -> &StepTimes {
+        &self.times
+    }
+
     /// Train until `config.train.episodes` episodes are done, or `stop_after` more episodes
     /// (for tests that interrupt a run). `progress` counts episodes.
     pub fn run(&mut self, stop_after: Option<u64>, bar: &ProgressBar) -> Result<TrainSummary> {
@@ -351,7 +424,9 @@ impl Trainer {
             self.progress.wall_s = wall_before + started.elapsed().as_secs_f64();
             let e = self.progress.episode;
             if e.is_multiple_of(self.config.train.eval_every) || e == total {
+                let t = Instant::now();
                 self.evaluate()?;
+                self.times.evaluation += secs(t);
                 let (test, train) = self.last_eval.unwrap_or((f64::NAN, f64::NAN));
                 bar.set_message(format!(
                     "steps {} test {test:.2} train-mode {train:.2} critic {:.3} actor {:.3}",
@@ -359,7 +434,9 @@ impl Trainer {
                 ));
             }
             if e.is_multiple_of(self.config.train.checkpoint_every) || e == total {
+                let t = Instant::now();
                 self.checkpoint()?;
+                self.times.checkpoint += secs(t);
             }
             bar.inc(1);
         }
@@ -379,21 +456,30 @@ impl Trainer {
             && id >= self.config.planner.warmup_episodes
             && rng(self.config.train.seed, STREAM_PLAN | id).random_bool(self.config.planner.plan_prob);
         if plan {
+            let t = Instant::now();
             self.refresh_planner(id)?;
+            self.times.planner += secs(t);
         }
         let mut r = rng(self.config.train.seed, STREAM_TRAIN | id);
         let agent = self.agent.as_ref();
         let env_ptr: &mut dyn GoalEnv = self.env.as_mut();
+        let (started, before) = (Instant::now(), self.timings.clone());
+        // Time inside the policy: the planner's share of it is in `timings`.
+        let mut acting = 0.0;
         let episode = match self.planner.as_mut().filter(|_| plan) {
             Some((planner, _)) => {
-                let timings = &mut self.timings;
-                planned_episode(env_ptr, Mode::Train, id, &mut r, agent, planner, true, timings)
+                let mut policy = planned_policy(agent, planner, true, &mut self.timings);
+                run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy(obs, r)))
             }
             None => run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
-                Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0))
+                timed(&mut acting, || Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0)))
             }),
         }
         .map_err(|e| self.stopped(e))?;
+        let planning = (self.timings.goal.0 - before.goal.0 + self.timings.step.0 - before.step.0) / 1e3;
+        self.times.physics += secs(started) - acting;
+        self.times.policy += acting - planning;
+        self.times.planner += planning;
         self.agent.observe(&episode);
         self.progress.env_steps += episode.len() as u64;
         self.window.episodes += 1;
@@ -405,13 +491,17 @@ impl Trainer {
         if self.progress.episode > self.config.train.warmup_episodes {
             let mut r = rng(self.config.train.seed, STREAM_SAMPLE | self.progress.episode);
             for _ in 0..self.config.train.updates_per_episode {
+                let t = Instant::now();
                 let batch = self.sampler.sample(
                     &self.store,
                     self.env.as_ref(),
                     self.config.train.batch_size,
                     &mut r,
                 )?;
+                self.times.sampling += secs(t);
+                let t = Instant::now();
                 let losses = self.agent.update(&batch).map_err(|e| self.stopped(e))?;
+                self.times.update += secs(t);
                 self.window.critic.0 += losses.critic;
                 self.window.critic.1 += 1;
                 if let Some(a) = losses.actor {
@@ -439,8 +529,15 @@ impl Trainer {
         let mut r = rng(self.config.train.seed, stream);
         let t = Instant::now();
         let metric = self.env.goal_metric();
-        let map = build_map(&self.store, self.agent.as_ref(), &self.config.planner, self.config.distance, &metric, &mut r)
-            .map_err(|e| self.stopped(e))?;
+        let map = build_map(
+            &self.store,
+            self.agent.as_ref(),
+            &self.config.planner,
+            self.config.distance,
+            &metric,
+            &mut r,
+        )
+        .map_err(|e| self.stopped(e))?;
         self.timings.refresh.0 += ms(t);
         self.timings.refresh.1 += 1;
         Ok(Planner::new(map, &self.config.planner, self.config.distance, metric, self.env.spec().delta))
@@ -651,20 +748,6 @@ fn planned_policy<'a>(
         }
         Ok(action)
     }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn planned_episode(
-    env: &mut dyn GoalEnv,
-    mode: Mode,
-    id: u64,
-    r: &mut Rng,
-    agent: &dyn Agent,
-    planner: &mut Planner,
-    explore: bool,
-    timings: &mut PlanTimings,
-) -> Result<Episode> {
-    run_episode(env, mode, id, r, planned_policy(agent, planner, explore, timings))
 }
 
 fn planned_outcome(

@@ -45,6 +45,7 @@ fn main() {
             s.progress.updates,
             s.progress.wall_s,
         );
+        tracing::info!("time this session: {}", trainer.step_times());
         Ok(())
     })
 }

@@ -12,7 +12,8 @@ use std::collections::VecDeque;
 use rand::Rng as _;
 
 use super::{
-    Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, GoalMetric, Mode, Observation, Step,
+    Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, GoalMetric, Mode,
+    Observation, Step,
 };
 use crate::error::{Error, Result};
 use crate::rng::Rng;

@@ -199,7 +199,10 @@ pub fn euclidean(a: &[f32], b: &[f32]) -> f32 {
 /// kept by what outlives a borrow of the env (the landmark map's sampler, the planner's
 /// "reached" test). Cloning shares it.
 #[derive(Clone)]
-pub struct GoalMetric(Arc<dyn Fn(&[f32], &[f32]) -> f32 + Send + Sync>);
+pub struct GoalMetric(Arc<MetricFn>);
+
+/// A goal-space distance function.
+type MetricFn = dyn Fn(&[f32], &[f32]) -> f32 + Send + Sync;
 
 impl GoalMetric {
     /// The metric `distance`.

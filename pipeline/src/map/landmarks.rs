@@ -154,7 +154,13 @@ fn rows(points: &[f32], dim: usize) -> Result<usize> {
 }
 
 /// `out[j] = metric(points[c], points[j])` for every row `j`.
-fn distances_from(points: &[f32], dim: usize, metric: impl Fn(&[f32], &[f32]) -> f32, c: usize, out: &mut [f32]) {
+fn distances_from(
+    points: &[f32],
+    dim: usize,
+    metric: impl Fn(&[f32], &[f32]) -> f32,
+    c: usize,
+    out: &mut [f32],
+) {
     let centre = &points[c * dim..(c + 1) * dim];
     for (o, row) in out.iter_mut().zip(points.chunks_exact(dim)) {
         *o = metric(centre, row);
@@ -280,7 +286,8 @@ mod tests {
         while rng(seed, 0).random_range(0..5usize) != 2 {
             seed += 1;
         }
-        let by_cells = farthest_point_sampling(&cells, dim, |a, b| layout.cell_distance(a, b), 3, &mut rng(seed, 0));
+        let by_cells =
+            farthest_point_sampling(&cells, dim, |a, b| layout.cell_distance(a, b), 3, &mut rng(seed, 0));
         assert_eq!(by_cells.unwrap(), vec![2, 0, 4], "middle, then both ends");
         let raw = farthest_point_sampling(&cells, dim, euclidean, 3, &mut rng(seed, 0)).unwrap();
         assert_eq!(raw, vec![2, 0, 1], "ties everywhere: index order");
@@ -294,7 +301,10 @@ mod tests {
             farthest_point_sampling(&[1.0, 2.0, 3.0], 2, euclidean, 1, &mut rng(0, 0)),
             Err(Error::Input(_))
         ));
-        assert!(matches!(farthest_point_sampling(&[1.0], 0, euclidean, 1, &mut rng(0, 0)), Err(Error::Input(_))));
+        assert!(matches!(
+            farthest_point_sampling(&[1.0], 0, euclidean, 1, &mut rng(0, 0)),
+            Err(Error::Input(_))
+        ));
         let nan = farthest_point_sampling(&[0.0, f32::NAN], 1, euclidean, 2, &mut rng(0, 0));
         assert!(matches!(nan, Err(Error::NonFinite(_))));
         let nan_metric = farthest_point_sampling_with(3, 3, &mut rng(0, 0), |_, out| {

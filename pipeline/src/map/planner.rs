@@ -85,7 +85,9 @@ pub fn build_map(
     }
     let k = cfg.landmarks.min(n);
     let picked = match cfg.sampler {
-        Sampler::Fps => landmarks::farthest_point_sampling(&cand_goal, gd, |a, b| metric.distance(a, b), k, rng)?,
+        Sampler::Fps => {
+            landmarks::farthest_point_sampling(&cand_goal, gd, |a, b| metric.distance(a, b), k, rng)?
+        }
         Sampler::Uniform => landmarks::uniform_landmarks(n, k, rng),
     };
     let rows = |src: &[f32], w: usize| -> Vec<f32> {
@@ -146,7 +148,13 @@ pub struct Planner {
 impl Planner {
     /// A planner over `map`; landmarks within `delta` of the achieved goal under the env's goal
     /// `metric` count as reached.
-    pub fn new(map: LandmarkMap, cfg: &PlannerConfig, kind: DistanceKind, metric: GoalMetric, delta: f32) -> Planner {
+    pub fn new(
+        map: LandmarkMap,
+        cfg: &PlannerConfig,
+        kind: DistanceKind,
+        metric: GoalMetric,
+        delta: f32,
+    ) -> Planner {
         let (to_goal, exit) = (vec![f32::INFINITY; map.k], vec![NO_HOP; map.k]);
         Planner {
             cfg: cfg.clone(),
@@ -623,7 +631,13 @@ mod tests {
             let cfg =
                 PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
             let agent = KnownDistance(euclidean);
-            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 1.0);
+            let mut planner = Planner::new(
+                map_of(&points, &agent, &cfg),
+                &cfg,
+                DistanceKind::NegV,
+                GoalMetric::euclidean(),
+                1.0,
+            );
             let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
             let outcome = crate::train::planned_test_outcome(
                 env.as_mut(),
@@ -704,7 +718,13 @@ mod tests {
         let goal = [5.0, 0.0];
         let to_goal = |min_edge: f64| {
             let cfg = PlannerConfig { tau: 2.0, best_incoming: false, min_edge, ..PlannerConfig::default() };
-            let mut planner = Planner::new(map_of(&line, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+            let mut planner = Planner::new(
+                map_of(&line, &agent, &cfg),
+                &cfg,
+                DistanceKind::NegV,
+                GoalMetric::euclidean(),
+                0.1,
+            );
             planner.set_goal(&agent, &goal).unwrap();
             planner.to_goal().to_vec()
         };

@@ -451,7 +451,8 @@ pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
     let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
     let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
     let mut r = rng(config.train.seed, STREAM_BUILD_MAP);
-    let map = build_map(&store, agent.as_ref(), &config.planner, config.distance, &env.goal_metric(), &mut r)?;
+    let map =
+        build_map(&store, agent.as_ref(), &config.planner, config.distance, &env.goal_metric(), &mut r)?;
     write_map(&map_dir(run), &config.env, &map, &config.planner, MapCheckpoint::of(&progress))?;
     let summary = GraphSummary::new(&map.kept, &map.paths);
     Ok(BuiltMap { map, planner: config.planner, summary })

@@ -1,0 +1,87 @@
+//! Whole-loop training throughput with an experiment's paper settings, and where the time goes:
+//! env stepping, the learner's action calls, the planner, HER sampling, gradient updates,
+//! evaluation and checkpoints ([`landmark::train::StepTimes`], measured inside the trainer).
+//!
+//! For each experiment a fresh run in a temporary folder trains `WARM` episodes (past the
+//! planner's warm-up, so half the episodes are planned as in a long run), then `EPISODES`
+//! more, ending in one evaluation. The steady-state cost of an episode is the measured
+//! training parts per episode plus the evaluation's cost spread over the config's
+//! `eval_every` episodes; env steps/s is the episode length over that.
+//!
+//! `cargo test --bench train_throughput [-- EXPERIMENT...]` (default `pointmaze antmaze`;
+//! `BENCH_EPISODES` sets the measured episodes, default 20). Needs `make setup` for the models.
+//! One thread, as the paper runs are; numbers from a machine busy with other runs are not
+//! comparable.
+use std::path::Path;
+
+use indicatif::ProgressBar;
+use landmark::config::ExperimentConfig;
+use landmark::train::{StepTimes, Trainer};
+
+/// Episodes before the measurement: the planner drives episodes from here on.
+const WARM: u64 = 6;
+
+fn per_episode(t: &StepTimes, before: &StepTimes, episodes: u64) -> Vec<(&'static str, f64)> {
+    t.parts().iter().zip(before.parts()).map(|((n, a), (_, b))| (*n, (a - b) / episodes as f64)).collect()
+}
+
+fn measure(name: &str, episodes: u64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../experiments/{name}.toml"));
+    let paper = ExperimentConfig::load(&path, "paper", &[]).expect("the experiment's paper config");
+    let total = WARM + episodes;
+    let sets = [
+        format!("train.episodes={total}"),
+        format!("train.eval_every={total}"),
+        format!("train.checkpoint_every={total}"),
+        "train.warmup_episodes=2".to_string(),
+        format!("planner.warmup_episodes={}", WARM.min(paper.planner.warmup_episodes)),
+        "train.threads=1".to_string(),
+    ];
+    let config = ExperimentConfig::load(&path, "paper", &sets).expect("the bench overrides");
+    tch::set_num_threads(1);
+    let dir = tempfile::tempdir().expect("a temporary run folder");
+    let run = dir.path().join("run");
+    let mut trainer = Trainer::open(&config, &run, false).expect("a trainer");
+    let bar = ProgressBar::hidden();
+    trainer.run(Some(WARM), &bar).expect("warm-up episodes");
+    let (before, steps_before) = (trainer.step_times().clone(), trainer.progress().env_steps);
+    trainer.run(Some(episodes), &bar).expect("measured episodes");
+    let after = trainer.step_times().clone();
+    let horizon = (trainer.progress().env_steps - steps_before) as f64 / episodes as f64;
+    let parts = per_episode(&after, &before, episodes);
+    // The one evaluation (and checkpoint) at the end recur every `eval_every`
+    // (`checkpoint_every`) episodes in the paper run.
+    let every = |part: &str| match part {
+        "evaluation" => paper.train.eval_every as f64 / episodes as f64,
+        "checkpoint" => paper.train.checkpoint_every as f64 / episodes as f64,
+        _ => 1.0,
+    };
+    let steady: Vec<(&str, f64)> = parts.iter().map(|(n, s)| (*n, s / every(n))).collect();
+    let episode_s: f64 = steady.iter().map(|(_, s)| s).sum();
+    println!(
+        "{name}: {} landmarks, {} updates/episode, batch {}, eval every {} episodes ({} episodes each)",
+        config.planner.landmarks,
+        config.train.updates_per_episode,
+        config.train.batch_size,
+        paper.train.eval_every,
+        config.train.eval_episodes
+    );
+    println!(
+        "  steady state: {episode_s:.2} s per {horizon}-step episode = {:.0} env steps/s",
+        horizon / episode_s
+    );
+    for (n, s) in &steady {
+        println!("  {n:<10} {:>8.1} ms/episode  {:>4.1}%", s * 1e3, 100.0 * s / episode_s);
+    }
+    let hours = 1e6 / (horizon / episode_s) / 3600.0;
+    println!("  1M env steps: {hours:.1} h on one core");
+}
+
+fn main() {
+    let names: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let names = if names.is_empty() { vec!["pointmaze".into(), "antmaze".into()] } else { names };
+    let episodes = std::env::var("BENCH_EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    for name in names {
+        measure(&name, episodes);
+    }
+}

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Copies the small result tables of the runs under RUNS (default runs/paper) into the
+# repository's results folder (default results/paper), one folder per run:
+# results/paper/<experiment>/seed-<n>/{config.toml, metrics.parquet, eval.parquet,
+# ablation.parquet}, whichever the run has. Replay shards, checkpoints and
+# maps stay behind. Safe on runs still training: the trainer replaces metrics.parquet by rename,
+# and each copy lands under a temporary name first.
+#
+#   scripts/keep-results.sh [RUNS] [DEST]      (or: make results RUNS=... )
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-runs/paper}
+dest=${2:-results/paper}
+[ -d "$runs" ] || { echo "keep-results: no run folder '$runs'" >&2; exit 2; }
+kept=0
+while IFS= read -r config; do
+  run=$(dirname "$config")
+  rel=${run#"$runs"/}
+  out="$dest/$rel"
+  mkdir -p "$out"
+  for table in config.toml metrics.parquet eval.parquet ablation.parquet; do
+    if [ -f "$run/$table" ]; then
+      cp "$run/$table" "$out/.$table.tmp"
+      mv "$out/.$table.tmp" "$out/$table"
+    fi
+  done
+  kept=$((kept + 1))
+done < <(find "$runs" -mindepth 1 -name config.toml -not -path '*/checkpoints/*' | sort)
+echo "keep-results: $kept run(s) from $runs into $dest"
