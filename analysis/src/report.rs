@@ -52,6 +52,10 @@ pub struct Report {
 struct Writer<'a> {
     out: &'a Path,
     profile: String,
+    /// The runs folder as given, for naming missing inputs.
+    root: String,
+    /// Whether the folder is a kept `results/<profile>` copy rather than the runs themselves.
+    kept: bool,
     md: String,
     report: Report,
 }
@@ -93,10 +97,18 @@ impl Writer<'_> {
     }
 
     fn reproduce(&self, experiment: &str) -> String {
-        format!(
+        let made = format!(
             "`make reproduce PROFILE={p}` (trains, maps and evaluates `runs/{p}/{experiment}/seed-<n>`)",
             p = self.profile
-        )
+        );
+        if self.kept {
+            format!(
+                "{made}, then `make results RUNS=runs/{}` (README, Results kept in the repository)",
+                self.profile
+            )
+        } else {
+            made
+        }
     }
 }
 
@@ -202,7 +214,10 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     for (name, runs) in &by_exp {
         metrics.insert(name.clone(), load_metrics(runs)?);
     }
-    let mut w = Writer { out, profile, md: String::new(), report: Report::default() };
+    // A `results/<profile>` folder holds tables copied from runs elsewhere (keep-results.sh).
+    let kept = runs_root.parent().and_then(Path::file_name).is_some_and(|n| n == "results");
+    let root = runs_root.display().to_string();
+    let mut w = Writer { out, profile, root, kept, md: String::new(), report: Report::default() };
     let _ = write!(
         w.md,
         "# Landmark report\n\nRuns: `{}` ({} runs in {} experiments). Paper: Huang, Liu, Su, *Mapping State Space using Landmarks for Universal Goal Reaching*, NeurIPS 2019. The paper states numbers only in Table 1; elsewhere it gives figures, so beside ours we quote its claim, never a number read off a plot.\n",
@@ -245,7 +260,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
             lines.push(Line { label: format!("{name} (planner)"), band: b });
         } else {
             w.missing(
-                &format!("`runs/{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.profile),
+                &format!("`{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.root),
                 &w.reproduce(&name),
             );
         }
@@ -257,7 +272,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
                 lines.push(Line { label: format!("{her} (HER alone)"), band: b });
             } else {
                 w.missing(
-                    &format!("`runs/{}/{her}/seed-*/metrics.parquet` (HER baseline)", w.profile),
+                    &format!("`{}/{her}/seed-*/metrics.parquet` (HER baseline)", w.root),
                     &format!(
                         "{} (the `{name}` config with `--set planner.enabled=false`)",
                         w.reproduce(&her)
@@ -314,7 +329,7 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
     {
         let group: Vec<&Metrics> = metrics.get(name).map(|v| v.iter().collect()).unwrap_or_default();
         if group.is_empty() {
-            w.missing(&format!("`runs/{}/{name}/seed-*/metrics.parquet`", w.profile), &w.reproduce(name));
+            w.missing(&format!("`{}/{name}/seed-*/metrics.parquet`", w.root), &w.reproduce(name));
             continue;
         }
         any = true;
@@ -366,7 +381,7 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
     }
     if rows.is_empty() {
         w.missing(
-            &format!("`runs/{}/antmaze-levels/seed-*/eval.parquet` with a `level` column filled", w.profile),
+            &format!("`{}/antmaze-levels/seed-*/eval.parquet` with a `level` column filled", w.root),
             &w.reproduce("antmaze-levels"),
         );
         return Ok(());
@@ -503,7 +518,7 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.section("FPS vs uniform landmark sampling (paper Fig. 6b)");
     let Some((df, path, used)) = load_ablation(runs)? else {
         w.missing(
-            &format!("`runs/{}/antmaze-fps/seed-*/ablation.parquet`", w.profile),
+            &format!("`{}/antmaze-fps/seed-*/ablation.parquet`", w.root),
             &format!("{} (its `ablate --samplers fps,uniform` step)", w.reproduce("antmaze-fps")),
         );
         return Ok(());
@@ -567,7 +582,7 @@ fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.section("τ × landmarks: mean success (paper Fig. 6a)");
     let Some((df, path, used)) = load_ablation(runs)? else {
         w.missing(
-            &format!("`runs/{}/reach2d-heatmap/seed-*/ablation.parquet`", w.profile),
+            &format!("`{}/reach2d-heatmap/seed-*/ablation.parquet`", w.root),
             &format!("{} (its `ablate --taus ... --landmarks ...` step)", w.reproduce("reach2d-heatmap")),
         );
         return Ok(());
@@ -620,7 +635,7 @@ fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
         }
         if lines.is_empty() {
             w.missing(
-                &format!("`{a}` / `{b}` metrics in `runs/{}/fourroom/seed-*/metrics.parquet`", w.profile),
+                &format!("`{a}` / `{b}` metrics in `{}/fourroom/seed-*/metrics.parquet`", w.root),
                 &w.reproduce("fourroom"),
             );
             continue;
@@ -720,8 +735,8 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
     if drawn == 0 {
         w.missing(
             &format!(
-                "a plane or maze run (reach2d, push2d, pointmaze, antmaze*) with `map/` under `runs/{}`",
-                w.profile
+                "a plane or maze run (reach2d, push2d, pointmaze, antmaze*) with `map/` under `{}`",
+                w.root
             ),
             &w.reproduce("reach2d"),
         );
