@@ -1,6 +1,8 @@
 # The two commands a new machine needs: `make reproduce` and `make test`.
 # Both run `setup` first, which installs what is missing and is quick when all is there.
 PROFILE ?= quick
+# local: background jobs on this machine; slurm: array jobs on a Slurm cluster (README).
+ENGINE ?= local
 CARGO ?= cargo
 
 .PHONY: setup build test reproduce results report-results lint fmt clean bench bench-python
@@ -11,11 +13,14 @@ setup:
 build: setup
 	$(CARGO) build --workspace --bins
 
-test: setup
+# The Slurm engine's test runs after the cargo tests: a private single-node cluster, the smoke
+# profile on both engines (scripts/test-slurm.sh; SKIPPED with its reason where Slurm cannot run).
+test: build
 	$(CARGO) test --workspace
+	@bash scripts/test-slurm.sh
 
 reproduce: build
-	@bash scripts/reproduce.sh $(PROFILE)
+	@ENGINE=$(ENGINE) bash scripts/reproduce.sh $(PROFILE)
 
 # The committed results (README, "Results kept in the repository"): copy the small tables of
 # the runs under RUNS into results/paper, and render them as report/paper/index.md.

@@ -118,4 +118,21 @@ if ! stamped notebooks "$nb_key"; then
   stamp notebooks "$nb_key"
 fi
 
+# 6. Slurm, for the Slurm engine's test (optional) -----------------------------------------
+# Debian's slurm-wlm and munge; the test (scripts/test-slurm.sh) runs a private cluster with
+# them. Where they cannot be installed the test says SKIPPED and why; nothing else needs them.
+slurm_tools="sbatch squeue scontrol slurmctld slurmd munged"
+slurm_missing() { for t in $slurm_tools; do command -v "$t" >/dev/null || return 0; done; return 1; }
+if slurm_missing && [ "${SLURM_SETUP:-1}" = 1 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing Debian's slurm-wlm and munge (for the Slurm engine's test)"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get install -y -q slurm-wlm munge >/dev/null 2>&1 \
+      || { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q slurm-wlm munge >/dev/null 2>&1; } \
+      || step "could not install slurm-wlm and munge; the Slurm test will be skipped"
+  else
+    step "slurm-wlm and munge are not installed and this user cannot apt-get them; the Slurm test will be skipped"
+  fi
+fi
+
 step "ready (torch $TORCH_VERSION$([ "$GPU" = 1 ] && echo ' CUDA'), mujoco $MUJOCO_VERSION, assets in .deps/assets)"

@@ -25,7 +25,7 @@ use crate::replay::HerConfig;
 use crate::table;
 
 /// The budget profiles a config file may define, in `[profile.NAME]` tables.
-pub const PROFILES: &[&str] = &["quick", "paper"];
+pub const PROFILES: &[&str] = &["quick", "paper", "smoke"];
 
 /// The profile used when none is asked for.
 pub const DEFAULT_PROFILE: &str = "quick";
@@ -443,7 +443,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
 });
 
 impl ExperimentConfig {
-    /// Load the config file at `path` with budget profile `profile` (`quick` or `paper`) and
+    /// Load the config file at `path` with budget profile `profile` (one of [`PROFILES`]) and
     /// `--set key=value` overrides applied in order.
     ///
     /// The profile must be one the file defines, except that the default `quick` may be absent
@@ -1462,7 +1462,7 @@ episodes = 30
     }
 
     #[test]
-    fn shipped_experiment_files_load_under_both_profiles() {
+    fn shipped_experiment_files_load_under_every_profile() {
         let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments");
         let mut files = fs::read_dir(&folder)
             .unwrap()
@@ -1475,6 +1475,10 @@ episodes = 30
             let quick = ExperimentConfig::load(path, "quick", &[]).unwrap();
             let paper = ExperimentConfig::load(path, "paper", &[]).unwrap();
             assert!(paper.train.episodes >= quick.train.episodes, "{}", path.display());
+            // Smoke budgets are seconds: a few short episodes, few updates, a tiny map.
+            let smoke = ExperimentConfig::load(path, "smoke", &[]).unwrap();
+            assert!(smoke.train.episodes <= 4 && smoke.train.updates_per_episode <= 4, "{}", path.display());
+            assert!(smoke.planner.landmarks <= 8 && smoke.planner.eval_maps == 1, "{}", path.display());
             quick.save_resolved(dir.path()).unwrap();
             assert_eq!(ExperimentConfig::load_resolved(dir.path()).unwrap(), quick, "{}", path.display());
         }

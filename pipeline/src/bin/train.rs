@@ -13,7 +13,7 @@ struct Args {
     #[arg(long)]
     config: PathBuf,
     /// Budget profile from the config.
-    #[arg(long, default_value = "quick", value_parser = ["quick", "paper"])]
+    #[arg(long, default_value = "quick", value_parser = landmark::config::PROFILES.to_vec())]
     profile: String,
     /// Override one config key, e.g. `--set train.seed=2` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
