@@ -508,3 +508,13 @@ fn a_warm_start_preloads_a_collected_replay() {
     // The run's own replay holds only its own episodes.
     assert_eq!(replay_of(&tmp.path().join("run")).len(), 2);
 }
+
+#[test]
+fn progress_survives_its_json_round_trip_bit_for_bit() {
+    // 1.3963260659999999 came back one ulp off before serde_json's float_roundtrip.
+    for wall_s in [1.3963260659999999, 0.1 + 0.2, 1e-300, 12_345.678_901_234_567] {
+        let p = train::Progress { wall_s, ..Default::default() };
+        let back: train::Progress = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+        assert_eq!(back.wall_s.to_bits(), wall_s.to_bits(), "{wall_s}");
+    }
+}

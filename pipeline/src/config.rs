@@ -207,6 +207,20 @@ pub enum SubgoalKind {
     Softmax,
 }
 
+/// Which planner rules apply (`planner.rule`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerRule {
+    /// The paper's planner exactly: shortest paths over the τ-clipped graph, the landmark
+    /// minimising `d(s, l) + D(l, g)` from the network's distances, straight for `g` when
+    /// `d(s, g) ≤ τ`. Each addition below is off whatever its key says: `min_edge` = 0,
+    /// `best_incoming`, `replan_stuck`, `follow_route` and `nearest_fallback` false.
+    Paper,
+    /// The paper's planner with each addition as its own key says.
+    #[default]
+    Ours,
+}
+
 /// Number format of the planner's large distance calls: the landmark pairs of a map refresh
 /// and the goal column. A step's small batches, training and acting always use `f32`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -235,10 +249,13 @@ pub struct PlannerConfig {
     pub tau: f64,
     /// Landmark sampler.
     pub sampler: Sampler,
-    /// Keep each landmark's best incoming edge even above τ, as the authors do.
+    /// `paper` (exactly the paper's planner) or `ours` (with the additions below as set).
+    pub rule: PlannerRule,
+    /// Addition: keep each landmark's best incoming edge even above τ, as the authors' code
+    /// does (the paper keeps only edges within τ).
     pub best_incoming: bool,
-    /// Least cost, in steps, of a move to a landmark (or goal) the agent is not already within δ
-    /// of. The learned distance counts steps until *within δ*, so it is ≈ 0 between landmarks
+    /// Addition: least cost, in steps, of a move to a landmark (or goal) the agent is not
+    /// already within δ of. The learned distance counts steps until *within δ*, so it is ≈ 0 between landmarks
     /// closer than δ plus one step; summed along a path such zeros made every landmark look a
     /// step from every goal (measured on reach2d: `D(l, g)` ≈ 0.7 for all landmarks).
     pub min_edge: f64,
@@ -261,12 +278,20 @@ pub struct PlannerConfig {
     /// replay (the authors rebuild the map for every test episode): success then averages over
     /// landmark draws instead of hanging on one map.
     pub eval_maps: u32,
-    /// In test episodes, drop the subgoal landmark and plan again when the observation repeats
+    /// Addition: in test episodes, drop the subgoal landmark and plan again when the observation repeats
     /// exactly while heading for it: env and greedy policy are deterministic, so the agent
     /// would stay there for good (on the plane, pressed into a wall towards a landmark round a
     /// corner). Observations with velocities or time never repeat, so MuJoCo envs are
     /// unaffected.
     pub replan_stuck: bool,
+    /// Addition: a landmark already within δ costs 0 to reach, and when it is the best one the
+    /// planner heads for the next landmark on its route (or the goal, where the route leaves the
+    /// map): under the paper's rule an agent at its subgoal keeps that subgoal.
+    pub follow_route: bool,
+    /// Addition: when no landmark is within τ of the goal (or of the state), trust the nearest
+    /// one, so an unmapped goal is approached through the map's frontier rather than straight
+    /// through walls (the paper then has no route and heads straight for the goal).
+    pub nearest_fallback: bool,
     /// Fraction of training episodes driven by the planner once warm.
     pub plan_prob: f64,
     /// Training episodes before the planner drives any.
@@ -281,6 +306,7 @@ impl Default for PlannerConfig {
             candidates: 1000,
             tau: 5.0,
             sampler: Sampler::Fps,
+            rule: PlannerRule::Ours,
             best_incoming: true,
             min_edge: 1.0,
             shortest_path: ShortestPathKind::Exact,
@@ -292,6 +318,8 @@ impl Default for PlannerConfig {
             refresh_every: 1,
             eval_maps: 10,
             replan_stuck: true,
+            follow_route: true,
+            nearest_fallback: true,
             plan_prob: 0.5,
             warmup_episodes: 20,
         }
@@ -299,6 +327,22 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
+    /// The settings the planner runs with: these, or under `rule = "paper"` these with every
+    /// addition turned off.
+    pub fn effective(&self) -> PlannerConfig {
+        match self.rule {
+            PlannerRule::Ours => self.clone(),
+            PlannerRule::Paper => PlannerConfig {
+                min_edge: 0.0,
+                best_incoming: false,
+                replan_stuck: false,
+                follow_route: false,
+                nearest_fallback: false,
+                ..self.clone()
+            },
+        }
+    }
+
     fn check(&self) -> Check {
         at_least("planner.landmarks", self.landmarks as u64, 2)?;
         if self.candidates < self.landmarks {

@@ -114,6 +114,7 @@ pub fn build_map(
 /// The graph a planner trusts from landmark distance `estimates`: edges raised to `min_edge`,
 /// clipped at τ (keeping best incoming edges if asked), and its shortest paths.
 pub fn connect(estimates: &Weights, cfg: &PlannerConfig) -> Result<(Weights, ShortestPaths)> {
+    let cfg = &cfg.effective();
     let kept = estimates.with_floor(cfg.min_edge as f32).clip(cfg.tau as f32, cfg.best_incoming)?;
     let paths = kept.shortest_paths(shortest_path_method(cfg));
     Ok((kept, paths))
@@ -157,7 +158,7 @@ impl Planner {
     ) -> Planner {
         let (to_goal, exit) = (vec![f32::INFINITY; map.k], vec![NO_HOP; map.k]);
         Planner {
-            cfg: cfg.clone(),
+            cfg: cfg.effective(),
             kind,
             to_goal,
             exit,
@@ -172,7 +173,7 @@ impl Planner {
         }
     }
 
-    /// The planner's options.
+    /// The planner's options, as it applies them ([`PlannerConfig::effective`]).
     pub fn config(&self) -> &PlannerConfig {
         &self.cfg
     }
@@ -192,7 +193,11 @@ impl Planner {
     /// unmapped goal is approached through the map's frontier instead of straight through walls.
     /// (The graph itself keeps long edges only with `best_incoming`.)
     fn trust_limit(&self, d: &[f32]) -> f32 {
-        (self.cfg.tau as f32).max(d.iter().copied().fold(f32::INFINITY, f32::min))
+        let tau = self.cfg.tau as f32;
+        if !self.cfg.nearest_fallback {
+            return tau;
+        }
+        tau.max(d.iter().copied().fold(f32::INFINITY, f32::min))
     }
 
     /// Raise `d(l_i, target)` to `min_edge` for landmarks not within δ of `target`.
@@ -338,6 +343,9 @@ impl Planner {
             }
             (next, batch) = (next + which.len(), batch * 2);
         }
+        if !trusted && !self.cfg.nearest_fallback {
+            return Ok(Route::Map(None));
+        }
         if !trusted {
             // Nothing within τ: the nearest landmark is trusted, so every distance is needed.
             let rest: Vec<usize> = (0..k).filter(|&i| first[i].is_nan()).collect();
@@ -376,8 +384,10 @@ impl Planner {
             .collect()
     }
 
+    /// Whether landmark `i` counts as reached (within δ of `achieved`), which only the
+    /// `follow_route` addition acts on.
     fn reached(&self, i: usize, achieved: &[f32]) -> bool {
-        self.metric.distance(achieved, self.map.goal(i)) <= self.delta
+        self.cfg.follow_route && self.metric.distance(achieved, self.map.goal(i)) <= self.delta
     }
 
     /// The goal to pursue from observation `obs` (achieved goal `achieved`): the episode's
@@ -577,6 +587,8 @@ mod tests {
             tau in 0.5f32..6.0,
             min_edge in 0.0f32..2.0,
             delta in 0.0f32..0.6,
+            follow_route in proptest::bool::ANY,
+            nearest_fallback in proptest::bool::ANY,
         ) {
             let half = |(x, y): (u8, u8)| [f32::from(x) * 0.5, f32::from(y) * 0.5];
             let points: Vec<f32> = cells.iter().flat_map(|&c| half(c)).collect();
@@ -585,6 +597,8 @@ mod tests {
                 tau: tau.into(),
                 min_edge: min_edge.into(),
                 best_incoming: false,
+                follow_route,
+                nearest_fallback,
                 ..PlannerConfig::default()
             };
             let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), delta);
@@ -689,6 +703,36 @@ mod tests {
         let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, x_only, 0.1);
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         assert_eq!(plan(&planner, &agent, at), vec![0.0, 2.0]);
+    }
+
+    #[test]
+    fn the_paper_rule_turns_every_addition_off() {
+        use crate::config::PlannerRule;
+        let agent = KnownDistance(walled);
+        let (map, ours) = square_map(&agent, 2.5);
+        let paper_cfg =
+            PlannerConfig { rule: PlannerRule::Paper, min_edge: 1.0, best_incoming: true, ..ours.clone() };
+        let paper = Planner::new(map.clone(), &paper_cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let c = paper.config();
+        assert_eq!((c.min_edge, c.best_incoming, c.replan_stuck), (0.0, false, false));
+        assert!(!c.follow_route && !c.nearest_fallback);
+        let mut ours = Planner::new(map, &ours, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let mut paper = paper;
+        for p in [&mut ours, &mut paper] {
+            p.set_goal(&agent, &[0.0, 2.0]).unwrap();
+        }
+        // At A: A (0 + 6) and C (2 + 4) tie; the paper's argmin keeps A, where the agent already
+        // is, while ours follows A's route on to C.
+        assert_eq!(plan(&paper, &agent, [0.0, 0.0]), vec![0.0, 0.0]);
+        assert_eq!(plan(&ours, &agent, [0.0, 0.0]), vec![2.0, 0.0]);
+        // An unmapped goal: no landmark within τ of it, so the paper has no route and heads
+        // straight for it; ours goes through its nearest landmark D.
+        for p in [&mut ours, &mut paper] {
+            p.set_goal(&agent, &[2.0, 6.0]).unwrap();
+        }
+        assert!(paper.to_goal().iter().all(|d| d.is_infinite()));
+        assert_eq!(plan(&paper, &agent, [2.0, 0.0]), vec![2.0, 6.0]);
+        assert_eq!(plan(&ours, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
     }
 
     #[test]
