@@ -13,9 +13,10 @@ setup:
 build: setup
 	$(CARGO) build --workspace --bins
 
-# The Slurm engine's test runs after the cargo tests: a private single-node cluster, the smoke
-# profile on both engines (scripts/test-slurm.sh; SKIPPED with its reason where Slurm cannot run).
-test: build
+# The Slurm engine's test runs after the cargo tests (which build the stage binaries it uses): a
+# private single-node cluster, the smoke profile on both engines (scripts/test-slurm.sh; SKIPPED
+# with its reason where Slurm cannot run).
+test: setup
 	$(CARGO) test --workspace
 	@bash scripts/test-slurm.sh
 
