@@ -66,7 +66,8 @@ print(pathlib.Path(spec.origin).parent if spec else "")
 PY
 )
 [ -f "$TORCH_DIR/lib/libtorch_cpu.so" ] || fail "torch in .venv has no lib/libtorch_cpu.so" "rm -rf .venv .deps/stamps and rerun make setup"
-ln -sfn "$TORCH_DIR" "$DEPS/libtorch"
+# Only when it changes: a new link's mtime would make torch-sys rebuild on every setup.
+[ "$(readlink "$DEPS/libtorch")" = "$TORCH_DIR" ] || ln -sfn "$TORCH_DIR" "$DEPS/libtorch"
 
 # 3. libmujoco from the mujoco wheel -------------------------------------------------------
 if ! stamped mujoco "$MUJOCO_VERSION"; then
@@ -78,8 +79,14 @@ MUJOCO_PKG=$("$VENV/bin/python" -c 'import importlib.util, pathlib; print(pathli
 MUJOCO_LIB="$MUJOCO_PKG/libmujoco.so.$MUJOCO_VERSION"
 [ -f "$MUJOCO_LIB" ] || fail "the mujoco wheel has no libmujoco.so.$MUJOCO_VERSION" "rm -rf .venv .deps/stamps and rerun make setup"
 mkdir -p "$DEPS/mujoco"
-cp -f "$MUJOCO_LIB" "$DEPS/mujoco/"
-ln -sfn "libmujoco.so.$MUJOCO_VERSION" "$DEPS/mujoco/libmujoco.so"
+# Replace the library only when it differs, and by rename: writing over a library that running
+# binaries have mapped (a training run, say) kills them with SIGSEGV.
+if ! cmp -s "$MUJOCO_LIB" "$DEPS/mujoco/libmujoco.so.$MUJOCO_VERSION"; then
+  cp "$MUJOCO_LIB" "$DEPS/mujoco/.libmujoco.so.tmp"
+  mv -f "$DEPS/mujoco/.libmujoco.so.tmp" "$DEPS/mujoco/libmujoco.so.$MUJOCO_VERSION"
+fi
+[ "$(readlink "$DEPS/mujoco/libmujoco.so")" = "libmujoco.so.$MUJOCO_VERSION" ] \
+  || ln -sfn "libmujoco.so.$MUJOCO_VERSION" "$DEPS/mujoco/libmujoco.so"
 
 # 4. Agent assets (never committed) ------------------------------------------------------
 assets_key="$GYMNASIUM $GYMNASIUM_ROBOTICS"

@@ -1,6 +1,7 @@
 //! The native libraries that `make setup` installs load and compute, with no library path set:
 //! libtorch (through tch) and libmujoco (through mujoco-rs). A failure here means setup or the
-//! rpaths from `pipeline/build.rs` are broken, not the learners or the envs.
+//! rpaths from `pipeline/build.rs` are broken, not the learners or the envs. Setup run again
+//! leaves the installed libraries alone.
 use mujoco_rs::prelude::*;
 
 #[test]
@@ -24,4 +25,32 @@ fn libmujoco_drops_a_free_sphere_under_gravity() {
     // One second of free fall from 10 m: z ≈ 10 − g/2 ≈ 5.1 (semi-implicit Euler lands close).
     let z = data.qpos()[2];
     assert!((z - (10.0 - 0.5 * 9.81)).abs() < 0.1, "z = {z}");
+}
+
+#[test]
+fn setup_run_again_leaves_the_installed_libraries_alone() {
+    use std::os::unix::fs::MetadataExt;
+    // A training that has libmujoco mapped dies by SIGSEGV if setup writes over the file, so a
+    // second `make setup` must keep the very same file (inode and modification time).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let lib = root.join(".deps/mujoco/libmujoco.so.3.17.0");
+    let link = root.join(".deps/libtorch");
+    let before = (std::fs::metadata(&lib).unwrap(), std::fs::symlink_metadata(&link).unwrap());
+    let out = std::process::Command::new("bash")
+        .arg(root.join("scripts/setup.sh"))
+        .env("SLURM_SETUP", "0")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let after = (std::fs::metadata(&lib).unwrap(), std::fs::symlink_metadata(&link).unwrap());
+    assert_eq!(
+        (before.0.ino(), before.0.mtime_nsec()),
+        (after.0.ino(), after.0.mtime_nsec()),
+        "libmujoco rewritten"
+    );
+    assert_eq!(
+        (before.1.ino(), before.1.mtime_nsec()),
+        (after.1.ino(), after.1.mtime_nsec()),
+        "libtorch link remade"
+    );
 }

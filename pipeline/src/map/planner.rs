@@ -546,6 +546,12 @@ mod tests {
         LandmarkMap { k, obs_dim: 2, goal_dim: 2, obs, goals, sources, estimates, kept, paths }
     }
 
+    /// A planner over `map` with the Euclidean goal metric and `neg-v` distances (the known
+    /// distances below are minus the values).
+    fn euclidean_planner(map: LandmarkMap, cfg: &PlannerConfig, delta: f32) -> Planner {
+        Planner::new(map, cfg, DistanceKind::NegV, GoalMetric::euclidean(), delta)
+    }
+
     /// Landmarks at the corners A (0,0), C (2,0), D (2,2), B (0,2), in that order.
     fn square_map(agent: &dyn Agent, tau: f32) -> (LandmarkMap, PlannerConfig) {
         let cfg = PlannerConfig { tau: tau as f64, best_incoming: false, ..PlannerConfig::default() };
@@ -556,7 +562,7 @@ mod tests {
     fn planner_to_b() -> (KnownDistance, Planner) {
         let agent = KnownDistance(walled);
         let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let mut planner = euclidean_planner(map, &cfg, 0.1);
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         (agent, planner)
     }
@@ -601,7 +607,7 @@ mod tests {
                 nearest_fallback,
                 ..PlannerConfig::default()
             };
-            let mut planner = Planner::new(map_of(&points, &agent, &cfg), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), delta);
+            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, delta);
             planner.set_goal(&agent, &half(goal)).unwrap();
             for b in blocked {
                 planner.block(&half(b)).unwrap();
@@ -645,13 +651,7 @@ mod tests {
             let cfg =
                 PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
             let agent = KnownDistance(euclidean);
-            let mut planner = Planner::new(
-                map_of(&points, &agent, &cfg),
-                &cfg,
-                DistanceKind::NegV,
-                GoalMetric::euclidean(),
-                1.0,
-            );
+            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
             let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
             let outcome = crate::train::planned_test_outcome(
                 env.as_mut(),
@@ -695,7 +695,7 @@ mod tests {
         let (map, cfg) = square_map(&agent, 2.5);
         let at = [2.0, 0.3];
         // Euclidean: C is 0.3 away, beyond δ, so D (1.7 + 2) beats C (raised to 1, + 4).
-        let mut planner = Planner::new(map.clone(), &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let mut planner = euclidean_planner(map.clone(), &cfg, 0.1);
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         assert_eq!(plan(&planner, &agent, at), vec![2.0, 2.0]);
         // A metric that sees only x: C and D are both reached, D's route leaves for the goal.
@@ -712,11 +712,11 @@ mod tests {
         let (map, ours) = square_map(&agent, 2.5);
         let paper_cfg =
             PlannerConfig { rule: PlannerRule::Paper, min_edge: 1.0, best_incoming: true, ..ours.clone() };
-        let paper = Planner::new(map.clone(), &paper_cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let paper = euclidean_planner(map.clone(), &paper_cfg, 0.1);
         let c = paper.config();
         assert_eq!((c.min_edge, c.best_incoming, c.replan_stuck), (0.0, false, false));
         assert!(!c.follow_route && !c.nearest_fallback);
-        let mut ours = Planner::new(map, &ours, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let mut ours = euclidean_planner(map, &ours, 0.1);
         let mut paper = paper;
         for p in [&mut ours, &mut paper] {
             p.set_goal(&agent, &[0.0, 2.0]).unwrap();
@@ -739,7 +739,7 @@ mod tests {
     fn an_unmapped_goal_is_approached_through_its_nearest_landmark() {
         let agent = KnownDistance(walled);
         let (map, cfg) = square_map(&agent, 2.5);
-        let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, GoalMetric::euclidean(), 0.1);
+        let mut planner = euclidean_planner(map, &cfg, 0.1);
         // (2, 6) is 4 from D, more than τ from every landmark: D is its only trusted link.
         planner.set_goal(&agent, &[2.0, 6.0]).unwrap();
         assert_eq!(planner.to_goal(), &[8.0, 6.0, 4.0, 6.0]);
@@ -762,13 +762,7 @@ mod tests {
         let goal = [5.0, 0.0];
         let to_goal = |min_edge: f64| {
             let cfg = PlannerConfig { tau: 2.0, best_incoming: false, min_edge, ..PlannerConfig::default() };
-            let mut planner = Planner::new(
-                map_of(&line, &agent, &cfg),
-                &cfg,
-                DistanceKind::NegV,
-                GoalMetric::euclidean(),
-                0.1,
-            );
+            let mut planner = euclidean_planner(map_of(&line, &agent, &cfg), &cfg, 0.1);
             planner.set_goal(&agent, &goal).unwrap();
             planner.to_goal().to_vec()
         };
