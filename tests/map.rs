@@ -451,3 +451,64 @@ fn a_second_writer_on_a_run_folder_is_refused_at_once() {
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     assert!(std::fs::read_to_string(run.join(landmark::lock::FILE)).unwrap().ends_with(" evaluate\n"));
 }
+
+/// A column of the eval table of `run`, as Float32 values (null as NaN).
+fn eval_f32(run: &Path, column: &str) -> Vec<f32> {
+    let f = TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap();
+    let t = f.read(&[(column, ColumnType::Exact(DataType::Float32))]).unwrap();
+    let a = t.batch().column(0).as_any().downcast_ref::<Float32Array>().unwrap().clone();
+    (0..a.len()).map(|i| if a.is_null(i) { f32::NAN } else { a.value(i) }).collect()
+}
+
+#[test]
+fn evaluate_runs_given_and_drawn_pairs_and_refuses_bad_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let r = run.to_str().unwrap();
+    let mut cfg = tiny();
+    cfg.env = "reach2d".into();
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    assert_eq!(build_map_bin(&["--run", r]).status.code(), Some(0));
+    let write = |name: &str, text: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+
+    // Two pairs of the user's, both settings: four rows, in the order planner off then on.
+    let good = write("good.csv", "start_0,start_1,goal_0,goal_1\n2.5,2.5,2.5,12.5\n12.5,2.5,2.5,2.5\n");
+    let o = evaluate_bin(&["--run", r, "--pairs", &good]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let planned = eval_f32(&run, "planned_distance");
+    assert_eq!(planned.len(), 4);
+    assert!(planned[..2].iter().all(|d| d.is_nan()), "no planned distance without the planner");
+    assert!(planned[2..].iter().all(|d| !d.is_nan() && *d >= 0.0), "{planned:?}");
+    let oracle = eval_f32(&run, "oracle_distance");
+    // The far arm round the U (≈ 20 along the corridor) and straight along the bottom (10).
+    assert!(oracle[0] > 15.0 && (oracle[1] - 10.0).abs() < 0.5, "{oracle:?}");
+
+    // Bad pairs are refused before any episode runs, naming the row.
+    for (text, needle) in [
+        ("start_0,start_1,goal_0,goal_1\n2.5,2.5,2.5,12.5\n2.5,2.5,5,7.5\n", "pair row 2"),
+        ("start_0,start_1,goal_0,goal_1\n2.5,2.5,nan,12.5\n", "row 1: non-finite"),
+        ("start_0,goal_0\n2.5,12.5\n", "no column `start_1`"),
+    ] {
+        let bad = write("bad.csv", text);
+        assert_exit(&evaluate_bin(&["--run", r, "--pairs", &bad]), 2, needle);
+    }
+    assert_exit(&evaluate_bin(&["--run", r, "--pairs", "random:2", "--episodes", "3"]), 2, "--pairs");
+    assert_exit(&evaluate_bin(&["--run", r, "--pairs", "pairs.txt"]), 2, "expected random:N");
+
+    // Drawn pairs: far ones are farther by the oracle than random ones, and follow the seed.
+    let draw = |spec: &str, seed: &str| {
+        let o = evaluate_bin(&["--run", r, "--planner", "off", "--pairs", spec, "--pairs-seed", seed]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        eval_f32(&run, "oracle_distance")
+    };
+    let (random, far) = (draw("random:12", "3"), draw("far:12", "3"));
+    assert_eq!((random.len(), far.len()), (12, 12));
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    assert!(mean(&far) > mean(&random), "far {far:?} vs random {random:?}");
+    assert_eq!(draw("far:12", "3"), far);
+    assert_ne!(draw("far:12", "4"), far);
+}

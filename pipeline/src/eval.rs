@@ -31,9 +31,21 @@ pub fn run_until_success(
     mode: Mode,
     rng: &mut Rng,
     escape_stuck: bool,
+    policy: impl FnMut(&Observation, &mut Rng) -> Result<ActionValue>,
+) -> Result<Outcome> {
+    let obs = env.reset(mode, rng);
+    run_from(env, obs, rng, escape_stuck, policy)
+}
+
+/// [`run_until_success`] for an episode already started at `obs` (by a reset of the caller's,
+/// e.g. [`GoalEnv::reset_pair`]).
+pub fn run_from(
+    env: &mut dyn GoalEnv,
+    mut obs: Observation,
+    rng: &mut Rng,
+    escape_stuck: bool,
     mut policy: impl FnMut(&Observation, &mut Rng) -> Result<ActionValue>,
 ) -> Result<Outcome> {
-    let mut obs = env.reset(mode, rng);
     let start = obs.achieved_goal.clone();
     let goal = obs.desired_goal.clone();
     let mut steps = 0;

@@ -14,10 +14,11 @@ use arrow::record_batch::RecordBatch;
 use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
-use crate::eval::run_until_success;
+use crate::eval::run_from;
 use crate::lock::{Access, RunLock};
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
+use crate::pairs::{self, PairSource};
 use crate::rng::rng;
 use crate::table::{self, TableMeta, vector_array, vector_field};
 use crate::train;
@@ -88,6 +89,9 @@ pub struct EvalRow {
     pub oracle_distance: Option<f32>,
     /// Difficulty level of the goal, where the env defines levels.
     pub level: Option<u8>,
+    /// The planner's estimate of the steps from the start to the goal (`+∞`: no route), in
+    /// planned episodes.
+    pub planned_distance: Option<f32>,
     /// Env steps the evaluated learner was trained for.
     pub trained_env_steps: u64,
 }
@@ -114,6 +118,31 @@ impl EvalReport {
     }
 }
 
+/// What [`evaluate`] runs.
+#[derive(Clone, Debug)]
+pub struct EvalOptions {
+    /// With the planner, without, or both.
+    pub setting: PlannerSetting,
+    /// Test episodes per setting (default `train.eval_episodes`); not with `pairs`.
+    pub episodes: Option<u32>,
+    /// That many episodes at each of the env's goal difficulty levels; not with `pairs`.
+    pub levels: bool,
+    /// Maps to build afresh instead of reading `RUN/map/`.
+    pub maps: Option<u32>,
+    /// Start–goal pairs to run instead of the env's test distribution (one episode per pair
+    /// and setting; `episode` is the pair's row index).
+    pub pairs: Option<PairSource>,
+    /// Seed of drawn pairs (`random:N`, `far:N`).
+    pub pairs_seed: u64,
+}
+
+impl EvalOptions {
+    /// Both settings, the run's own episode count, RUN/map/.
+    pub fn new(setting: PlannerSetting) -> EvalOptions {
+        EvalOptions { setting, episodes: None, levels: false, maps: None, pairs: None, pairs_seed: 1 }
+    }
+}
+
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
 /// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the
@@ -123,14 +152,13 @@ impl EvalReport {
 /// afresh from the latest checkpoint and replay with the run's planner settings, and each
 /// setting's episodes are spread evenly over them, as training evaluations do (`planner.eval_maps`):
 /// where the test start and goal are fixed and the env deterministic (2DReach, 2DPush), one map
-/// makes every episode the same.
-pub fn evaluate(
-    run: &Path,
-    setting: PlannerSetting,
-    episodes: Option<u32>,
-    levels: bool,
-    maps: Option<u32>,
-) -> Result<EvalReport> {
+/// makes every episode the same. With `pairs`, one episode per pair and setting instead, from
+/// the pair's start towards its goal ([`crate::pairs`]).
+pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
+    let EvalOptions { setting, episodes, levels, maps, .. } = options.clone();
+    if options.pairs.is_some() && (episodes.is_some() || levels) {
+        return Err(Error::input("--pairs sets the episodes itself: drop --episodes and --levels"));
+    }
     let config = ExperimentConfig::load_resolved(run)?;
     tch::set_num_threads(config.train.threads as i32);
     let mut env = env::make(&config.env, &config.env_config)?;
@@ -157,7 +185,14 @@ pub fn evaluate(
             vec![built_map_planner(run, &config, env.as_ref())?]
         }
     };
-    let n = u64::from(episodes.unwrap_or(config.train.eval_episodes));
+    let pairs = match &options.pairs {
+        Some(source) => Some(pairs::pairs(source, env.as_mut(), options.pairs_seed)?),
+        None => None,
+    };
+    let n = match &pairs {
+        Some(p) => p.len() as u64,
+        None => u64::from(episodes.unwrap_or(config.train.eval_episodes)),
+    };
     let escape = config.train.escape_stuck;
     // Episode i's map: the i-th of n equal shares of the maps, in order.
     let maps_held = planners.len() as u64;
@@ -175,12 +210,34 @@ pub fn evaluate(
             for i in 0..n {
                 let stream = STREAM_EVALUATE | (u64::from(level.unwrap_or(0)) << 32) | i;
                 let mut r = rng(config.train.seed, stream);
-                let outcome = match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
-                    Some(p) => train::planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), p)?,
-                    None => run_until_success(env.as_mut(), Mode::Test, &mut r, escape, |obs, r| {
-                        Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
-                    })?,
+                let obs = match &pairs {
+                    Some(p) => {
+                        env.reset_pair(Mode::Test, &p[i as usize].start, &p[i as usize].goal, &mut r)?
+                    }
+                    None => env.reset(Mode::Test, &mut r),
                 };
+                let (outcome, planned_distance) =
+                    match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
+                        Some(p) => {
+                            p.set_goal(agent.as_ref(), &obs.desired_goal)?;
+                            let planned = p.distance(agent.as_ref(), &obs.obs, &obs.achieved_goal)?;
+                            let o = train::planned_outcome_from(
+                                env.as_mut(),
+                                obs,
+                                &mut r,
+                                escape,
+                                agent.as_ref(),
+                                p,
+                            )?;
+                            (o, Some(planned))
+                        }
+                        None => {
+                            let o = run_from(env.as_mut(), obs, &mut r, escape, |obs, r| {
+                                Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
+                            })?;
+                            (o, None)
+                        }
+                    };
                 let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
                 rows.push(EvalRow {
                     episode: i,
@@ -192,6 +249,7 @@ pub fn evaluate(
                     steps: outcome.steps,
                     final_distance: outcome.final_distance,
                     oracle_distance,
+                    planned_distance,
                     trained_env_steps: progress.env_steps,
                 });
             }
@@ -202,17 +260,11 @@ pub fn evaluate(
 
 /// The `evaluate` stage: [`evaluate`] under the run-folder lock, written as `RUN/eval.parquet`
 /// (see [`write_eval`]); returns the report and the table's path.
-pub fn evaluate_run(
-    run: &Path,
-    setting: PlannerSetting,
-    episodes: Option<u32>,
-    levels: bool,
-    maps: Option<u32>,
-) -> Result<(EvalReport, PathBuf)> {
+pub fn evaluate_run(run: &Path, options: &EvalOptions) -> Result<(EvalReport, PathBuf)> {
     // A folder without a run is reported as such before a lock file is made in it.
     ExperimentConfig::load_resolved(run)?;
     let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
-    let report = evaluate(run, setting, episodes, levels, maps)?;
+    let report = evaluate(run, options)?;
     let path = write_eval(run, &report)?;
     Ok((report, path))
 }
@@ -254,6 +306,7 @@ pub fn write_eval(run: &Path, report: &EvalReport) -> Result<PathBuf> {
         Field::new("final_distance", DataType::Float32, false),
         Field::new("oracle_distance", DataType::Float32, true),
         Field::new("level", DataType::UInt8, true),
+        Field::new("planned_distance", DataType::Float32, true),
         Field::new("trained_env_steps", DataType::UInt64, false),
     ]));
     let columns: Vec<ArrayRef> = vec![
@@ -266,6 +319,7 @@ pub fn write_eval(run: &Path, report: &EvalReport) -> Result<PathBuf> {
         Arc::new(Float32Array::from_iter_values(rows.iter().map(|r| r.final_distance))),
         Arc::new(Float32Array::from_iter(rows.iter().map(|r| r.oracle_distance))),
         Arc::new(UInt8Array::from_iter(rows.iter().map(|r| r.level))),
+        Arc::new(Float32Array::from_iter(rows.iter().map(|r| r.planned_distance))),
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
     ];
     let batch = RecordBatch::try_new(schema, columns)

@@ -20,6 +20,7 @@ pub mod evaluate;
 pub mod lock;
 pub mod map;
 pub mod metrics;
+pub mod pairs;
 pub mod replay;
 pub mod rng;
 pub mod rollout;

@@ -750,6 +750,19 @@ fn planned_policy<'a>(
     }
 }
 
+/// A greedy test episode driven by `planner` from an episode already started at `obs`.
+pub(crate) fn planned_outcome_from(
+    env: &mut dyn GoalEnv,
+    obs: crate::env::Observation,
+    r: &mut Rng,
+    escape_stuck: bool,
+    agent: &dyn Agent,
+    planner: &mut Planner,
+) -> Result<Outcome> {
+    let mut timings = PlanTimings::default();
+    crate::eval::run_from(env, obs, r, escape_stuck, planned_policy(agent, planner, false, &mut timings))
+}
+
 fn planned_outcome(
     env: &mut dyn GoalEnv,
     r: &mut Rng,

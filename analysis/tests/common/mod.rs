@@ -68,6 +68,7 @@ pub fn eval(dir: &Path, env: &str, rows: &[(bool, Option<u8>, bool, u32)], train
             final_distance: 0.5,
             oracle_distance: None,
             level,
+            planned_distance: planner.then_some(3.0),
             trained_env_steps: trained,
         })
         .collect();

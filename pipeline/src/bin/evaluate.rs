@@ -2,7 +2,8 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use landmark::evaluate::{PlannerSetting, evaluate_run};
+use landmark::evaluate::{EvalOptions, PlannerSetting, evaluate_run};
+use landmark::pairs::PairSource;
 
 /// Evaluate a trained run in the env's test setting.
 #[derive(Parser)]
@@ -24,13 +25,29 @@ struct Args {
     /// the planned episodes over them (as training evaluations do), instead of RUN/map/.
     #[arg(long)]
     maps: Option<u32>,
+    /// Start–goal pairs instead of the env's test setting: a CSV or Parquet table (README,
+    /// tables), `random:N` (the train distribution) or `far:N` (oracle distance in the top
+    /// quarter of the train distribution's).
+    #[arg(long)]
+    pairs: Option<String>,
+    /// Seed of the pairs `random:N` and `far:N` draw.
+    #[arg(long, default_value_t = 1)]
+    pairs_seed: u64,
 }
 
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
-        let (report, path) = evaluate_run(&args.run, setting, args.episodes, args.levels, args.maps)?;
+        let options = EvalOptions {
+            episodes: args.episodes,
+            levels: args.levels,
+            maps: args.maps,
+            pairs: args.pairs.as_deref().map(PairSource::parse).transpose()?,
+            pairs_seed: args.pairs_seed,
+            ..EvalOptions::new(setting)
+        };
+        let (report, path) = evaluate_run(&args.run, &options)?;
         for &planner in setting.settings() {
             if let Some(rate) = report.success_rate(planner) {
                 let n = report.rows.iter().filter(|r| r.planner == planner).count();

@@ -12,6 +12,7 @@ use std::sync::LazyLock;
 pub use super::grid::Cell;
 use super::grid::{GridLayout, GridOracle, GridWorld};
 use super::{Action, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, GoalMetric, Mode, Observation, Step};
+use crate::error::Result;
 use crate::rng::Rng;
 
 /// Grid height (rows), walls included.
@@ -147,6 +148,10 @@ impl GoalEnv for FourRoom {
 
     fn goal_metric(&self) -> GoalMetric {
         self.0.goal_metric()
+    }
+
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], rng: &mut Rng) -> Result<Observation> {
+        self.0.reset_pair(mode, start, goal, rng)
     }
 
     fn oracle(&self) -> Option<&dyn DistanceOracle> {

@@ -318,6 +318,17 @@ impl GoalEnv for GridWorld {
         &self.spec
     }
 
+    /// `start` and `goal` are one-hot cell vectors.
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], _: &mut Rng) -> Result<Observation> {
+        let cell = |what: &str, v: &[f32]| {
+            self.layout().cell_of(v).ok_or_else(|| {
+                Error::input(format!("{} {what} is not a one-hot cell vector", self.spec.name))
+            })
+        };
+        let (start, goal) = (cell("start", start)?, cell("goal", goal)?);
+        self.reset_to(mode, start, goal)
+    }
+
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
         // Both modes use the same distribution: uniform start, uniform goal among the others.
         let n = self.free_cells().len();

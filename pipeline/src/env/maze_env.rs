@@ -259,6 +259,10 @@ impl<A: MazeAgent> GoalEnv for MazeEnv<A> {
         &self.spec
     }
 
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], rng: &mut Rng) -> Result<Observation> {
+        self.reset_to(mode, [start[0], start[1]], [goal[0], goal[1]], rng)
+    }
+
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
         let (start, goal) = match (mode, self.level) {
             (Mode::Train, _) if self.fixed_start => self.test_pair(),

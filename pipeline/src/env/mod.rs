@@ -237,6 +237,16 @@ pub trait GoalEnv: Send {
     /// Start a new episode in `mode`, drawing the start and goal from `rng`.
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation;
 
+    /// Start an episode in `mode` from the goal-space point `start` towards `goal`, for
+    /// evaluation on given pairs (`evaluate --pairs`): the agent (or, in 2DPush, the block) is
+    /// put where `start` says and the rest of the state at the env's default. Both must be in
+    /// free space; an [`Error::Input`] says what is wrong. Callers check lengths and finiteness.
+    /// Envs without such a reset say so.
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], rng: &mut Rng) -> Result<Observation> {
+        let _ = (mode, start, goal, rng);
+        Err(Error::input(format!("env `{}` does not take start–goal pairs", self.spec().name)))
+    }
+
     /// Apply `action` (continuous actions are clipped to the action box).
     ///
     /// Panics if `action` does not match the action space or no episode was started: both are

@@ -316,6 +316,10 @@ impl GoalEnv for Reach2d {
         &self.spec
     }
 
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], _: &mut Rng) -> Result<Observation> {
+        self.reset_to(mode, [start[0], start[1]], [goal[0], goal[1]])
+    }
+
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
         let StartGoal { start, goal } = match mode {
             Mode::Train => self.train,
@@ -436,6 +440,12 @@ impl Push2d {
 impl GoalEnv for Push2d {
     fn spec(&self) -> &EnvSpec {
         &self.spec
+    }
+
+    /// The goal space is the block's position: `start` places the block, and A starts where
+    /// every episode starts it.
+    fn reset_pair(&mut self, mode: Mode, start: &[f32], goal: &[f32], _: &mut Rng) -> Result<Observation> {
+        self.reset_to(mode, START, [start[0], start[1]], [goal[0], goal[1]])
     }
 
     fn reset(&mut self, mode: Mode, rng: &mut Rng) -> Observation {
