@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
+use rand::SeedableRng as _;
 
 use crate::plot::{self, Axes, Line, MapFigure};
 use crate::runs::{self, Run};
@@ -174,6 +175,72 @@ fn metric_band(metrics: &[&Metrics], metric: &str) -> Result<Option<Band>> {
     Ok((!per_seed.is_empty()).then(|| summary::band_by_index(&per_seed, RESAMPLES, BOOTSTRAP_SEED)))
 }
 
+/// Each run's last evaluation of `metric`.
+fn final_values(group: &[&Metrics], metric: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for m in group {
+        if let Some(&(_, y)) = summary::metric_points(&m.df, &m.path, "eval", metric)?.last() {
+            out.push(y);
+        }
+    }
+    Ok(out)
+}
+
+/// The rules a group of runs planned and evaluated with, e.g. "planner rule ours, escape_stuck off".
+fn rules(group: &[&Metrics]) -> String {
+    let mut seen: Vec<String> = group
+        .iter()
+        .map(|m| {
+            let c = &m.run.config;
+            let escape = if c.escape_stuck { "on" } else { "off" };
+            if c.planner {
+                format!("planner rule {}, escape_stuck {escape}", c.rule)
+            } else {
+                format!("no planner, escape_stuck {escape}")
+            }
+        })
+        .collect();
+    seen.sort();
+    seen.dedup();
+    seen.join(" / ")
+}
+
+/// Final success over seeds of the planner and HER-alone runs: mean, IQM and a 95% percentile
+/// bootstrap interval of the mean for each, and rliable's probability that the planner beats
+/// HER alone with its stratified bootstrap interval, each side's rules named.
+fn final_stats(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Result<Option<String>> {
+    let (x, y) = (final_values(planner, "success_rate")?, final_values(baseline, "success_rate")?);
+    if x.is_empty() {
+        return Ok(None);
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+    let describe = |label: &str, v: &[f64], group: &[&Metrics], rng: &mut rand_chacha::ChaCha8Rng| {
+        let (lo, hi) = summary::bootstrap_ci(v, RESAMPLES, rng);
+        format!(
+            "`{label}` ({}) mean {:.2}, IQM {:.2}, 95% CI [{lo:.2}, {hi:.2}] over {} seed(s)",
+            rules(group),
+            summary::mean(v),
+            summary::iqm(v),
+            v.len()
+        )
+    };
+    let mut s =
+        format!("Final success (each seed's last evaluation): {}", describe(name, &x, planner, &mut rng));
+    if !y.is_empty() {
+        let her = format!("{name}-her");
+        let _ = write!(s, "; {}", describe(&her, &y, baseline, &mut rng));
+        let p = summary::probability_of_improvement(&x, &y);
+        let (lo, hi) =
+            summary::bootstrap_pair_ci(&x, &y, summary::probability_of_improvement, RESAMPLES, &mut rng);
+        let _ = write!(
+            s,
+            "; P(planner > HER alone) = {p:.2}, 95% CI [{lo:.2}, {hi:.2}] (rliable's probability of improvement, ties half; stratified percentile bootstrap over seeds, {RESAMPLES} resamples)"
+        );
+    }
+    s.push('.');
+    Ok(Some(s))
+}
+
 fn band_note(lines: &[Line]) -> String {
     let one: Vec<&str> = lines.iter().filter(|l| !l.band.has_band()).map(|l| l.label.as_str()).collect();
     let mut s = "Seeds aligned by evaluation index (the i-th evaluation of every seed; x is their mean env steps; curves cut to the shortest seed); band: 95% percentile bootstrap over seeds".to_string();
@@ -308,6 +375,9 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
             }
         }
         caption.push(band_note(&lines));
+        if let Some(stats) = final_stats(&name, &planner, &baseline)? {
+            caption.push(stats);
+        }
         if let Some(r) = paper::reference(&name) {
             caption.push(r.to_string());
         }

@@ -25,6 +25,10 @@ pub struct RunConfig {
     pub tau: Option<f64>,
     /// `planner.sampler`, if set.
     pub sampler: Option<String>,
+    /// `planner.rule` (`paper` or `ours`; `ours` when absent, the default).
+    pub rule: String,
+    /// `train.escape_stuck` (false when absent, the default).
+    pub escape_stuck: bool,
 }
 
 impl RunConfig {
@@ -49,6 +53,10 @@ impl RunConfig {
             landmarks: int("planner", "landmarks"),
             tau: float("planner", "tau"),
             sampler: sub("planner", "sampler").and_then(|v| v.as_str().map(str::to_string)),
+            rule: sub("planner", "rule")
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or("ours".into()),
+            escape_stuck: sub("train", "escape_stuck").and_then(|v| v.as_bool()).unwrap_or(false),
         })
     }
 }

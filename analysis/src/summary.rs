@@ -76,6 +76,55 @@ pub fn bootstrap_ci(values: &[f64], resamples: usize, rng: &mut ChaCha8Rng) -> (
     (quantile(&means, 0.025), quantile(&means, 0.975))
 }
 
+/// Interquartile mean, as rliable computes it (`scipy.stats.trim_mean(x, 0.25)`): the mean after
+/// dropping ⌊n/4⌋ values from each end of the sorted values (so the plain mean below 4 values).
+pub fn iqm(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let cut = sorted.len() / 4;
+    mean(&sorted[cut..sorted.len() - cut])
+}
+
+/// rliable's probability of improvement of `x` over `y` on one task: the share of pairs
+/// `(x_i, y_j)` with `x_i > y_j`, ties counting half (the Mann–Whitney U statistic over n·m).
+pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
+    let mut wins = 0.0;
+    for a in x {
+        for b in y {
+            wins += if a > b {
+                1.0
+            } else if a == b {
+                0.5
+            } else {
+                0.0
+            };
+        }
+    }
+    wins / (x.len() * y.len()) as f64
+}
+
+/// Percentile 95% interval of `stat(x*, y*)` over `resamples` stratified bootstrap resamples:
+/// `x` and `y` (two methods' per-seed scores) are each resampled with replacement on their own.
+pub fn bootstrap_pair_ci(
+    x: &[f64],
+    y: &[f64],
+    stat: impl Fn(&[f64], &[f64]) -> f64,
+    resamples: usize,
+    rng: &mut ChaCha8Rng,
+) -> (f64, f64) {
+    let draw = |v: &[f64], rng: &mut ChaCha8Rng| -> Vec<f64> {
+        (0..v.len()).map(|_| v[rng.random_range(0..v.len())]).collect()
+    };
+    let mut stats: Vec<f64> = (0..resamples.max(1))
+        .map(|_| {
+            let (a, b) = (draw(x, rng), draw(y, rng));
+            stat(&a, &b)
+        })
+        .collect();
+    stats.sort_by(f64::total_cmp);
+    (quantile(&stats, 0.025), quantile(&stats, 0.975))
+}
+
 /// Linear-interpolated quantile `q` of sorted values.
 pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
@@ -280,4 +329,39 @@ pub fn eval_by_planner(eval: &DataFrame, path: &Path) -> Result<Vec<(bool, u64, 
             (planner[i], v(&episodes) as u64, v(&success), v(&steps))
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iqm_trims_a_quarter_from_each_end() {
+        assert_eq!(iqm(&[0.2, 0.9, 0.5]), (0.2 + 0.9 + 0.5) / 3.0, "below 4 values: the mean");
+        // 8 values: drop 2 from each end, average the middle 4.
+        assert_eq!(iqm(&[9.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, -9.0]), 2.5);
+    }
+
+    #[test]
+    fn probability_of_improvement_counts_pairs_and_half_ties() {
+        assert_eq!(probability_of_improvement(&[1.0, 1.0], &[0.0, 0.0]), 1.0);
+        assert_eq!(probability_of_improvement(&[0.0], &[1.0]), 0.0);
+        // 0.9 > 0.5 (1), 0.9 = 0.9 (½), 0.5 = 0.5 (½), 0.5 < 0.9 (0): 2 of 4 pairs.
+        assert_eq!(probability_of_improvement(&[0.9, 0.5], &[0.5, 0.9]), 0.5);
+        assert_eq!(probability_of_improvement(&[1.0, 0.8, 0.6], &[0.7]), 2.0 / 3.0);
+    }
+
+    #[test]
+    fn stratified_intervals_contain_the_estimate_and_collapse_without_spread() {
+        let mut rng = ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+        let (x, y) = ([1.0, 0.9, 0.8, 1.0], [0.1, 0.4, 0.0, 0.2]);
+        let (lo, hi) = bootstrap_pair_ci(&x, &y, probability_of_improvement, RESAMPLES, &mut rng);
+        assert_eq!((lo, hi), (1.0, 1.0), "every resample has x above y");
+        let (x, y) = ([1.0, 0.2, 0.6], [0.5, 0.7, 0.3]);
+        let p = probability_of_improvement(&x, &y);
+        let (lo, hi) = bootstrap_pair_ci(&x, &y, probability_of_improvement, RESAMPLES, &mut rng);
+        assert!(lo < p && p < hi && lo >= 0.0 && hi <= 1.0, "{lo} {p} {hi}");
+        let (lo, hi) = bootstrap_pair_ci(&[0.5; 3], &[0.5; 3], |a, _| iqm(a), 50, &mut rng);
+        assert_eq!((lo, hi), (0.5, 0.5));
+    }
 }

@@ -69,6 +69,10 @@ fn report_writes_and_links_every_file() {
     // Budgets and seeds under the figures.
     assert!(index.contains("budget: 50 episodes, 5k env steps") && index.contains("seeds: 1, 2 (2)"));
     assert!(index.contains("One seed only, so no band"));
+    // Final success by seed: reach2d 0.9 and 1.0 against HER alone's 0.3, each side's rules named.
+    assert!(index.contains("`reach2d` (planner rule ours, escape_stuck off) mean 0.95, IQM 0.95, 95% CI [0.90, 1.00] over 2 seed(s)"), "{index}");
+    assert!(index.contains("`reach2d-her` (no planner, escape_stuck off) mean 0.30"), "{index}");
+    assert!(index.contains("P(planner > HER alone) = 1.00, 95% CI [1.00, 1.00]"), "{index}");
 }
 
 #[test]
