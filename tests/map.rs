@@ -510,5 +510,35 @@ fn evaluate_runs_given_and_drawn_pairs_and_refuses_bad_ones() {
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
     assert!(mean(&far) > mean(&random), "far {far:?} vs random {random:?}");
     assert_eq!(draw("far:12", "3"), far);
-    assert_ne!(draw("far:12", "4"), far);
+    let other = draw("far:12", "4");
+    assert_ne!(other, far);
+
+    // Another rule on fresh maps, into its own table; the last eval.parquet stays as it was.
+    let args = [
+        "--run",
+        r,
+        "--pairs",
+        &good,
+        "--maps",
+        "2",
+        "--set",
+        "planner.rule=paper",
+        "--out",
+        "eval-paper.parquet",
+    ];
+    let o = evaluate_bin(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let f = TableFile::open(&run.join("eval-paper.parquet"), evaluate::SCHEMA).unwrap();
+    assert_eq!(f.num_rows(), 4);
+    assert_eq!(eval_f32(&run, "oracle_distance"), other);
+    for (args, needle) in [
+        (vec!["--set", "planner.rule=paper"], "add --maps M"),
+        (vec!["--set", "ddpg.hidden=[8]", "--maps", "1"], "only planner.*"),
+        (vec!["--set", "planner.rule=best", "--maps", "1"], "planner.rule"),
+        (vec!["--out", "../elsewhere.parquet"], "expected a file name"),
+    ] {
+        let mut all = vec!["--run", r, "--pairs", good.as_str()];
+        all.extend(args);
+        assert_exit(&evaluate_bin(&all), 2, needle);
+    }
 }

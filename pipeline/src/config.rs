@@ -546,11 +546,22 @@ impl ExperimentConfig {
     /// Read `RUN/config.toml` as written by [`save_resolved`](Self::save_resolved): no profiles,
     /// no overrides, the same unknown-key checks and validation as [`load`](Self::load).
     pub fn load_resolved(run: &Path) -> Result<ExperimentConfig> {
+        Self::load_resolved_with(run, &[])
+    }
+
+    /// [`load_resolved`](Self::load_resolved) with `--set key=value` overrides applied (as in
+    /// [`load`](Self::load)) and the result validated; the file itself is not changed.
+    pub fn load_resolved_with(run: &Path, overrides: &[String]) -> Result<ExperimentConfig> {
         let path = Self::resolved_path(run);
         let source = path.display().to_string();
-        let table = read_toml(&path, &source)?;
+        let mut table = read_toml(&path, &source)?;
         check_known(&table, &TEMPLATE, "").map_err(|m| Error::input(format!("{source}: {m}")))?;
-        Self::from_table(table, &source, &[])
+        let overrides =
+            overrides.iter().map(|raw| Override::parse(raw, &source)).collect::<Result<Vec<_>>>()?;
+        for o in &overrides {
+            o.apply(&mut table, &source)?;
+        }
+        Self::from_table(table, &source, &overrides)
     }
 
     /// The config as TOML, validated, every value explicit and the learner's table filled in.

@@ -134,12 +134,31 @@ pub struct EvalOptions {
     pub pairs: Option<PairSource>,
     /// Seed of drawn pairs (`random:N`, `far:N`).
     pub pairs_seed: u64,
+    /// `key=value` overrides of the run's config for this evaluation only: keys under
+    /// [`EVAL_KEYS`]; planner keys need `maps` (a prebuilt map keeps the settings it was built with).
+    pub overrides: Vec<String>,
+    /// File name of the table in the run folder (default [`FILE`]).
+    pub out: String,
 }
+
+/// Config keys an evaluation may override: how the planner plans and how test episodes run,
+/// never the learner's.
+pub const EVAL_KEYS: &[&str] =
+    &["planner.", "distance", "train.escape_stuck", "train.eval_episodes", "train.threads"];
 
 impl EvalOptions {
     /// Both settings, the run's own episode count, RUN/map/.
     pub fn new(setting: PlannerSetting) -> EvalOptions {
-        EvalOptions { setting, episodes: None, levels: false, maps: None, pairs: None, pairs_seed: 1 }
+        EvalOptions {
+            setting,
+            episodes: None,
+            levels: false,
+            maps: None,
+            pairs: None,
+            pairs_seed: 1,
+            overrides: Vec::new(),
+            out: FILE.to_string(),
+        }
     }
 }
 
@@ -159,7 +178,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
     if options.pairs.is_some() && (episodes.is_some() || levels) {
         return Err(Error::input("--pairs sets the episodes itself: drop --episodes and --levels"));
     }
-    let config = ExperimentConfig::load_resolved(run)?;
+    let config = eval_config(run, options)?;
     tch::set_num_threads(config.train.threads as i32);
     let mut env = env::make(&config.env, &config.env_config)?;
     let (_, ckpt) = train::latest_checkpoint(run)?;
@@ -258,6 +277,33 @@ pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
     Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
 }
 
+/// The run's config with the evaluation's overrides, refusing keys that are not
+/// [`EVAL_KEYS`] and planner overrides over a prebuilt map.
+fn eval_config(run: &Path, options: &EvalOptions) -> Result<ExperimentConfig> {
+    for raw in &options.overrides {
+        let key = raw.split_once('=').map_or(raw.as_str(), |(k, _)| k).trim();
+        if !EVAL_KEYS.iter().any(|k| if k.ends_with('.') { key.starts_with(k) } else { key == *k }) {
+            return Err(Error::input(format!(
+                "evaluate --set {raw}: only {} can change for an evaluation (the rest is the trained learner's)",
+                EVAL_KEYS
+                    .iter()
+                    .map(|k| if k.ends_with('.') { format!("{k}*") } else { k.to_string() })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        if (key.starts_with("planner.") || key == "distance") && options.maps.is_none() {
+            return Err(Error::input(format!(
+                "evaluate --set {raw}: a map in RUN/map/ keeps the settings it was built with; add --maps M to plan over maps built now"
+            )));
+        }
+    }
+    if options.out.contains('/') || !options.out.ends_with(".parquet") || options.out.starts_with('.') {
+        return Err(Error::input(format!("--out {}: expected a file name ending in .parquet", options.out)));
+    }
+    ExperimentConfig::load_resolved_with(run, &options.overrides)
+}
+
 /// The `evaluate` stage: [`evaluate`] under the run-folder lock, written as `RUN/eval.parquet`
 /// (see [`write_eval`]); returns the report and the table's path.
 pub fn evaluate_run(run: &Path, options: &EvalOptions) -> Result<(EvalReport, PathBuf)> {
@@ -265,7 +311,7 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions) -> Result<(EvalReport, Pa
     ExperimentConfig::load_resolved(run)?;
     let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
     let report = evaluate(run, options)?;
-    let path = write_eval(run, &report)?;
+    let path = write_eval_file(&run.join(&options.out), &report)?;
     Ok((report, path))
 }
 
@@ -292,6 +338,11 @@ fn built_map_planner(run: &Path, config: &ExperimentConfig, env: &dyn GoalEnv) -
 
 /// Write `report` as `RUN/eval.parquet`, atomically replacing any older file.
 pub fn write_eval(run: &Path, report: &EvalReport) -> Result<PathBuf> {
+    write_eval_file(&run.join(FILE), report)
+}
+
+/// Write `report` as the eval table `path`, atomically replacing any older file.
+pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
     let rows = &report.rows;
     let gd = report.goal_dim;
     let flat =
@@ -325,5 +376,5 @@ pub fn write_eval(run: &Path, report: &EvalReport) -> Result<PathBuf> {
     let batch = RecordBatch::try_new(schema, columns)
         .map_err(|e| Error::Other(format!("cannot assemble the eval table: {e}")))?;
     let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
-    table::write_table(&run.join(FILE), &batch, &meta)
+    table::write_table(path, &batch, &meta)
 }

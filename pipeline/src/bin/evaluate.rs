@@ -33,6 +33,14 @@ struct Args {
     /// Seed of the pairs `random:N` and `far:N` draw.
     #[arg(long, default_value_t = 1)]
     pairs_seed: u64,
+    /// Override a config key for this evaluation only, e.g. `--set planner.rule=paper`
+    /// (planner.*, distance, train.escape_stuck, train.eval_episodes, train.threads; planner
+    /// keys need --maps). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// File name of the table written in the run folder.
+    #[arg(long, default_value = "eval.parquet")]
+    out: String,
 }
 
 fn main() {
@@ -45,6 +53,8 @@ fn main() {
             maps: args.maps,
             pairs: args.pairs.as_deref().map(PairSource::parse).transpose()?,
             pairs_seed: args.pairs_seed,
+            overrides: args.overrides.clone(),
+            out: args.out.clone(),
             ..EvalOptions::new(setting)
         };
         let (report, path) = evaluate_run(&args.run, &options)?;
