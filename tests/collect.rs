@@ -181,7 +181,11 @@ fn bad_input_exits_2_with_a_message() {
     let r = run.to_str().unwrap();
     let unknown = collect(&["--env", "moon", "--episodes", "1", "--seed", "1", "--out", r]);
     assert_eq!(unknown.status.code(), Some(2));
-    assert!(stderr(&unknown).contains("unknown env `moon`") && stderr(&unknown).contains("reach2d"));
+    assert!(
+        stderr(&unknown).contains("invalid value 'moon'") && stderr(&unknown).contains("reach2d"),
+        "{}",
+        stderr(&unknown)
+    );
 
     let not_a_number = collect(&["--env", "reach2d", "--episodes", "many", "--seed", "1", "--out", r]);
     assert_eq!(not_a_number.status.code(), Some(2));

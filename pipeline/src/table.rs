@@ -100,6 +100,8 @@ pub enum WriteMode {
 pub struct TableWriter {
     path: PathBuf,
     tmp: PathBuf,
+    /// The schema with the table's metadata, which every batch is written under.
+    schema: SchemaRef,
     mode: WriteMode,
     writer: Option<ArrowWriter<File>>,
 }
@@ -119,16 +121,23 @@ impl TableWriter {
             .set_compression(Compression::SNAPPY)
             .set_key_value_metadata(Some(meta.to_key_values()))
             .build();
-        let writer = ArrowWriter::try_new(file, schema, Some(props))
+        // The metadata goes in the Arrow schema too (stored in the footer's `ARROW:schema`), where
+        // `pyarrow.parquet.read_schema(f).metadata` and most readers look for it.
+        let metadata: std::collections::HashMap<String, String> = meta.pairs.clone().into_iter().collect();
+        let schema = Arc::new(schema.as_ref().clone().with_metadata(metadata));
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
             .map_err(|e| Error::Other(format!("{}: cannot start Parquet writer: {e}", tmp.display())))?;
-        Ok(TableWriter { path: path.to_path_buf(), tmp, mode, writer: Some(writer) })
+        Ok(TableWriter { path: path.to_path_buf(), tmp, schema, mode, writer: Some(writer) })
     }
 
     /// Append one record batch (its schema must be the writer's).
     pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
         let writer = self.writer.as_mut().expect("TableWriter used after finish");
+        let batch = batch.clone().with_schema(self.schema.clone()).map_err(|e| {
+            Error::Other(format!("{}: batch does not fit the table: {e}", self.tmp.display()))
+        })?;
         writer
-            .write(batch)
+            .write(&batch)
             .map_err(|e| Error::Other(format!("{}: cannot write batch: {e}", self.tmp.display())))
     }
 
@@ -624,6 +633,12 @@ mod tests {
         assert_eq!(get(SCHEMA_KEY).as_deref(), Some("test/1"));
         assert_eq!(get(ENV_KEY).as_deref(), Some("line"));
         assert_eq!(get("k").as_deref(), Some("7"));
+        // And what `pyarrow.parquet.read_schema(path).metadata` shows: the Arrow schema's.
+        let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&path).unwrap()).unwrap();
+        let meta = builder.schema().metadata();
+        assert_eq!(meta.get(SCHEMA_KEY).map(String::as_str), Some("test/1"));
+        assert_eq!(meta.get(ENV_KEY).map(String::as_str), Some("line"));
+        assert_eq!(meta.get("k").map(String::as_str), Some("7"));
     }
 
     #[test]

@@ -8,8 +8,8 @@ use landmark::collect::{CollectOptions, collect};
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Env name (fourroom, reach2d, push2d).
-    #[arg(long)]
+    /// Env name.
+    #[arg(long, value_parser = landmark::env::NAMES.to_vec())]
     env: String,
     /// Number of episodes to collect.
     #[arg(long)]
