@@ -2,7 +2,7 @@
 # Copies the small result tables of the runs under RUNS (default runs/paper) into the
 # repository's results folder (default results/paper), one folder per run:
 # results/paper/<experiment>/seed-<n>/{config.toml, metrics.parquet, eval.parquet,
-# ablation.parquet}, whichever the run has. Replay shards, checkpoints and
+# eval-rule-*.parquet, ablation.parquet}, whichever the run has. Replay shards, checkpoints and
 # maps stay behind. Safe on runs still training: the trainer replaces metrics.parquet by rename,
 # and each copy lands under a temporary name first.
 #
@@ -18,11 +18,11 @@ while IFS= read -r config; do
   rel=${run#"$runs"/}
   out="$dest/$rel"
   mkdir -p "$out"
-  for table in config.toml metrics.parquet eval.parquet ablation.parquet; do
-    if [ -f "$run/$table" ]; then
-      cp "$run/$table" "$out/.$table.tmp"
-      mv "$out/.$table.tmp" "$out/$table"
-    fi
+  for path in "$run"/config.toml "$run"/metrics.parquet "$run"/eval.parquet "$run"/eval-rule-*.parquet "$run"/ablation.parquet; do
+    [ -f "$path" ] || continue
+    table=$(basename "$path")
+    cp "$path" "$out/.$table.tmp"
+    mv "$out/.$table.tmp" "$out/$table"
   done
   kept=$((kept + 1))
 done < <(find "$runs" -mindepth 1 -name config.toml -not -path '*/checkpoints/*' | sort)

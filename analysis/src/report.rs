@@ -299,6 +299,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     fps_vs_uniform(&mut w, by_exp.get("antmaze-fps").map(Vec::as_slice).unwrap_or(&[]))?;
     heatmap(&mut w, by_exp.get("reach2d-heatmap").map(Vec::as_slice).unwrap_or(&[]))?;
     fourroom(&mut w, metrics.get("fourroom").map(Vec::as_slice).unwrap_or(&[]))?;
+    rule_ablation(&mut w, &by_exp)?;
     maps(&mut w, &all)?;
 
     let index = out.join("index.md");
@@ -638,6 +639,133 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.md.push_str(&t.to_markdown());
     w.md.push('\n');
     w.csv("fps-vs-uniform.csv", &t)?;
+    Ok(())
+}
+
+/// Planner variants of `scripts/rule-ablation.sh`, in table order (the paper's rule first).
+const RULE_VARIANTS: &[&str] = &[
+    "paper",
+    "paper+min_edge",
+    "paper+best_incoming",
+    "paper+replan_stuck",
+    "paper+follow_route",
+    "paper+nearest_fallback",
+    "ours",
+];
+
+/// Success rate of each run's `eval-rule-<variant>-<split>.parquet` (planned rows, or unplanned
+/// ones for `her`), the runs that have one.
+fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for run in runs {
+        let path = run.file(&format!("eval-rule-{variant}-{split}.parquet"));
+        if !path.exists() {
+            continue;
+        }
+        let df = tables::read(&path, tables::EVAL)?;
+        let planned = variant != "her";
+        if let Some(&(_, _, rate, _)) = summary::eval_by_planner(&df, &path)?.iter().find(|r| r.0 == planned)
+        {
+            out.push(rate);
+        }
+    }
+    Ok(out)
+}
+
+/// The rule ablation on held-out far pairs: per experiment, each planner variant's success on the
+/// validation pairs (where the rule is chosen) and on the disjoint test pairs (where it is
+/// reported), with intervals over training seeds and the probability of beating HER alone.
+fn rule_ablation(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<()> {
+    w.section("Planner rules on held-out far pairs");
+    w.para("`scripts/rule-ablation.sh RUN...` evaluates each trained run on far start–goal pairs (`evaluate --pairs far:N`): the paper's rule, each addition of ours alone on top of it, all of ours (`ours`), and HER alone on the `-her` runs. The rule is chosen by mean validation success (pairs seed 1) and reported on disjoint test pairs (pairs seed 2).");
+    let mut any = false;
+    for (name, runs) in by_exp.iter().filter(|(n, _)| !n.ends_with("-her")) {
+        let her = by_exp.get(&format!("{name}-her")).map(Vec::as_slice).unwrap_or(&[]);
+        let baseline = rule_success(her, "her", "test")?;
+        let mut rows = Vec::new();
+        for variant in RULE_VARIANTS {
+            let (val, test) =
+                (rule_success(runs, variant, "validation")?, rule_success(runs, variant, "test")?);
+            if !val.is_empty() || !test.is_empty() {
+                rows.push((*variant, val, test));
+            }
+        }
+        if rows.is_empty() {
+            continue;
+        }
+        any = true;
+        let chosen = rows
+            .iter()
+            .filter(|(_, v, _)| !v.is_empty())
+            .fold(None::<(&str, f64)>, |best, (variant, v, _)| {
+                let m = summary::mean(v);
+                if best.is_none_or(|(_, b)| m > b) { Some((variant, m)) } else { best }
+            })
+            .map(|(v, _)| v);
+        let _ = write!(w.md, "### {name}\n\n");
+        let mut t = TextTable::new([
+            "variant",
+            "validation success",
+            "test success (mean, 95% CI)",
+            "P(> HER alone) on test (95% CI)",
+            "seeds",
+        ]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+        for (variant, val, test) in &rows {
+            let (lo, hi) = summary::bootstrap_ci(test, RESAMPLES, &mut rng);
+            let p = if baseline.is_empty() || test.is_empty() {
+                "—".to_string()
+            } else {
+                let p = summary::probability_of_improvement(test, &baseline);
+                let (plo, phi) = summary::bootstrap_pair_ci(
+                    test,
+                    &baseline,
+                    summary::probability_of_improvement,
+                    RESAMPLES,
+                    &mut rng,
+                );
+                format!("{p:.2} [{plo:.2}, {phi:.2}]")
+            };
+            let label =
+                if Some(*variant) == chosen { format!("{variant} (chosen)") } else { variant.to_string() };
+            t.push([
+                label,
+                num((!val.is_empty()).then(|| summary::mean(val)), 2),
+                if test.is_empty() {
+                    "—".into()
+                } else {
+                    format!("{:.2} [{lo:.2}, {hi:.2}]", summary::mean(test))
+                },
+                p,
+                test.len().max(val.len()).to_string(),
+            ]);
+        }
+        if !baseline.is_empty() {
+            let (lo, hi) = summary::bootstrap_ci(&baseline, RESAMPLES, &mut rng);
+            t.push([
+                "HER alone".to_string(),
+                num(
+                    Some(summary::mean(&rule_success(her, "her", "validation")?)).filter(|m| m.is_finite()),
+                    2,
+                ),
+                format!("{:.2} [{lo:.2}, {hi:.2}]", summary::mean(&baseline)),
+                "—".to_string(),
+                baseline.len().to_string(),
+            ]);
+        }
+        w.md.push_str(&t.to_markdown());
+        let _ = write!(
+            w.md,
+            "\nSuccess per training seed is the share of pairs reached; intervals are 95% percentile bootstrap over seeds ({RESAMPLES} resamples; P(> HER alone) stratified by method, rliable's probability of improvement).\n\n"
+        );
+        w.csv(&format!("rules-{name}.csv"), &t)?;
+    }
+    if !any {
+        w.missing(
+            "`eval-rule-<variant>-<split>.parquet` in any run",
+            "`scripts/rule-ablation.sh RUN...` over trained runs and their `-her` runs",
+        );
+    }
     Ok(())
 }
 

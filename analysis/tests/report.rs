@@ -73,6 +73,13 @@ fn report_writes_and_links_every_file() {
     assert!(index.contains("`reach2d` (planner rule ours, escape_stuck off) mean 0.95, IQM 0.95, 95% CI [0.90, 1.00] over 2 seed(s)"), "{index}");
     assert!(index.contains("`reach2d-her` (no planner, escape_stuck off) mean 0.30"), "{index}");
     assert!(index.contains("P(planner > HER alone) = 1.00, 95% CI [1.00, 1.00]"), "{index}");
+    // The rule ablation: ours wins on validation (1.00 against 0.50) and is reported on test.
+    assert!(index.contains("| paper | 0.50 | 0.50 [0.50, 0.50] | 1.00 [1.00, 1.00] | 2 |"), "{index}");
+    assert!(
+        index.contains("| ours (chosen) | 1.00 | 0.75 [0.75, 0.75] | 1.00 [1.00, 1.00] | 2 |"),
+        "{index}"
+    );
+    assert!(index.contains("| HER alone | — | 0.25 [0.25, 0.25] | — | 1 |"), "{index}");
 }
 
 #[test]

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use landmark::ablate::{self, AblationRow, Cell, write_rows};
 use landmark::config::{PlannerConfig, Sampler};
-use landmark::evaluate::{EvalReport, EvalRow, write_eval};
+use landmark::evaluate::{EvalReport, EvalRow, write_eval_file};
 use landmark::map::Weights;
 use landmark::map::planner::{LandmarkMap, connect};
 use landmark::map::tables::{MapCheckpoint, map_dir, stage_map_dir, write_map};
@@ -55,6 +55,11 @@ pub fn map(dir: &Path, env: &str, n: u32, center: [f32; 2], radius: f32) {
 /// Eval rows: `(planner, level, success, steps)`, all at `trained` env steps, written by the
 /// pipeline's `write_eval` as `dir/eval.parquet`.
 pub fn eval(dir: &Path, env: &str, rows: &[(bool, Option<u8>, bool, u32)], trained: u64) {
+    eval_as(dir, "eval.parquet", env, rows, trained);
+}
+
+/// [`eval`] under another file name in `dir` (as `evaluate --out NAME` writes).
+pub fn eval_as(dir: &Path, name: &str, env: &str, rows: &[(bool, Option<u8>, bool, u32)], trained: u64) {
     let rows = rows
         .iter()
         .enumerate()
@@ -72,7 +77,7 @@ pub fn eval(dir: &Path, env: &str, rows: &[(bool, Option<u8>, bool, u32)], train
             trained_env_steps: trained,
         })
         .collect();
-    write_eval(dir, &EvalReport { rows, env: env.to_string(), goal_dim: 2 }).unwrap();
+    write_eval_file(&dir.join(name), &EvalReport { rows, env: env.to_string(), goal_dim: 2 }).unwrap();
 }
 
 /// Ablation rows `(tau, n_landmarks, sampler, seed, success_rate)`, written by the pipeline's
@@ -110,6 +115,19 @@ pub fn synthetic_runs(root: &Path) {
     }
     let d = run_dir(root, "reach2d-her", 1, "reach2d", false, 50);
     metrics(&d, "reach2d", &[("success_rate", &curve(0.3))]);
+    // The rule ablation: HER alone reaches 1 of 4 test pairs.
+    let pairs = |planner: bool, reached: usize| -> Vec<(bool, Option<u8>, bool, u32)> {
+        (0..4).map(|i| (planner, None, i < reached, 10)).collect()
+    };
+    eval_as(&d, "eval-rule-her-test.parquet", "reach2d", &pairs(false, 1), 5000);
+    for seed in [1, 2] {
+        let d = root.join("reach2d").join(format!("seed-{seed}"));
+        // Paper's rule: 2 of 4 on validation, 2 of 4 on test; ours: 4 of 4 and 3 of 4.
+        eval_as(&d, "eval-rule-paper-validation.parquet", "reach2d", &pairs(true, 2), 5000);
+        eval_as(&d, "eval-rule-paper-test.parquet", "reach2d", &pairs(true, 2), 5000);
+        eval_as(&d, "eval-rule-ours-validation.parquet", "reach2d", &pairs(true, 4), 5000);
+        eval_as(&d, "eval-rule-ours-test.parquet", "reach2d", &pairs(true, 3), 5000);
+    }
     let d = run_dir(root, "pointmaze", 1, "pointmaze", true, 50);
     metrics(&d, "pointmaze", &[("success_rate", &curve(0.6))]);
     map(&map_dir(&d), "pointmaze", 10, [4.0, 4.0], 3.0);
