@@ -239,7 +239,8 @@ pub(crate) fn planned_test_outcome(
     agent: &dyn Agent,
     planner: &mut Planner,
 ) -> Result<Outcome> {
-    planned_outcome(env, r, escape_stuck, agent, planner, &mut PlanTimings::default())
+    let obs = env.reset(Mode::Test, r);
+    planned_outcome_from(env, obs, r, escape_stuck, agent, planner)
 }
 
 /// A training run in progress.

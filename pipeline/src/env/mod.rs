@@ -229,6 +229,16 @@ impl fmt::Debug for GoalMetric {
     }
 }
 
+/// The reward of a transition whose achieved goal is `distance` from the desired one: 0 within
+/// δ and −1 beyond (sparse), or `−distance` (dense).
+fn reward_at(spec: &EnvSpec, distance: f32) -> f32 {
+    match spec.reward {
+        RewardKind::Sparse if distance <= spec.delta => 0.0,
+        RewardKind::Sparse => -1.0,
+        RewardKind::Dense => -distance,
+    }
+}
+
 /// A goal-conditioned environment.
 pub trait GoalEnv: Send {
     /// Static facts: spaces, horizons, δ, reward kind.
@@ -272,16 +282,7 @@ pub trait GoalEnv: Send {
 
     /// Reward for reaching `achieved` when the goal is `desired`.
     fn compute_reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
-        match self.spec().reward {
-            RewardKind::Sparse => {
-                if self.is_success(achieved, desired) {
-                    0.0
-                } else {
-                    -1.0
-                }
-            }
-            RewardKind::Dense => -self.goal_distance(achieved, desired),
-        }
+        reward_at(self.spec(), self.goal_distance(achieved, desired))
     }
 
     /// Vectorised [`GoalEnv::compute_reward`]: `achieved` and `desired` hold `out.len()` goals
@@ -290,8 +291,10 @@ pub trait GoalEnv: Send {
         let g = self.spec().goal_dim();
         assert_eq!(achieved.len(), out.len() * g, "achieved goals do not match the output length");
         assert_eq!(desired.len(), out.len() * g, "desired goals do not match the output length");
+        // One metric for the whole batch (HER relabels whole batches through here).
+        let metric = self.goal_metric();
         for ((r, a), d) in out.iter_mut().zip(achieved.chunks_exact(g)).zip(desired.chunks_exact(g)) {
-            *r = self.compute_reward(a, d);
+            *r = reward_at(self.spec(), metric.distance(a, d));
         }
     }
 
