@@ -7,11 +7,13 @@ use arrow::array::{Array, Float32Array, UInt32Array};
 use arrow::datatypes::{DataType, UInt32Type, UInt64Type};
 use indicatif::ProgressBar;
 use landmark::config::ExperimentConfig;
-use landmark::evaluate;
 use landmark::map::planner::LandmarkMap;
-use landmark::map::tables::{self, MapOverrides};
+use landmark::map::tables;
+use landmark::run::{self as train, map_dir, stage_map_dir};
+use landmark::stages::build_map::{BuildMapOptions, build_run_map};
+use landmark::stages::evaluate;
+use landmark::stages::train::Trainer;
 use landmark::table::{ColumnType, TableFile};
-use landmark::train::{self, Trainer};
 
 fn experiment(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
@@ -107,7 +109,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
     let r = run.to_str().unwrap();
     // The trainer kept the map of its evaluation at the checkpoint (episode 6).
-    let stage = tables::stage_map_dir(&run, 6);
+    let stage = stage_map_dir(&run, 6);
     for name in ["landmarks.parquet", "edges.parquet", "distances.parquet"] {
         assert!(stage.join(name).is_file(), "{name} missing from {}", stage.display());
     }
@@ -140,7 +142,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     // The tables: columns, types, metadata.
     let spec = landmark::env::make(&cfg.env, &cfg.env_config).unwrap().spec().clone();
     let (k, od, gd) = (12, spec.obs_dim(), spec.goal_dim());
-    let f = TableFile::open(&tables::landmarks_path(&run), tables::LANDMARKS_SCHEMA).unwrap();
+    let f = TableFile::open(&tables::landmarks_path(&map_dir(&run)), tables::LANDMARKS_SCHEMA).unwrap();
     check_meta(&f, k, od, gd, 3.5);
     let t = f
         .read(&[
@@ -154,7 +156,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert_eq!(t.primitive::<UInt32Type>("landmark").unwrap(), (0..k as u32).collect::<Vec<_>>());
     assert!(t.primitive::<UInt64Type>("episode").unwrap().iter().all(|e| *e < 6));
 
-    let f = TableFile::open(&tables::edges_path(&run), tables::EDGES_SCHEMA).unwrap();
+    let f = TableFile::open(&tables::edges_path(&map_dir(&run)), tables::EDGES_SCHEMA).unwrap();
     check_meta(&f, k, od, gd, 3.5);
     let edges = f
         .read(&[
@@ -166,7 +168,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
         .unwrap();
     assert_eq!(edges.num_rows(), k * k);
 
-    let f = TableFile::open(&tables::distances_path(&run), tables::DISTANCES_SCHEMA).unwrap();
+    let f = TableFile::open(&tables::distances_path(&map_dir(&run)), tables::DISTANCES_SCHEMA).unwrap();
     check_meta(&f, k, od, gd, 3.5);
     let dist = f
         .read(&[
@@ -180,17 +182,18 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert!(dist.batch().schema().field_with_name("next_hop").unwrap().is_nullable());
 
     // read_map gives back the map the binary built, which equals the library's own build.
-    let planner = tables::map_planner_config(&run, &cfg.planner).unwrap();
+    let planner = tables::map_planner_config(&map_dir(&run), &cfg.planner).unwrap();
     assert_eq!((planner.landmarks, planner.tau), (k, 3.5));
-    let read = tables::read_map(&run, &planner).unwrap();
-    let overrides = MapOverrides {
+    let read = tables::read_map(&map_dir(&run), &planner).unwrap();
+    let overrides = BuildMapOptions {
         landmarks: Some(k),
         tau: Some(3.5),
         sampler: Some(landmark::config::Sampler::Uniform),
+        ..BuildMapOptions::default()
     };
-    let built = tables::build_run_map(&run, &overrides).unwrap();
+    let built = build_run_map(&run, &overrides).unwrap();
     assert_same_map(&built.map, &read);
-    assert_same_map(&built.map, &tables::read_map(&run, &planner).unwrap());
+    assert_same_map(&built.map, &tables::read_map(&map_dir(&run), &planner).unwrap());
     // The distances table is the in-memory graph's shortest paths.
     let d = dist.column("distance").unwrap().as_any().downcast_ref::<Float32Array>().unwrap().clone();
     let hops = dist.column("next_hop").unwrap().as_any().downcast_ref::<UInt32Array>().unwrap().clone();
@@ -240,7 +243,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert_eq!(n, cfg.train.eval_episodes as usize);
 
     // A map with a file missing is rejected, pointing at build-map.
-    std::fs::remove_file(tables::distances_path(&run)).unwrap();
+    std::fs::remove_file(tables::distances_path(&map_dir(&run))).unwrap();
     let o = evaluate_bin(&["--run", r, "--planner", "on"]);
     assert_exit(&o, 2, "build-map");
 
@@ -276,8 +279,8 @@ fn ablate_bin(args: &[&str]) -> Output {
 
 #[test]
 fn ablate_resumes_and_shards_partition_the_grid() {
-    use landmark::ablate::{self, Grid, Shard};
     use landmark::config::Sampler;
+    use landmark::stages::ablate::{self, AblateOptions, Grid, Shard};
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     Trainer::open(&tiny(), &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
@@ -287,31 +290,34 @@ fn ablate_resumes_and_shards_partition_the_grid() {
         samplers: vec![Sampler::Fps, Sampler::Uniform],
         seeds: vec![3],
     };
-    let full = ablate::ablate(&run, &grid, None, Some(2), |_| {}).unwrap();
+    let two = AblateOptions { episodes: Some(2), ..AblateOptions::default() };
+    let full = ablate::ablate(&run, &grid, &two, |_| {}).unwrap();
     assert_eq!((full.ran, full.rows.len()), (4, 4));
     let cells: Vec<_> = full.rows.iter().map(|r| r.cell).collect();
     assert_eq!(cells, grid.cells());
     assert!(full.rows.iter().all(|r| r.episodes == 2 && (0.0..=1.0).contains(&r.success_rate)));
-    assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap(), full.rows);
+    assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap(), (full.rows.clone(), Vec::new()));
 
     // Run again: nothing is redone.
-    let again = ablate::ablate(&run, &grid, None, Some(2), |_| panic!("a done cell ran again")).unwrap();
+    let again = ablate::ablate(&run, &grid, &two, |_| panic!("a done cell ran again")).unwrap();
     assert_eq!((again.ran, again.rows), (0, full.rows.clone()));
     // A larger grid runs only its new cells.
     let wider = Grid { seeds: vec![3, 4], ..grid.clone() };
     let mut ran = Vec::new();
-    let grown = ablate::ablate(&run, &wider, None, Some(2), |r| ran.push(r.cell.seed)).unwrap();
+    let grown = ablate::ablate(&run, &wider, &two, |r| ran.push(r.cell.seed)).unwrap();
     assert_eq!((grown.ran, ran), (4, vec![4; 4]));
 
     // Shards split the grid; an unsharded call merges them without running anything, and the
     // cells equal those of the unsharded sweep (each cell depends on its seed only).
     std::fs::remove_file(run.join(ablate::FILE)).unwrap();
     let (a, b) = (Shard::parse("1/2").unwrap(), Shard::parse("2/2").unwrap());
-    let first = ablate::ablate(&run, &grid, Some(a), Some(2), |_| {}).unwrap();
-    let second = ablate::ablate(&run, &grid, Some(b), Some(2), |_| {}).unwrap();
+    let first =
+        ablate::ablate(&run, &grid, &AblateOptions { shard: Some(a), ..two.clone() }, |_| {}).unwrap();
+    let second =
+        ablate::ablate(&run, &grid, &AblateOptions { shard: Some(b), ..two.clone() }, |_| {}).unwrap();
     assert_eq!((first.ran, second.ran), (2, 2));
     assert!(first.path.ends_with("ablation-1-of-2.parquet"));
-    let merged = ablate::ablate(&run, &grid, None, Some(2), |_| panic!("a shard's cell ran again")).unwrap();
+    let merged = ablate::ablate(&run, &grid, &two, |_| panic!("a shard's cell ran again")).unwrap();
     assert_eq!(merged.rows, full.rows);
 
     // The binary: a bad shard or grid value exits 2; a run without a checkpoint too.
@@ -345,7 +351,7 @@ fn ablate_resumes_and_shards_partition_the_grid() {
 
 /// The `(episode, env_steps)` a run's `map/` records as the checkpoint it was built from.
 fn map_built_from(run: &Path) -> (u64, u64) {
-    let c = tables::map_checkpoint(run).unwrap().expect("the map records its checkpoint");
+    let c = tables::map_checkpoint(&map_dir(run)).unwrap().expect("the map records its checkpoint");
     (c.episode, c.env_steps)
 }
 
@@ -377,8 +383,7 @@ fn a_map_older_than_the_learner_is_refused_until_rebuilt() {
     let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     // The trainer's stage maps record their checkpoints too.
-    let f = TableFile::open(&tables::stage_map_dir(&run, 12).join("edges.parquet"), tables::EDGES_SCHEMA)
-        .unwrap();
+    let f = TableFile::open(&stage_map_dir(&run, 12).join("edges.parquet"), tables::EDGES_SCHEMA).unwrap();
     assert_eq!(f.meta_parse::<u64>("checkpoint_episode").unwrap(), 12);
 }
 
@@ -449,7 +454,7 @@ fn a_second_writer_on_a_run_folder_is_refused_at_once() {
     child.0.wait().unwrap();
     let o = evaluate_bin(&["--run", r, "--planner", "off", "--episodes", "1"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
-    assert!(std::fs::read_to_string(run.join(landmark::lock::FILE)).unwrap().ends_with(" evaluate\n"));
+    assert!(std::fs::read_to_string(run.join(landmark::run::lock::FILE)).unwrap().ends_with(" evaluate\n"));
 }
 
 /// A column of the eval table of `run`, as Float32 values (null as NaN).

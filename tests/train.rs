@@ -12,7 +12,8 @@ use landmark::env::{self, Mode};
 use landmark::metrics::MetricsLog;
 use landmark::replay::{self, Episode};
 use landmark::rng::rng;
-use landmark::train::{self, Trainer};
+use landmark::run as train;
+use landmark::stages::train::Trainer;
 
 fn experiment(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
@@ -44,7 +45,7 @@ fn probes(name: &str) -> (Vec<f32>, Vec<f32>) {
     (obs, goals)
 }
 
-fn greedy(agent: &dyn Agent, obs: &[f32], goals: &[f32]) -> Vec<landmark::rollout::ActionValue> {
+fn greedy(agent: &dyn Agent, obs: &[f32], goals: &[f32]) -> Vec<landmark::env::ActionValue> {
     agent.act(obs, goals, false, &mut rng(0, 0)).unwrap()
 }
 
@@ -331,7 +332,8 @@ fn a_non_finite_loss_stops_the_run_and_keeps_the_last_good_checkpoint() {
 
     let err = t.run(None, &ProgressBar::hidden()).unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, landmark::Error::NonFinite(_)), "{msg}");
+    assert!(matches!(err, landmark::Error::Diverged(_)), "{msg}");
+    assert_eq!(err.exit_code(), 1, "a diverged run is a run-time failure, not bad input");
     assert!(msg.contains("last good checkpoint") && msg.contains(good.to_str().unwrap()), "{msg}");
     // The last good checkpoint is intact and still the latest.
     assert_eq!(train::latest_checkpoint(&run).unwrap().1, good);
@@ -490,15 +492,16 @@ fn her_ddpg_learns_an_open_plane() {
 fn a_warm_start_preloads_a_collected_replay() {
     let tmp = tempfile::tempdir().unwrap();
     let demo = tmp.path().join("demo");
-    let opts = landmark::collect::CollectOptions {
+    let opts = landmark::stages::collect::CollectOptions {
         env: "reach2d".into(),
+        env_config: Default::default(),
         episodes: 4,
         seed: 5,
         out: demo.clone(),
         append: false,
         shard_episodes: 100,
     };
-    landmark::collect::collect(&opts, &ProgressBar::hidden()).unwrap();
+    landmark::stages::collect::collect(&opts, &ProgressBar::hidden()).unwrap();
     let warm = format!("train.warm_start=\"{}\"", demo.display());
     let cfg = small_reach(&[warm.as_str(), "train.episodes=2", "planner.enabled=false"]);
     let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();

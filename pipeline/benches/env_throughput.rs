@@ -13,8 +13,9 @@ use landmark::env::fetch::{Fetch, FetchTask};
 use landmark::env::maze_env::{AntMaze, MazeAgent as _, MazeTask, PointMaze};
 use landmark::env::sim::{Assets, Sim};
 use landmark::env::{Action, EnvConfig, GoalEnv, Mode};
+use landmark::env::{ActionValue, random_action};
 use landmark::rng::{Rng, rng};
-use landmark::rollout::{ActionValue, random_action, run_episodes_parallel};
+use landmark::rollout::run_episodes_parallel;
 use rand::Rng as _;
 
 /// Envs stepped together in the parallel measurement.

@@ -21,12 +21,13 @@ use std::time::Instant;
 use landmark::agent::Agent;
 
 use landmark::config::{ExperimentConfig, PlannerConfig, Precision};
+use landmark::env::random_action;
 use landmark::env::{self, EnvConfig, GoalEnv, GoalMetric, Mode};
 use landmark::map::planner::{Planner, build_map};
 use landmark::replay::{ReplaySpec, ReplayStore};
 use landmark::rng::rng;
-use landmark::rollout::{random_action, run_episode};
-use landmark::train;
+use landmark::rollout::run_episode;
+use landmark::run as train;
 
 const LANDMARKS: [usize; 3] = [100, 200, 400];
 const EPISODES: u64 = 40;

@@ -16,7 +16,7 @@ use std::path::Path;
 
 use indicatif::ProgressBar;
 use landmark::config::ExperimentConfig;
-use landmark::train::{StepTimes, Trainer};
+use landmark::stages::train::{StepTimes, Trainer};
 
 /// Episodes before the measurement: the planner drives episodes from here on.
 const WARM: u64 = 6;

@@ -79,3 +79,24 @@ pub fn progress(len: u64, unit: &str) -> ProgressBar {
 pub fn set_threads(threads: u32) {
     let _ = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1) as usize).build_global();
 }
+
+/// The config flags every stage takes: `--set KEY=VALUE` overrides and `--threads N`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ConfigFlags {
+    /// Override one config key, e.g. `--set planner.tau=20` (repeatable; which keys a stage
+    /// accepts is in its help and the README).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Threads for libtorch and rayon (the same as `--set train.threads=N`).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
+}
+
+impl ConfigFlags {
+    /// The `--set` overrides, with `--threads N` as `train.threads=N` after them.
+    pub fn overrides(&self) -> Vec<String> {
+        let mut out = self.overrides.clone();
+        out.extend(self.threads.map(|n| format!("train.threads={n}")));
+        out
+    }
+}

@@ -390,7 +390,7 @@ pub struct TrainConfig {
     /// Evaluation episodes (with or without the planner, in `train` and `evaluate`): a step
     /// that would repeat the previous one exactly, observation and action, is replaced by one
     /// uniformly random action, since the deterministic env would repeat it to the horizon
-    /// (see [`crate::eval::run_until_success`]). Observations with velocities or time never
+    /// (see `eval::run_until_success`). Observations with velocities or time never
     /// repeat, so MuJoCo envs are unaffected.
     pub escape_stuck: bool,
     /// Episodes between checkpoints.
@@ -1086,6 +1086,27 @@ impl Override {
             Error::input(format!("{source}: --set {}: `{prefix}` in the file is not a table", self.raw))
         })
     }
+}
+
+/// The env options of `--set env_config.KEY=VALUE` overrides alone, for `collect`, which runs
+/// an env without a config file. Keys outside `env_config` are bad input.
+pub fn env_config_from_overrides(overrides: &[String]) -> Result<EnvConfig> {
+    let source = "collect";
+    let mut table = Table::new();
+    table.insert("env_config".to_string(), Value::Table(Table::new()));
+    for raw in overrides {
+        let o = Override::parse(raw, source)?;
+        if o.path.first().map(String::as_str) != Some("env_config") {
+            return Err(Error::input(format!(
+                "collect --set {raw}: only env_config.* keys apply to collect"
+            )));
+        }
+        o.apply(&mut table, source)?;
+    }
+    let value = table.remove("env_config").unwrap_or_else(|| Value::Table(Table::new()));
+    value
+        .try_into::<EnvConfig>()
+        .map_err(|e| Error::input(format!("collect --set: {}", e.to_string().trim_end())))
 }
 
 #[cfg(test)]

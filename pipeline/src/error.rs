@@ -1,5 +1,6 @@
 //! The crate's error type. Every error knows the exit code a stage binary reports for it:
-//! 2 for bad input (config, flags, tables, data), 1 for anything else.
+//! 2 for bad input (config, flags, tables, data), 1 for a failure at run time (a diverged
+//! learner, an I/O error, a failure of ours or of a dependency); 0 is success.
 use std::path::{Path, PathBuf};
 
 /// Errors raised by the library. Binaries print the message and exit with [`Error::exit_code`].
@@ -16,9 +17,13 @@ pub enum Error {
         /// What was wrong with it.
         message: String,
     },
-    /// Non-finite numbers where finite ones are required (data or losses).
+    /// Non-finite numbers in input data: a table, a replay episode, landmark coordinates.
     #[error("non-finite value: {0}")]
     NonFinite(String),
+    /// A learner produced non-finite numbers (a loss, an action, a value): the run diverged.
+    /// The message names the last good checkpoint where the trainer knows it.
+    #[error("diverged: {0}")]
+    Diverged(String),
     /// An operating-system error on a file that should have been usable.
     #[error("{path}: {source}")]
     Io {
@@ -37,7 +42,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) | Error::Table { .. } | Error::NonFinite(_) => 2,
-            Error::Io { .. } | Error::Other(_) => 1,
+            Error::Diverged(_) | Error::Io { .. } | Error::Other(_) => 1,
         }
     }
 

@@ -4,27 +4,25 @@
 //! NeurIPS 2019): hindsight-relabelled goal-conditioned learners, a landmark graph over the
 //! visited states, and planning over that graph.
 //!
-//! The data flows env → replay → learner → map → planner → eval; each stage binary in
-//! `src/bin/` is a thin shell over these modules, and stages talk only through Parquet tables.
+//! The data flows env → replay → learner ([`agent`]) → [`map`] → [`eval`] → [`run`] folder →
+//! [`stages`]; each module uses only the modules of lower layers (docs/DESIGN.md §8, checked by
+//! `tests/layers.rs`). Each stage binary in `src/bin/` is a thin shell over one stage function,
+//! and stages talk only through the run folder's Parquet tables.
 #![warn(missing_docs)]
 
-pub mod ablate;
 pub mod agent;
 pub mod cli;
-pub mod collect;
 pub mod config;
 pub mod env;
 pub mod error;
 pub mod eval;
-pub mod evaluate;
-pub mod lock;
 pub mod map;
 pub mod metrics;
-pub mod pairs;
 pub mod replay;
 pub mod rng;
 pub mod rollout;
+pub mod run;
+pub mod stages;
 pub mod table;
-pub mod train;
 
 pub use error::{Error, Result};

@@ -1,41 +1,11 @@
 //! Running episodes: one env, one policy, one episode's worth of transitions; or many envs in
 //! lock-step, stepped in parallel, with one batched policy call per step.
-use rand::Rng as _;
 use rayon::prelude::*;
 
-use crate::env::{Action, ActionSpace, GoalEnv, Mode, Observation};
+use crate::env::{ActionValue, GoalEnv, Mode, Observation};
 use crate::error::Result;
 use crate::replay::{Episode, EpisodeBuilder, ReplaySpec};
 use crate::rng::Rng;
-
-/// An action a policy chose, owned so it can outlive the policy call.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ActionValue {
-    /// A discrete action index.
-    Discrete(usize),
-    /// A continuous action vector.
-    Continuous(Vec<f32>),
-}
-
-impl ActionValue {
-    /// Borrow as the env's [`Action`].
-    pub fn as_action(&self) -> Action<'_> {
-        match self {
-            ActionValue::Discrete(a) => Action::Discrete(*a),
-            ActionValue::Continuous(v) => Action::Continuous(v),
-        }
-    }
-}
-
-/// A uniformly random action from `space`.
-pub fn random_action(space: &ActionSpace, rng: &mut Rng) -> ActionValue {
-    match space {
-        ActionSpace::Discrete(n) => ActionValue::Discrete(rng.random_range(0..*n)),
-        ActionSpace::Continuous(b) => ActionValue::Continuous(
-            b.low.iter().zip(&b.high).map(|(lo, hi)| rng.random_range(*lo..=*hi)).collect(),
-        ),
-    }
-}
 
 /// Run one full episode of `env` in `mode` (to the mode's horizon), choosing actions with
 /// `policy`, and return it as replay episode `id`. `rng` drives the env's reset and is handed
@@ -115,7 +85,7 @@ pub fn run_episodes_parallel(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::{EnvConfig, make};
+    use crate::env::{ActionSpace, EnvConfig, make, random_action};
     use crate::rng::rng;
 
     /// A policy that reads its row and its RNG: a random action nudged by the observation.
@@ -176,7 +146,7 @@ mod tests {
         let mut batch = envs(&["acrobot", "acrobot"]);
         let mut rngs = vec![rng(0, 0), rng(0, 1)];
         let out = run_episodes_parallel(&mut batch, Mode::Test, &[0, 1], &mut rngs, |_, _| {
-            Err(crate::Error::NonFinite("action".into()))
+            Err(crate::Error::Diverged("action".into()))
         });
         assert!(out.is_err());
         assert!(

@@ -2,13 +2,14 @@
 #![allow(dead_code)]
 use std::path::{Path, PathBuf};
 
-use landmark::ablate::{self, AblationRow, Cell, write_rows};
 use landmark::config::{PlannerConfig, Sampler};
-use landmark::evaluate::{EvalReport, EvalRow, write_eval_file};
 use landmark::map::Weights;
 use landmark::map::planner::{LandmarkMap, connect};
-use landmark::map::tables::{MapCheckpoint, map_dir, stage_map_dir, write_map};
+use landmark::map::tables::{MapCheckpoint, write_map};
 use landmark::metrics::{MetricsLog, Phase};
+use landmark::run::{map_dir, stage_map_dir};
+use landmark::stages::ablate::{self, AblationRow, Cell, write_rows};
+use landmark::stages::evaluate::{EvalReport, EvalRow, write_eval_file};
 
 pub fn run_dir(root: &Path, exp: &str, seed: u64, env: &str, planner: bool, episodes: u64) -> PathBuf {
     let dir = root.join(exp).join(format!("seed-{seed}"));
@@ -93,7 +94,7 @@ pub fn ablation(dir: &Path, env: &str, rows: &[(f32, u32, Sampler, u64, f64)]) {
             trained_env_steps: 8000,
         })
         .collect();
-    write_rows(&dir.join(ablate::FILE), env, &rows).unwrap();
+    write_rows(&dir.join(ablate::FILE), env, &[], &rows).unwrap();
 }
 
 /// The whole synthetic runs folder the report and notebook tests use.

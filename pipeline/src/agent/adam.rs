@@ -8,6 +8,15 @@ use std::collections::BTreeMap;
 
 use tch::{Kind, Tensor};
 
+/// The parameters and state of an [`Adam`] at one moment (see [`Adam::snapshot`]).
+#[derive(Debug)]
+pub struct AdamSnapshot {
+    params: Vec<Tensor>,
+    exp_avg: Vec<Tensor>,
+    exp_avg_sq: Vec<Tensor>,
+    step: u64,
+}
+
 /// Adam over a fixed list of parameters.
 #[derive(Debug)]
 pub struct Adam {
@@ -68,6 +77,34 @@ impl Adam {
                 let _ = p.f_sub_(&(&*m / denom * step_size)).expect("adam parameter update");
             }
         });
+    }
+
+    /// A deep copy of the parameters and the state, for [`restore`](Self::restore): an update
+    /// that turns out to fail after this optimiser stepped can be taken back exactly.
+    pub fn snapshot(&self) -> AdamSnapshot {
+        let copy = |ts: &[Tensor]| tch::no_grad(|| ts.iter().map(Tensor::copy).collect());
+        AdamSnapshot {
+            params: copy(&self.params),
+            exp_avg: copy(&self.exp_avg),
+            exp_avg_sq: copy(&self.exp_avg_sq),
+            step: self.step,
+        }
+    }
+
+    /// Put the parameters and the state back as they were at `snapshot`.
+    pub fn restore(&mut self, snapshot: &AdamSnapshot) {
+        tch::no_grad(|| {
+            for (now, then) in [
+                (&mut self.params, &snapshot.params),
+                (&mut self.exp_avg, &snapshot.exp_avg),
+                (&mut self.exp_avg_sq, &snapshot.exp_avg_sq),
+            ] {
+                for (t, s) in now.iter_mut().zip(then) {
+                    t.copy_(s);
+                }
+            }
+        });
+        self.step = snapshot.step;
     }
 
     /// Number of steps taken.

@@ -14,11 +14,10 @@ use super::normalizer::Normalizer;
 use super::tensors::{self, rows};
 use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
 use crate::config::{DdpgConfig, Precision};
-use crate::env::{ActionSpace, EnvSpec};
+use crate::env::{ActionSpace, ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
 use crate::rng::Rng;
-use crate::rollout::ActionValue;
 
 /// The actor's and critic's online and target networks with their optimisers.
 pub struct Ddpg {
@@ -189,7 +188,7 @@ fn finite_loss(name: &str, loss: &Tensor) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Error::NonFinite(format!("DDPG {name} loss is {v}; stopping before the update")))
+        Err(Error::Diverged(format!("DDPG {name} loss is {v}; stopping before the update")))
     }
 }
 
@@ -233,12 +232,15 @@ impl Agent for Ddpg {
         let q = self.critic.forward(&Tensor::cat(&[&x, &a], 1));
         let critic_loss = (q - target).square().mean(None);
         let critic = finite_loss("critic", &critic_loss)?;
+        // The actor's loss reads the stepped critic; should it fail, the critic's step is taken
+        // back, so a failed update changes nothing (the `Agent` contract).
+        let before = self.critic_opt.snapshot();
         self.critic_opt.backward_step(&critic_loss);
 
         let pi = self.actor.forward(&x).tanh();
         let q_pi = self.critic.forward(&Tensor::cat(&[&x, &pi], 1));
         let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
-        let actor = finite_loss("actor", &actor_loss)?;
+        let actor = finite_loss("actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
         self.actor_opt.backward_step(&actor_loss);
 
         self.state.updates += 1;
@@ -292,5 +294,43 @@ impl Agent for Ddpg {
         self.state = state;
         self.bf16.invalidate();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{GoalEnv, Mode, plane::Reach2d, random_action};
+    use crate::replay::{HerConfig, HerSampler, ReplaySpec, ReplayStore};
+    use crate::rng::rng;
+    use crate::rollout::run_episode;
+
+    #[test]
+    fn an_update_whose_actor_loss_fails_leaves_the_critic_as_it_was() {
+        let mut env = Reach2d::new(&Default::default());
+        let spec = env.spec().clone();
+        let mut store = ReplayStore::new(ReplaySpec::from_env(&spec), 1000).unwrap();
+        let episode =
+            run_episode(&mut env, Mode::Train, 0, &mut rng(1, 0), |_, r| Ok(random_action(&spec.action, r)))
+                .unwrap();
+        store.push(episode).unwrap();
+        let batch =
+            HerSampler::new(HerConfig::default()).unwrap().sample(&store, &env, 32, &mut rng(1, 1)).unwrap();
+        let (obs, goals) = (&batch.obs[..spec.obs_dim() * 8], &batch.goal[..spec.goal_dim() * 8]);
+
+        // A finite critic loss, then a NaN actor loss (its action penalty is NaN).
+        let cfg = DdpgConfig { action_l2: f64::NAN, ..DdpgConfig::default() };
+        let mut agent = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let before = agent.values(obs, goals, Precision::F32).unwrap();
+        let err = agent.update(&batch).unwrap_err();
+        assert!(matches!(err, Error::Diverged(_)) && err.to_string().contains("actor"), "{err}");
+        assert_eq!(agent.values(obs, goals, Precision::F32).unwrap(), before, "the critic moved");
+        assert_eq!((agent.critic_opt.steps(), agent.actor_opt.steps()), (0, 0));
+
+        // The control: with a finite penalty the same update moves the critic.
+        let mut agent = Ddpg::new(&DdpgConfig::default(), &spec, 0.98, Device::Cpu).unwrap();
+        let before = agent.values(obs, goals, Precision::F32).unwrap();
+        agent.update(&batch).unwrap();
+        assert_ne!(agent.values(obs, goals, Precision::F32).unwrap(), before);
     }
 }

@@ -12,11 +12,10 @@ use super::mlp::{Bf16Copies, bf16_copy, mlp};
 use super::tensors::{self, rows};
 use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
 use crate::config::{DqnConfig, Precision};
-use crate::env::{ActionSpace, EnvSpec};
+use crate::env::{ActionSpace, ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
 use crate::rng::Rng;
-use crate::rollout::ActionValue;
 
 /// The online and target Q-networks and the optimiser.
 pub struct Dqn {
@@ -154,7 +153,7 @@ impl Agent for Dqn {
         let loss = (q - target).square().mean(None);
         let critic = loss.double_value(&[]);
         if !critic.is_finite() {
-            return Err(Error::NonFinite(format!("DQN loss is {critic}; stopping before the update")));
+            return Err(Error::Diverged(format!("DQN loss is {critic}; stopping before the update")));
         }
         self.opt.backward_step(&loss);
         self.state.updates += 1;

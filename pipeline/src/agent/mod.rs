@@ -5,11 +5,10 @@ use std::path::Path;
 use tch::Device;
 
 use crate::config::{Algo, DistanceKind, ExperimentConfig, Precision};
-use crate::env::EnvSpec;
+use crate::env::{ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, Episode};
 use crate::rng::Rng;
-use crate::rollout::ActionValue;
 
 pub mod adam;
 pub mod ddpg;
@@ -34,11 +33,11 @@ pub const CHUNK_ROWS: usize = 16_384;
 pub trait Agent: Send {
     /// Actions for `n` rows of observations and goals (row-major); with `explore` the
     /// exploration policy (noise, ε-random actions) is used, else the greedy one. Non-finite
-    /// network outputs are an error ([`Error::NonFinite`]), never an action.
+    /// network outputs are an error ([`Error::Diverged`]), never an action.
     fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>>;
 
     /// One gradient update on a replay batch. Non-finite losses are an error
-    /// ([`Error::NonFinite`]) and leave the networks as they were before the update.
+    /// ([`Error::Diverged`]) and leave the networks as they were before the update.
     fn update(&mut self, batch: &Batch) -> Result<Losses>;
 
     /// Take in a collected training episode (input statistics, exploration schedule).
@@ -86,11 +85,11 @@ fn load_parts<T: serde::de::DeserializeOwned>(
     Ok((tensors, state))
 }
 
-/// `Ok(values)` when all are finite, else a [`Error::NonFinite`] naming `what`.
+/// `Ok(values)` when all are finite, else an [`Error::Diverged`] naming `what`.
 fn finite(values: Vec<f32>, what: &str) -> Result<Vec<f32>> {
     match values.iter().find(|v| !v.is_finite()) {
         None => Ok(values),
-        Some(v) => Err(Error::NonFinite(format!("{what} produced {v}"))),
+        Some(v) => Err(Error::Diverged(format!("{what} produced {v}"))),
     }
 }
 

@@ -3,8 +3,9 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use landmark::ablate::{Grid, Shard, ablate};
+use landmark::cli::ConfigFlags;
 use landmark::map::tables::{parse_sampler, sampler_name};
+use landmark::stages::ablate::{AblateOptions, Grid, Shard, ablate};
 
 /// Sweep the planner's settings over a trained run without retraining.
 #[derive(Parser)]
@@ -31,6 +32,13 @@ struct Args {
     /// Run only part i of n of the grid (1-based), into `RUN/ablation-i-of-n.parquet`.
     #[arg(long)]
     shard: Option<String>,
+    /// Sweep the checkpoint of this episode instead of the latest.
+    #[arg(long, value_name = "EPISODE")]
+    checkpoint: Option<u64>,
+    /// Config overrides for every cell (planner.* except tau, landmarks and sampler, distance,
+    /// train.escape_stuck, train.threads) and threads.
+    #[command(flatten)]
+    config_flags: ConfigFlags,
 }
 
 fn main() {
@@ -41,7 +49,13 @@ fn main() {
         let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
         let bar =
             landmark::cli::progress(grid.cells().len() as u64 / shard.map_or(1, |s| s.count as u64), "cells");
-        let report = ablate(&args.run, &grid, shard, args.episodes, |row| {
+        let options = AblateOptions {
+            shard,
+            episodes: args.episodes,
+            overrides: args.config_flags.overrides(),
+            checkpoint: args.checkpoint,
+        };
+        let report = ablate(&args.run, &grid, &options, |row| {
             bar.inc(1);
             tracing::info!(
                 tau = row.cell.tau,

@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use landmark::map::tables::{MapOverrides, build_run_map, parse_sampler};
+use landmark::cli::ConfigFlags;
+use landmark::map::tables::parse_sampler;
+use landmark::stages::build_map::{BuildMapOptions, build_run_map};
 
 /// Build the landmark map of a trained run.
 #[derive(Parser)]
@@ -21,17 +23,27 @@ struct Args {
     /// Landmark sampler.
     #[arg(long, value_parser = ["fps", "uniform"])]
     sampler: Option<String>,
+    /// Build from the checkpoint of this episode instead of the latest.
+    #[arg(long, value_name = "EPISODE")]
+    checkpoint: Option<u64>,
+    /// Config overrides (planner.*, distance, train.threads, ...) and threads.
+    #[command(flatten)]
+    config_flags: ConfigFlags,
 }
 
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
-        let overrides = MapOverrides {
+        let options = BuildMapOptions {
             landmarks: args.landmarks.map(|k| k as usize),
             tau: args.tau.map(f64::from),
             sampler: args.sampler.as_deref().map(parse_sampler).transpose()?,
+            overrides: args.config_flags.overrides(),
+            checkpoint: args.checkpoint,
         };
-        let built = build_run_map(&args.run, &overrides)?;
+        let bar = landmark::cli::progress(1, "maps");
+        let built = build_run_map(&args.run, &options)?;
+        bar.finish_and_clear();
         let s = &built.summary;
         println!(
             "map of {}: {} landmarks, {} kept edges, {} strongly connected component(s) (largest {}), {} unreachable pair(s); tau {}, sampler {:?}",

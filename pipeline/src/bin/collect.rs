@@ -2,7 +2,9 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use landmark::collect::{CollectOptions, collect};
+use landmark::cli::ConfigFlags;
+use landmark::config::env_config_from_overrides;
+use landmark::stages::collect::{CollectOptions, collect};
 
 /// Collect random-policy episodes into RUN/replay/part-*.parquet.
 #[derive(Parser)]
@@ -26,12 +28,18 @@ struct Args {
     /// Episodes per shard.
     #[arg(long, default_value_t = 100)]
     shard_episodes: u64,
+    /// Env options (`--set env_config.reward=dense`, `env_config.fixed_start=true`) and the
+    /// threads that roll episodes out in parallel (the replay does not depend on them).
+    #[command(flatten)]
+    config_flags: ConfigFlags,
 }
 
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
+        landmark::cli::set_threads(args.config_flags.threads.unwrap_or(1));
         let opts = CollectOptions {
+            env_config: env_config_from_overrides(&args.config_flags.overrides)?,
             env: args.env,
             episodes: args.episodes,
             seed: args.seed,

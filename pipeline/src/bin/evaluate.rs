@@ -2,8 +2,9 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use landmark::evaluate::{EvalOptions, PlannerSetting, evaluate_run};
-use landmark::pairs::PairSource;
+use landmark::cli::ConfigFlags;
+use landmark::eval::pairs::PairSource;
+use landmark::stages::evaluate::{EvalOptions, PlannerSetting, evaluate_run};
 
 /// Evaluate a trained run in the env's test setting.
 #[derive(Parser)]
@@ -33,11 +34,14 @@ struct Args {
     /// Seed of the pairs `random:N` and `far:N` draw.
     #[arg(long, default_value_t = 1)]
     pairs_seed: u64,
-    /// Override a config key for this evaluation only, e.g. `--set planner.rule=paper`
-    /// (planner.*, distance, train.escape_stuck, train.eval_episodes, train.threads; planner
-    /// keys need --maps). Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
+    /// Evaluate the checkpoint of this episode instead of the latest.
+    #[arg(long, value_name = "EPISODE")]
+    checkpoint: Option<u64>,
+    /// Config overrides for this evaluation only, e.g. `--set planner.rule=paper` (planner.*,
+    /// distance, train.escape_stuck, train.eval_episodes, train.threads; planner keys need
+    /// --maps), and threads.
+    #[command(flatten)]
+    config_flags: ConfigFlags,
     /// File name of the table written in the run folder.
     #[arg(long, default_value = "eval.parquet")]
     out: String,
@@ -53,11 +57,14 @@ fn main() {
             maps: args.maps,
             pairs: args.pairs.as_deref().map(PairSource::parse).transpose()?,
             pairs_seed: args.pairs_seed,
-            overrides: args.overrides.clone(),
+            overrides: args.config_flags.overrides(),
+            checkpoint: args.checkpoint,
             out: args.out.clone(),
             ..EvalOptions::new(setting)
         };
-        let (report, path) = evaluate_run(&args.run, &options)?;
+        let bar = landmark::cli::progress(0, "episodes");
+        let (report, path) = evaluate_run(&args.run, &options, &bar)?;
+        bar.finish_and_clear();
         for &planner in setting.settings() {
             if let Some(rate) = report.success_rate(planner) {
                 let n = report.rows.iter().filter(|r| r.planner == planner).count();

@@ -2,8 +2,9 @@
 use std::path::PathBuf;
 
 use clap::Parser;
+use landmark::cli::ConfigFlags;
 use landmark::config::ExperimentConfig;
-use landmark::train::Trainer;
+use landmark::stages::train::Trainer;
 
 /// Train a HER learner; checkpoints and metrics go to the run folder.
 #[derive(Parser)]
@@ -15,9 +16,9 @@ struct Args {
     /// Budget profile from the config.
     #[arg(long, default_value = "quick", value_parser = landmark::config::PROFILES.to_vec())]
     profile: String,
-    /// Override one config key, e.g. `--set train.seed=2` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
+    /// Config overrides (any key, e.g. `--set train.seed=2`) and threads.
+    #[command(flatten)]
+    config_flags: ConfigFlags,
     /// Run folder.
     #[arg(long)]
     out: PathBuf,
@@ -29,7 +30,7 @@ struct Args {
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
-        let config = ExperimentConfig::load(&args.config, &args.profile, &args.overrides)?;
+        let config = ExperimentConfig::load(&args.config, &args.profile, &args.config_flags.overrides())?;
         landmark::cli::set_threads(config.train.threads);
         let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
         let bar = landmark::cli::progress(config.train.episodes, "episodes");

@@ -7,6 +7,7 @@
 use std::fmt;
 use std::sync::{Arc, LazyLock};
 
+use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -102,6 +103,35 @@ pub enum Action<'a> {
     Discrete(usize),
     /// A continuous action vector (clipped to the action box by the env).
     Continuous(&'a [f32]),
+}
+
+/// An action a policy chose, owned so it can outlive the policy call.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ActionValue {
+    /// A discrete action index.
+    Discrete(usize),
+    /// A continuous action vector.
+    Continuous(Vec<f32>),
+}
+
+impl ActionValue {
+    /// Borrow as the env's [`Action`].
+    pub fn as_action(&self) -> Action<'_> {
+        match self {
+            ActionValue::Discrete(a) => Action::Discrete(*a),
+            ActionValue::Continuous(v) => Action::Continuous(v),
+        }
+    }
+}
+
+/// A uniformly random action from `space`.
+pub fn random_action(space: &ActionSpace, rng: &mut Rng) -> ActionValue {
+    match space {
+        ActionSpace::Discrete(n) => ActionValue::Discrete(rng.random_range(0..*n)),
+        ActionSpace::Continuous(b) => ActionValue::Continuous(
+            b.low.iter().zip(&b.high).map(|(lo, hi)| rng.random_range(*lo..=*hi)).collect(),
+        ),
+    }
 }
 
 /// Static facts about an env, fixed at construction.

@@ -172,7 +172,7 @@ mod tests {
             for mode in [Mode::Train, Mode::Test] {
                 let o = env.reset(mode, &mut r);
                 assert_eq!(o.obs.len(), env.spec().obs_dim(), "{name}");
-                let a = crate::rollout::random_action(&env.spec().action, &mut r);
+                let a = crate::env::random_action(&env.spec().action, &mut r);
                 let s = env.step(a.as_action());
                 assert_eq!(s.observation.desired_goal, o.desired_goal, "{name}");
                 assert!(s.observation.obs.iter().all(|v| v.is_finite()), "{name}");

@@ -1,9 +1,7 @@
-//! The landmark map (paper §5.2–5.3), as pure algorithms over plain arrays: landmark
-//! selection ([`landmarks`]) and the landmark graph with its shortest paths ([`graph`]), the
-//! planner over it ([`planner`]), its tables ([`tables`]) and its accuracy against an oracle
-//! ([`accuracy`]). Distance estimates come from a learner's values; the graph algorithms
-//! themselves work on plain arrays.
-pub mod accuracy;
+//! The landmark map (paper §5.2–5.3): landmark selection ([`landmarks`]) and the landmark graph
+//! with its shortest paths ([`graph`]), both over plain arrays; the map of a learner and the
+//! planner over it ([`planner`], which reads distances from an [`crate::agent::Agent`]'s
+//! values); and the map's tables ([`tables`]).
 pub mod graph;
 pub mod landmarks;
 pub mod planner;

@@ -483,19 +483,18 @@ fn softmax_sample(scores: &[f32], temperature: f32, rng: &mut Rng) -> Option<usi
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::path::Path;
 
     use super::*;
     use crate::agent::Losses;
-    use crate::env::euclidean;
+    use crate::env::{ActionValue, euclidean};
     use crate::replay::{Batch, Episode};
-    use crate::rollout::ActionValue;
 
     /// A learner whose value is minus a known distance between the observation (a point in the
     /// plane, equal to its achieved goal) and the goal: no learning involved. It acts by heading
     /// straight for the goal at full speed, pressing into any wall between.
-    struct KnownDistance(fn(&[f32], &[f32]) -> f32);
+    pub(crate) struct KnownDistance(pub(crate) fn(&[f32], &[f32]) -> f32);
 
     impl Agent for KnownDistance {
         fn act(&self, obs: &[f32], goals: &[f32], _: bool, _: &mut Rng) -> Result<Vec<ActionValue>> {
@@ -536,7 +535,7 @@ mod tests {
     }
 
     /// The map over landmarks at `points` (plane points, `x, y` pairs) under `agent`'s distance.
-    fn map_of(points: &[f32], agent: &dyn Agent, cfg: &PlannerConfig) -> LandmarkMap {
+    pub(crate) fn map_of(points: &[f32], agent: &dyn Agent, cfg: &PlannerConfig) -> LandmarkMap {
         let k = points.len() / 2;
         let at = |i: usize| &points[2 * i..2 * i + 2];
         let estimates =
@@ -548,7 +547,7 @@ mod tests {
 
     /// A planner over `map` with the Euclidean goal metric and `neg-v` distances (the known
     /// distances below are minus the values).
-    fn euclidean_planner(map: LandmarkMap, cfg: &PlannerConfig, delta: f32) -> Planner {
+    pub(crate) fn euclidean_planner(map: LandmarkMap, cfg: &PlannerConfig, delta: f32) -> Planner {
         Planner::new(map, cfg, DistanceKind::NegV, GoalMetric::euclidean(), delta)
     }
 
@@ -636,33 +635,6 @@ mod tests {
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         assert_eq!(planner.to_goal(), &[6.0, 4.0, 2.0, 0.0]);
         assert_eq!(plan(&planner, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
-    }
-
-    #[test]
-    fn a_test_episode_stuck_at_a_wall_drops_the_landmark_and_plans_again() {
-        use crate::env::{GoalEnv, plane::Reach2d};
-        // 2DReach's test, (2.5, 2.5) → (2.5, 12.5), round the U: P1 (11.5, 3.5), P2 (11, 7) up
-        // the right arm, then P3 (9.5, 10.5) just over the obstacle's top-right corner (10, 10),
-        // or P4 (10.8, 10.8) a little further out, then P5 (7.2, 12.5) and P6 (4.5, 12.2) along
-        // the top arm. From P2 the straight line to P3 cuts the corner: the agent stops against
-        // the right face and, pressing on, never moves again.
-        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
-        for replan_stuck in [false, true] {
-            let cfg =
-                PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
-            let agent = KnownDistance(euclidean);
-            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
-            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
-            let outcome = crate::train::planned_test_outcome(
-                env.as_mut(),
-                &mut crate::rng::rng(1, 0),
-                false,
-                &agent,
-                &mut planner,
-            )
-            .unwrap();
-            assert_eq!(outcome.success, replan_stuck, "replan_stuck = {replan_stuck}: {outcome:?}");
-        }
     }
 
     #[test]

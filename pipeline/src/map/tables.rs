@@ -1,11 +1,11 @@
-//! The map tables of a run (DESIGN §7) under `RUN/map/`: `landmarks.parquet` (the landmarks and
+//! The map tables (docs/DESIGN.md §7) in a map folder (`RUN/map/` for `build-map`, `RUN/maps/ckpt-N/`
+//! for the trainer's stage maps): `landmarks.parquet` (the landmarks and
 //! where they came from), `edges.parquet` (all `k²` network estimates and whether each survived
 //! the τ clip) and `distances.parquet` (shortest paths over the kept edges, with next hops).
 //!
 //! Every file carries `landmark.env`, `obs_dim`, `goal_dim`, `k` and the planner settings the
 //! map was built with (`tau`, `sampler`, `shortest_path`, ...). [`read_map`] rebuilds a
-//! [`LandmarkMap`] from the landmarks and edges and recomputes the shortest paths;
-//! [`build_run_map`] is the `build-map` stage.
+//! [`LandmarkMap`] from the landmarks and edges and recomputes the shortest paths.
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -13,16 +13,12 @@ use arrow::array::{Array, ArrayRef, BooleanArray, Float32Array, UInt32Array, UIn
 use arrow::datatypes::{DataType, Field, Float32Type, Schema, UInt32Type, UInt64Type};
 use arrow::record_batch::RecordBatch;
 
-use crate::config::{ExperimentConfig, PlannerConfig, Sampler, ShortestPathKind};
-use crate::env;
+use crate::config::{PlannerConfig, Sampler, ShortestPathKind};
 use crate::error::{Error, Result};
-use crate::lock::{Access, RunLock};
-use crate::rng::rng;
 use crate::table::{self, ColumnType, TableFile, TableMeta, vector_array, vector_field};
-use crate::train;
 
-use super::graph::{GraphSummary, Weights};
-use super::planner::{LandmarkMap, build_map, shortest_path_method};
+use super::graph::Weights;
+use super::planner::{LandmarkMap, shortest_path_method};
 
 /// Schema version of `landmarks.parquet`.
 pub const LANDMARKS_SCHEMA: &str = "landmarks/1";
@@ -31,37 +27,23 @@ pub const EDGES_SCHEMA: &str = "edges/1";
 /// Schema version of `distances.parquet`.
 pub const DISTANCES_SCHEMA: &str = "distances/1";
 
-/// RNG stream family of the `build-map` stage (high bits, as in `train`).
-const STREAM_BUILD_MAP: u64 = 8 << 60;
-
-/// The map folder of a run: `RUN/map`.
-pub fn map_dir(run: &Path) -> PathBuf {
-    run.join("map")
-}
-
 const LANDMARKS_FILE: &str = "landmarks.parquet";
 const EDGES_FILE: &str = "edges.parquet";
 const DISTANCES_FILE: &str = "distances.parquet";
 
-/// `RUN/map/landmarks.parquet`.
-pub fn landmarks_path(run: &Path) -> PathBuf {
-    map_dir(run).join(LANDMARKS_FILE)
+/// `DIR/landmarks.parquet` of the map folder `DIR`.
+pub fn landmarks_path(dir: &Path) -> PathBuf {
+    dir.join(LANDMARKS_FILE)
 }
 
-/// `RUN/map/edges.parquet`.
-pub fn edges_path(run: &Path) -> PathBuf {
-    map_dir(run).join(EDGES_FILE)
+/// `DIR/edges.parquet` of the map folder `DIR`.
+pub fn edges_path(dir: &Path) -> PathBuf {
+    dir.join(EDGES_FILE)
 }
 
-/// `RUN/map/distances.parquet`.
-pub fn distances_path(run: &Path) -> PathBuf {
-    map_dir(run).join(DISTANCES_FILE)
-}
-
-/// `RUN/maps/ckpt-N/`: the map the trainer evaluated with at the checkpoint of episode `N`
-/// (the landmark map at several training stages, paper Fig. 8c).
-pub fn stage_map_dir(run: &Path, episode: u64) -> PathBuf {
-    run.join("maps").join(format!("ckpt-{episode}"))
+/// `DIR/distances.parquet` of the map folder `DIR`.
+pub fn distances_path(dir: &Path) -> PathBuf {
+    dir.join(DISTANCES_FILE)
 }
 
 /// The name of a sampler in tables and flags (`fps`, `uniform`).
@@ -99,13 +81,6 @@ pub struct MapCheckpoint {
     pub env_steps: u64,
 }
 
-impl MapCheckpoint {
-    /// The checkpoint of a trainer at `progress`.
-    pub fn of(progress: &train::Progress) -> Self {
-        MapCheckpoint { episode: progress.episode, env_steps: progress.env_steps }
-    }
-}
-
 fn meta(
     schema: &str,
     env_name: &str,
@@ -134,7 +109,7 @@ fn u32_index(i: usize) -> u32 {
 }
 
 /// Write the three map tables of `map` (built with `cfg` on env `env_name` from the checkpoint
-/// `from`) into folder `dir` (`RUN/map/` for `build-map`, see [`map_dir`]), each atomically
+/// `from`) into folder `dir` (`RUN/map/` for `build-map`, see `run::map_dir`), each atomically
 /// replacing any older file.
 pub fn write_map(
     dir: &Path,
@@ -218,11 +193,11 @@ fn open(path: &Path, schema: &str) -> Result<TableFile> {
     TableFile::open(path, schema)
 }
 
-/// `cfg` with the map settings recorded in `RUN/map/landmarks.parquet` (landmarks, candidates,
+/// `cfg` with the map settings recorded in `DIR/landmarks.parquet` (landmarks, candidates,
 /// tau, sampler, best_incoming, min_edge, shortest_path and its soft parameters): the settings a planner
 /// over that map should use.
-pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConfig> {
-    let file = open(&landmarks_path(run), LANDMARKS_SCHEMA)?;
+pub fn map_planner_config(dir: &Path, cfg: &PlannerConfig) -> Result<PlannerConfig> {
+    let file = open(&landmarks_path(dir), LANDMARKS_SCHEMA)?;
     let mut out = cfg.clone();
     out.landmarks = file.meta_parse("k")?;
     out.candidates = file.meta_parse("candidates")?;
@@ -241,10 +216,10 @@ pub fn map_planner_config(run: &Path, cfg: &PlannerConfig) -> Result<PlannerConf
     Ok(out)
 }
 
-/// The checkpoint `RUN/map/` was built from, as its landmarks table records it (`None` for a
+/// The checkpoint the map in `dir` was built from, as its landmarks table records it (`None` for a
 /// map written before maps recorded it).
-pub fn map_checkpoint(run: &Path) -> Result<Option<MapCheckpoint>> {
-    let file = open(&landmarks_path(run), LANDMARKS_SCHEMA)?;
+pub fn map_checkpoint(dir: &Path) -> Result<Option<MapCheckpoint>> {
+    let file = open(&landmarks_path(dir), LANDMARKS_SCHEMA)?;
     if file.meta().get("checkpoint_episode").is_none() {
         return Ok(None);
     }
@@ -252,28 +227,6 @@ pub fn map_checkpoint(run: &Path) -> Result<Option<MapCheckpoint>> {
         episode: file.meta_parse("checkpoint_episode")?,
         env_steps: file.meta_parse("checkpoint_env_steps")?,
     }))
-}
-
-/// Fail with [`Error::Input`] unless `RUN/map/` was built from the checkpoint `latest` (the
-/// learner a stage is about to plan with): a map built from an older learner, or one that
-/// records no checkpoint, has stale edges.
-pub fn check_map_current(run: &Path, latest: MapCheckpoint) -> Result<()> {
-    let built = map_checkpoint(run)?;
-    if built == Some(latest) {
-        return Ok(());
-    }
-    let was = match built {
-        Some(b) => format!("the checkpoint at episode {} ({} env steps)", b.episode, b.env_steps),
-        None => "a checkpoint it does not record".to_string(),
-    };
-    Err(Error::input(format!(
-        "{} was built from {was}, but the run's latest checkpoint is at episode {} ({} env steps); \
-         `build-map --run {}` rebuilds it",
-        map_dir(run).display(),
-        latest.episode,
-        latest.env_steps,
-        run.display()
-    )))
 }
 
 /// Check that a pair table holds every `(src, dst)` of `0..k` exactly once; returns each row's
@@ -307,13 +260,13 @@ fn no_nan(path: &Path, column: &str, values: &[f32]) -> Result<()> {
     }
 }
 
-/// Read the map of `run` from `RUN/map/`: landmarks and edge estimates from the tables, the kept
+/// Read the map in folder `dir`: landmarks and edge estimates from the tables, the kept
 /// graph from the `kept` flags, shortest paths recomputed with `cfg`'s method (see
 /// [`map_planner_config`] for the settings the map was built with). The three files must agree
 /// on `k` and the shapes, hold landmark ids `0..k` and all `k²` pairs. A missing file is an
 /// [`Error::Input`] asking to run `build-map` first.
-pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
-    let lpath = landmarks_path(run);
+pub fn read_map(dir: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
+    let lpath = landmarks_path(dir);
     let file = open(&lpath, LANDMARKS_SCHEMA)?;
     let (env_name, od, gd, k) = (
         file.meta().env().to_string(),
@@ -351,7 +304,7 @@ pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
         Ok(())
     };
 
-    let epath = edges_path(run);
+    let epath = edges_path(dir);
     let file = open(&epath, EDGES_SCHEMA)?;
     check_same(&file)?;
     let t = file.read(&[
@@ -377,7 +330,7 @@ pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
     // Kept edges weigh at least `min_edge`, as `connect` built them.
     let kept = Weights::from_row_major(k, &kept)?.with_floor(cfg.min_edge as f32);
 
-    let dpath = distances_path(run);
+    let dpath = distances_path(dir);
     let file = open(&dpath, DISTANCES_SCHEMA)?;
     check_same(&file)?;
     let t = file.read(&[
@@ -399,61 +352,4 @@ pub fn read_map(run: &Path, cfg: &PlannerConfig) -> Result<LandmarkMap> {
 
     let paths = kept.shortest_paths(shortest_path_method(cfg));
     Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
-}
-
-/// Flag overrides of the `build-map` stage for the run config's `[planner]` table.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MapOverrides {
-    /// Number of landmarks (`--landmarks`).
-    pub landmarks: Option<usize>,
-    /// Edge clip threshold τ (`--tau`).
-    pub tau: Option<f64>,
-    /// Landmark sampler (`--sampler`).
-    pub sampler: Option<Sampler>,
-}
-
-/// What the `build-map` stage made.
-#[derive(Clone, Debug)]
-pub struct BuiltMap {
-    /// The map written to `RUN/map/`.
-    pub map: LandmarkMap,
-    /// The planner settings it was built with.
-    pub planner: PlannerConfig,
-    /// Counts of the kept graph.
-    pub summary: GraphSummary,
-}
-
-/// The `build-map` stage: load the run's resolved config, latest checkpoint's learner and replay
-/// (as far as the checkpoint covers it, plus `train.warm_start`), build the map with the
-/// `[planner]` settings after `overrides`, and write the map tables under `RUN/map/`.
-pub fn build_run_map(run: &Path, overrides: &MapOverrides) -> Result<BuiltMap> {
-    let mut config = ExperimentConfig::load_resolved(run)?;
-    if let Some(k) = overrides.landmarks {
-        if k == 0 {
-            return Err(Error::input("--landmarks must be at least 1"));
-        }
-        config.planner.landmarks = k;
-    }
-    if let Some(tau) = overrides.tau {
-        if tau.is_nan() || tau < 0.0 {
-            return Err(Error::input(format!("--tau {tau} must be ≥ 0")));
-        }
-        config.planner.tau = tau;
-    }
-    if let Some(s) = overrides.sampler {
-        config.planner.sampler = s;
-    }
-    let _lock = RunLock::acquire(run, "build-map", Access::Exclusive)?;
-    tch::set_num_threads(config.train.threads as i32);
-    let env = env::make(&config.env, &config.env_config)?;
-    let (_, ckpt) = train::latest_checkpoint(run)?;
-    let progress = train::read_progress(&ckpt)?;
-    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
-    let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
-    let mut r = rng(config.train.seed, STREAM_BUILD_MAP);
-    let map =
-        build_map(&store, agent.as_ref(), &config.planner, config.distance, &env.goal_metric(), &mut r)?;
-    write_map(&map_dir(run), &config.env, &map, &config.planner, MapCheckpoint::of(&progress))?;
-    let summary = GraphSummary::new(&map.kept, &map.paths);
-    Ok(BuiltMap { map, planner: config.planner, summary })
 }

@@ -1,6 +1,6 @@
 //! The `evaluate` stage: test-mode episodes of a trained run's latest learner, with the
 //! deterministic policy alone and/or driven by the planner over the map in `RUN/map/`, written
-//! as `RUN/eval.parquet` (DESIGN §7, schema `eval/1`).
+//! as `RUN/eval.parquet` (docs/DESIGN.md §7, schema `eval/1`).
 //!
 //! Episode `i` of either setting resets from the same RNG stream, so both settings see the same
 //! starts and goals.
@@ -11,17 +11,21 @@ use arrow::array::{ArrayRef, BooleanArray, Float32Array, UInt8Array, UInt32Array
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
+use indicatif::ProgressBar;
+
 use crate::config::ExperimentConfig;
-use crate::env::{self, GoalEnv, Mode};
+use crate::env::{GoalEnv, Mode};
 use crate::error::{Error, Result};
+use crate::eval::pairs::{self, PairSource};
+use crate::eval::planned::planned_outcome_from;
 use crate::eval::run_from;
-use crate::lock::{Access, RunLock};
 use crate::map::planner::{Planner, build_map};
-use crate::map::tables;
-use crate::pairs::{self, PairSource};
+use crate::map::tables::{self, MapCheckpoint};
 use crate::rng::rng;
+use crate::run;
+use crate::run::load::Learner;
+use crate::run::lock::{Access, RunLock};
 use crate::table::{self, TableMeta, vector_array, vector_field};
-use crate::train;
 
 /// Schema version of `eval.parquet`.
 pub const SCHEMA: &str = "eval/1";
@@ -135,16 +139,14 @@ pub struct EvalOptions {
     /// Seed of drawn pairs (`random:N`, `far:N`).
     pub pairs_seed: u64,
     /// `key=value` overrides of the run's config for this evaluation only: keys under
-    /// [`EVAL_KEYS`]; planner keys need `maps` (a prebuilt map keeps the settings it was built with).
+    /// [`super::PLANNING_KEYS`]; planner keys need `maps` (a prebuilt map keeps the settings it
+    /// was built with).
     pub overrides: Vec<String>,
+    /// The checkpoint's episode (the latest when `None`).
+    pub checkpoint: Option<u64>,
     /// File name of the table in the run folder (default [`FILE`]).
     pub out: String,
 }
-
-/// Config keys an evaluation may override: how the planner plans and how test episodes run,
-/// never the learner's.
-pub const EVAL_KEYS: &[&str] =
-    &["planner.", "distance", "train.escape_stuck", "train.eval_episodes", "train.threads"];
 
 impl EvalOptions {
     /// Both settings, the run's own episode count, RUN/map/.
@@ -157,50 +159,52 @@ impl EvalOptions {
             pairs: None,
             pairs_seed: 1,
             overrides: Vec::new(),
+            checkpoint: None,
             out: FILE.to_string(),
         }
     }
 }
 
-/// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s latest learner
+/// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s learner (at
+/// `options.checkpoint`, the latest by default)
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
 /// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the
-/// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run on the latest
+/// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run on the same
 /// checkpoint, else this is an [`Error::Input`] saying so) and the planner uses the settings it
 /// was built with — or, with `maps`, that many maps are built
-/// afresh from the latest checkpoint and replay with the run's planner settings, and each
+/// afresh from the checkpoint and its replay with the run's planner settings, and each
 /// setting's episodes are spread evenly over them, as training evaluations do (`planner.eval_maps`):
 /// where the test start and goal are fixed and the env deterministic (2DReach, 2DPush), one map
 /// makes every episode the same. With `pairs`, one episode per pair and setting instead, from
-/// the pair's start towards its goal ([`crate::pairs`]).
-pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
+/// the pair's start towards its goal ([`crate::eval::pairs`]). `bar` counts episodes.
+pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<EvalReport> {
     let EvalOptions { setting, episodes, levels, maps, .. } = options.clone();
     if options.pairs.is_some() && (episodes.is_some() || levels) {
         return Err(Error::input("--pairs sets the episodes itself: drop --episodes and --levels"));
     }
-    let config = eval_config(run, options)?;
-    tch::set_num_threads(config.train.threads as i32);
-    let mut env = env::make(&config.env, &config.env_config)?;
-    let (_, ckpt) = train::latest_checkpoint(run)?;
-    let progress = train::read_progress(&ckpt)?;
-    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
+    let learner = Learner::open(run, eval_config(run, options)?, options.checkpoint)?;
+    let store = match maps {
+        Some(m) if m > 0 && setting.settings().contains(&true) => Some(learner.replay(run)?),
+        _ => None,
+    };
+    let Learner { config, mut env, agent, progress } = learner;
     let mut planners = match maps {
         Some(0) => return Err(Error::input("--maps must be at least 1")),
         _ if !setting.settings().contains(&true) => Vec::new(),
         Some(m) => {
-            let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
+            let store = store.as_ref().expect("loaded above for --maps");
             (0..u64::from(m))
                 .map(|j| {
                     let mut r = rng(config.train.seed, STREAM_EVALUATE_MAP | j);
                     let metric = env.goal_metric();
                     let map =
-                        build_map(&store, agent.as_ref(), &config.planner, config.distance, &metric, &mut r)?;
+                        build_map(store, agent.as_ref(), &config.planner, config.distance, &metric, &mut r)?;
                     Ok(Planner::new(map, &config.planner, config.distance, metric, env.spec().delta))
                 })
                 .collect::<Result<Vec<_>>>()?
         }
         None => {
-            tables::check_map_current(run, tables::MapCheckpoint::of(&progress))?;
+            check_map_current(run, progress.map_checkpoint())?;
             vec![built_map_planner(run, &config, env.as_ref())?]
         }
     };
@@ -222,6 +226,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
         true => (1..=env.test_levels()).map(Some).collect(),
         false => vec![None],
     };
+    bar.set_length(n * (level_list.len() * setting.settings().len()) as u64);
     let mut rows = Vec::new();
     for &level in &level_list {
         env.set_test_level(level)?;
@@ -240,14 +245,8 @@ pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
                         Some(p) => {
                             p.set_goal(agent.as_ref(), &obs.desired_goal)?;
                             let planned = p.distance(agent.as_ref(), &obs.obs, &obs.achieved_goal)?;
-                            let o = train::planned_outcome_from(
-                                env.as_mut(),
-                                obs,
-                                &mut r,
-                                escape,
-                                agent.as_ref(),
-                                p,
-                            )?;
+                            let o =
+                                planned_outcome_from(env.as_mut(), obs, &mut r, escape, agent.as_ref(), p)?;
                             (o, Some(planned))
                         }
                         None => {
@@ -271,27 +270,18 @@ pub fn evaluate(run: &Path, options: &EvalOptions) -> Result<EvalReport> {
                     planned_distance,
                     trained_env_steps: progress.env_steps,
                 });
+                bar.inc(1);
             }
         }
     }
     Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
 }
 
-/// The run's config with the evaluation's overrides, refusing keys that are not
-/// [`EVAL_KEYS`] and planner overrides over a prebuilt map.
+/// The run's config with the evaluation's overrides, refusing keys outside
+/// [`super::PLANNING_KEYS`] and planner overrides over a prebuilt map.
 fn eval_config(run: &Path, options: &EvalOptions) -> Result<ExperimentConfig> {
     for raw in &options.overrides {
-        let key = raw.split_once('=').map_or(raw.as_str(), |(k, _)| k).trim();
-        if !EVAL_KEYS.iter().any(|k| if k.ends_with('.') { key.starts_with(k) } else { key == *k }) {
-            return Err(Error::input(format!(
-                "evaluate --set {raw}: only {} can change for an evaluation (the rest is the trained learner's)",
-                EVAL_KEYS
-                    .iter()
-                    .map(|k| if k.ends_with('.') { format!("{k}*") } else { k.to_string() })
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
+        let key = super::override_key(raw);
         if (key.starts_with("planner.") || key == "distance") && options.maps.is_none() {
             return Err(Error::input(format!(
                 "evaluate --set {raw}: a map in RUN/map/ keeps the settings it was built with; add --maps M to plan over maps built now"
@@ -301,16 +291,38 @@ fn eval_config(run: &Path, options: &EvalOptions) -> Result<ExperimentConfig> {
     if options.out.contains('/') || !options.out.ends_with(".parquet") || options.out.starts_with('.') {
         return Err(Error::input(format!("--out {}: expected a file name ending in .parquet", options.out)));
     }
-    ExperimentConfig::load_resolved_with(run, &options.overrides)
+    super::stage_config(run, "evaluate", &options.overrides)
+}
+
+/// Fail with [`Error::Input`] unless `RUN/map/` was built from the checkpoint `learner` (the
+/// learner the evaluation plans with): a map built from another learner, or one that records no
+/// checkpoint, has stale edges.
+fn check_map_current(run: &Path, learner: MapCheckpoint) -> Result<()> {
+    let built = tables::map_checkpoint(&run::map_dir(run))?;
+    if built == Some(learner) {
+        return Ok(());
+    }
+    let was = match built {
+        Some(b) => format!("the checkpoint at episode {} ({} env steps)", b.episode, b.env_steps),
+        None => "a checkpoint it does not record".to_string(),
+    };
+    Err(Error::input(format!(
+        "{} was built from {was}, but the evaluated checkpoint is at episode {} ({} env steps); \
+         `build-map --run {}` (with the same --checkpoint) rebuilds it",
+        run::map_dir(run).display(),
+        learner.episode,
+        learner.env_steps,
+        run.display()
+    )))
 }
 
 /// The `evaluate` stage: [`evaluate`] under the run-folder lock, written as `RUN/eval.parquet`
 /// (see [`write_eval`]); returns the report and the table's path.
-pub fn evaluate_run(run: &Path, options: &EvalOptions) -> Result<(EvalReport, PathBuf)> {
+pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<(EvalReport, PathBuf)> {
     // A folder without a run is reported as such before a lock file is made in it.
     ExperimentConfig::load_resolved(run)?;
     let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
-    let report = evaluate(run, options)?;
+    let report = evaluate(run, options, bar)?;
     let path = write_eval_file(&run.join(&options.out), &report)?;
     Ok((report, path))
 }
@@ -318,11 +330,12 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions) -> Result<(EvalReport, Pa
 /// The planner over the map `build-map` wrote in `RUN/map/`, with the settings it was built with.
 fn built_map_planner(run: &Path, config: &ExperimentConfig, env: &dyn GoalEnv) -> Result<Planner> {
     let spec = env.spec();
-    let cfg = tables::map_planner_config(run, &config.planner)?;
-    let map = tables::read_map(run, &cfg)?;
+    let dir = run::map_dir(run);
+    let cfg = tables::map_planner_config(&dir, &config.planner)?;
+    let map = tables::read_map(&dir, &cfg)?;
     if map.obs_dim != spec.obs_dim() || map.goal_dim != spec.goal_dim() {
         return Err(Error::table(
-            tables::landmarks_path(run),
+            tables::landmarks_path(&dir),
             format!(
                 "map has obs_dim {} and goal_dim {}, but env `{}` has {} and {}",
                 map.obs_dim,

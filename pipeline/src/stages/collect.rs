@@ -2,19 +2,23 @@
 use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
+use rayon::prelude::*;
 
+use crate::env::random_action;
 use crate::env::{self, EnvConfig, Mode};
 use crate::error::{Error, Result};
-use crate::lock::{Access, RunLock};
 use crate::replay::{self, ReplaySpec, ReplayWriter};
 use crate::rng::rng;
-use crate::rollout::{random_action, run_episode};
+use crate::rollout::run_episode;
+use crate::run::lock::{Access, RunLock};
 
 /// What to collect and where.
 #[derive(Clone, Debug)]
 pub struct CollectOptions {
     /// Registry name of the env.
     pub env: String,
+    /// Its options (`--set env_config.KEY=VALUE`).
+    pub env_config: EnvConfig,
     /// Number of episodes to add.
     pub episodes: u64,
     /// Base seed; episode `i` draws from the stream `(seed, i)`.
@@ -43,7 +47,9 @@ pub struct CollectSummary {
 }
 
 /// Roll out a uniform random policy and write the episodes as replay shards of
-/// `opts.shard_episodes` episodes each. `progress` counts episodes.
+/// `opts.shard_episodes` episodes each, the episodes of a shard in parallel on rayon's pool.
+/// Episode `id` draws from the stream `(seed, id)` alone, so the shards do not depend on the
+/// thread count. `progress` counts episodes.
 pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectSummary> {
     if opts.episodes == 0 {
         return Err(Error::input("--episodes must be at least 1"));
@@ -51,8 +57,9 @@ pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectS
     if opts.shard_episodes == 0 {
         return Err(Error::input("--shard-episodes must be at least 1"));
     }
-    let mut env = env::make(&opts.env, &EnvConfig::default())?;
+    let env = env::make(&opts.env, &opts.env_config)?;
     let spec = ReplaySpec::from_env(env.spec());
+    let action_space = env.spec().action.clone();
     let dir = replay::replay_dir(&opts.out);
     prepare_out(&opts.out)?;
     let _lock = RunLock::acquire(&opts.out, "collect", Access::Exclusive)?;
@@ -76,23 +83,30 @@ pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectS
     progress.set_length(opts.episodes);
     let mut summary =
         CollectSummary { first_episode, episodes: 0, transitions: 0, successes: 0, shards: Vec::new() };
-    let mut pending = Vec::new();
-    for id in first_episode..first_episode + opts.episodes {
-        let mut r = rng(opts.seed, id);
-        let action_space = env.spec().action.clone();
-        let episode =
-            run_episode(env.as_mut(), Mode::Train, id, &mut r, |_, r| Ok(random_action(&action_space, r)))?;
-        summary.episodes += 1;
-        summary.transitions += episode.len() as u64;
-        summary.successes += episode.is_success.iter().filter(|s| **s).count() as u64;
-        pending.push(episode);
-        if pending.len() as u64 == opts.shard_episodes {
-            summary.shards.extend(writer.write(&pending)?);
-            pending.clear();
+    let ids: Vec<u64> = (first_episode..first_episode + opts.episodes).collect();
+    for chunk in ids.chunks(opts.shard_episodes as usize) {
+        let episodes = chunk
+            .par_iter()
+            .map_init(
+                || env::make(&opts.env, &opts.env_config),
+                |made, &id| {
+                    let env = made.as_mut().map_err(|e| Error::Other(e.to_string()))?;
+                    let mut r = rng(opts.seed, id);
+                    let episode = run_episode(env.as_mut(), Mode::Train, id, &mut r, |_, r| {
+                        Ok(random_action(&action_space, r))
+                    })?;
+                    progress.inc(1);
+                    Ok(episode)
+                },
+            )
+            .collect::<Result<Vec<_>>>()?;
+        for episode in &episodes {
+            summary.episodes += 1;
+            summary.transitions += episode.len() as u64;
+            summary.successes += episode.is_success.iter().filter(|s| **s).count() as u64;
         }
-        progress.inc(1);
+        summary.shards.extend(writer.write(&episodes)?);
     }
-    summary.shards.extend(writer.write(&pending)?);
     progress.finish_and_clear();
     Ok(summary)
 }

@@ -9,21 +9,25 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use rand::Rng as _;
-use serde::{Deserialize, Serialize};
 
-use crate::agent::{self, Agent};
+use crate::agent::Agent;
 use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
+use crate::eval::accuracy::{Accuracy, distance_accuracy};
+use crate::eval::planned::{PlanTimings, ms, planned_outcome, planned_policy};
 use crate::eval::{Outcome, run_until_success, success_rate};
-use crate::lock::{Access, RunLock};
-use crate::map::accuracy::{Accuracy, distance_accuracy};
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
 use crate::metrics::{self, MetricsLog, Phase};
 use crate::replay::{self, Episode, HerSampler, ReplaySpec, ReplayStore, ReplayWriter};
 use crate::rng::{Rng, rng};
 use crate::rollout::run_episode;
+use crate::run::lock::{Access, RunLock};
+use crate::run::{
+    self, METRICS_FILE, Progress, TRAINER_FILE, checkpoint_dir, checkpoints, latest_checkpoint, load_agent,
+    push_warm_start, read_progress,
+};
 
 /// RNG stream families (high bits), combined with a counter in the low bits.
 const STREAM_TRAIN: u64 = 1 << 60;
@@ -38,25 +42,6 @@ const STREAM_ACCURACY: u64 = 11 << 60;
 
 /// Goals × states per goal of the distance-accuracy pairs measured at each evaluation.
 const ACCURACY_PAIRS: (usize, usize) = (20, 10);
-
-const CHECKPOINTS: &str = "checkpoints";
-const TRAINER_FILE: &str = "trainer.json";
-const METRICS_FILE: &str = "metrics.parquet";
-
-/// Counters saved in every checkpoint; with the config they determine the whole run.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Progress {
-    /// Training episodes completed.
-    pub episode: u64,
-    /// Env steps taken in training episodes.
-    pub env_steps: u64,
-    /// Gradient updates taken.
-    pub updates: u64,
-    /// Replay shards of this run that the checkpoint covers.
-    pub replay_shards: u32,
-    /// Training wall-clock seconds so far, across resumes.
-    pub wall_s: f64,
-}
 
 /// What a finished training reports.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,118 +116,6 @@ fn last_evaluation(log: &MetricsLog) -> Option<(f64, f64)> {
     }
 }
 
-/// The checkpoint folder for `episode` under `run`.
-pub fn checkpoint_dir(run: &Path, episode: u64) -> PathBuf {
-    run.join(CHECKPOINTS).join(format!("ckpt-{episode:08}"))
-}
-
-/// The complete checkpoints of `run`, oldest first (`*.tmp` folders are unfinished and skipped).
-pub fn checkpoints(run: &Path) -> Result<Vec<(u64, PathBuf)>> {
-    let dir = run.join(CHECKPOINTS);
-    let entries = match std::fs::read_dir(&dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(Error::io(&dir, e)),
-    };
-    let mut found = Vec::new();
-    for entry in entries {
-        let entry = entry.map_err(|e| Error::io(&dir, e))?;
-        let name = entry.file_name();
-        let Some(n) = name.to_str().and_then(|n| n.strip_prefix("ckpt-")).and_then(|n| n.parse().ok()) else {
-            continue;
-        };
-        found.push((n, entry.path()));
-    }
-    found.sort();
-    Ok(found)
-}
-
-/// The most recent complete checkpoint of `run`.
-pub fn latest_checkpoint(run: &Path) -> Result<(u64, PathBuf)> {
-    checkpoints(run)?.pop().ok_or_else(|| {
-        Error::input(format!(
-            "{} has no checkpoint (looked in {}/)",
-            run.display(),
-            run.join(CHECKPOINTS).display()
-        ))
-    })
-}
-
-/// Read a checkpoint's counters.
-pub fn read_progress(ckpt: &Path) -> Result<Progress> {
-    let path = ckpt.join(TRAINER_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    serde_json::from_str(&text).map_err(|e| Error::table(&path, format!("not a trainer state: {e}")))
-}
-
-/// Build the learner of `config` for `env` and, when `ckpt` is given, load its state.
-pub fn load_agent(
-    config: &ExperimentConfig,
-    env: &dyn GoalEnv,
-    ckpt: Option<&Path>,
-) -> Result<Box<dyn Agent>> {
-    let device = agent::parse_device(&config.train.device)?;
-    let mut agent = agent::build(config, env.spec(), device, config.train.seed)?;
-    if let Some(dir) = ckpt {
-        agent.load(dir)?;
-    }
-    Ok(agent)
-}
-
-/// Push the episodes of `train.warm_start`'s replay (when set) into `store`.
-fn push_warm_start(store: &mut ReplayStore, config: &ExperimentConfig, env: &dyn GoalEnv) -> Result<()> {
-    if let Some(warm) = &config.train.warm_start {
-        let (warm_spec, episodes) = replay::read_replay(&replay::replay_dir(Path::new(warm)))?;
-        warm_spec.check_env(env.spec())?;
-        for e in episodes {
-            store.push(e)?;
-        }
-    }
-    Ok(())
-}
-
-/// The replay a run's learner was trained on, in a [`ReplayStore`] of the config's capacity:
-/// `train.warm_start`'s episodes (if set), then the run's own shards with index below `shards`
-/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on).
-/// Fails with [`Error::Input`] when no episode at all is found.
-pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -> Result<ReplayStore> {
-    let env = env::make(&config.env, &config.env_config)?;
-    let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), config.train.replay_capacity)?;
-    push_warm_start(&mut store, config, env.as_ref())?;
-    let dir = replay::replay_dir(run);
-    for (index, path) in replay::list_shards(&dir)? {
-        if shards.is_some_and(|n| index >= n) {
-            continue;
-        }
-        let (spec, episodes) = replay::read_shard(&path)?;
-        spec.check_env(env.spec())?;
-        for e in episodes {
-            store.push(e)?;
-        }
-    }
-    if store.is_empty() {
-        return Err(Error::input(format!(
-            "{} holds no replay (looked in {}/); train the run first",
-            run.display(),
-            dir.display()
-        )));
-    }
-    Ok(store)
-}
-
-/// One test-mode episode driven by `planner` with the deterministic policy (as the trainer's
-/// planned evaluation runs them); `escape_stuck` as in [`run_until_success`].
-pub(crate) fn planned_test_outcome(
-    env: &mut dyn GoalEnv,
-    r: &mut Rng,
-    escape_stuck: bool,
-    agent: &dyn Agent,
-    planner: &mut Planner,
-) -> Result<Outcome> {
-    let obs = env.reset(Mode::Test, r);
-    planned_outcome_from(env, obs, r, escape_stuck, agent, planner)
-}
-
 /// A training run in progress.
 pub struct Trainer {
     config: ExperimentConfig,
@@ -273,19 +146,8 @@ pub struct Trainer {
     _lock: RunLock,
 }
 
-#[derive(Clone, Default)]
-struct PlanTimings {
-    refresh: (f64, u64),
-    goal: (f64, u64),
-    step: (f64, u64),
-}
-
 fn mean((sum, n): (f64, u64)) -> f64 {
     if n > 0 { sum / n as f64 } else { f64::NAN }
-}
-
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
 }
 
 fn secs(t: Instant) -> f64 {
@@ -552,8 +414,8 @@ impl Trainer {
             None => "no checkpoint was written yet".to_string(),
         };
         match e {
-            Error::NonFinite(m) => {
-                Error::NonFinite(format!("{m} (episode {}); training stopped, {kept}", self.progress.episode))
+            Error::Diverged(m) => {
+                Error::Diverged(format!("{m} (episode {}); training stopped, {kept}", self.progress.episode))
             }
             other => other,
         }
@@ -653,8 +515,8 @@ impl Trainer {
         let agent = self.agent.as_ref();
         let episode = self.progress.episode;
         if episode.is_multiple_of(self.config.train.checkpoint_every) {
-            let dir = tables::stage_map_dir(&self.run, episode);
-            let from = tables::MapCheckpoint::of(&self.progress);
+            let dir = run::stage_map_dir(&self.run, episode);
+            let from = self.progress.map_checkpoint();
             tables::write_map(&dir, &self.config.env, planner.map(), &self.config.planner, from)?;
         }
         let accuracy = match self.env.oracle() {
@@ -710,67 +572,4 @@ impl Trainer {
         }
         Ok(())
     }
-}
-
-/// The policy of a planned episode: plan for the episode's goal when it is first seen, then
-/// act towards the planner's subgoal at every step.
-fn planned_policy<'a>(
-    agent: &'a dyn Agent,
-    planner: &'a mut Planner,
-    explore: bool,
-    timings: &'a mut PlanTimings,
-) -> impl FnMut(&crate::env::Observation, &mut Rng) -> Result<crate::rollout::ActionValue> + 'a {
-    let mut goal: Option<Vec<f32>> = None;
-    // The previous step's observation and subgoal, to see the greedy policy stuck.
-    let mut last: Option<(Vec<f32>, Vec<f32>)> = None;
-    let replan_stuck = !explore && planner.config().replan_stuck;
-    move |obs, r| {
-        if goal.as_deref() != Some(obs.desired_goal.as_slice()) {
-            let t = Instant::now();
-            planner.set_goal(agent, &obs.desired_goal)?;
-            timings.goal.0 += ms(t);
-            timings.goal.1 += 1;
-            goal = Some(obs.desired_goal.clone());
-            last = None;
-        }
-        let t = Instant::now();
-        let mut sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
-        if replan_stuck
-            && last.as_ref().is_some_and(|(o, s)| *o == obs.obs && *s == sub)
-            && planner.block(&sub)?
-        {
-            sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
-        }
-        timings.step.0 += ms(t);
-        timings.step.1 += 1;
-        let action = agent.act(&obs.obs, &sub, explore, r)?.remove(0);
-        if replan_stuck {
-            last = Some((obs.obs.clone(), sub));
-        }
-        Ok(action)
-    }
-}
-
-/// A greedy test episode driven by `planner` from an episode already started at `obs`.
-pub(crate) fn planned_outcome_from(
-    env: &mut dyn GoalEnv,
-    obs: crate::env::Observation,
-    r: &mut Rng,
-    escape_stuck: bool,
-    agent: &dyn Agent,
-    planner: &mut Planner,
-) -> Result<Outcome> {
-    let mut timings = PlanTimings::default();
-    crate::eval::run_from(env, obs, r, escape_stuck, planned_policy(agent, planner, false, &mut timings))
-}
-
-fn planned_outcome(
-    env: &mut dyn GoalEnv,
-    r: &mut Rng,
-    escape_stuck: bool,
-    agent: &dyn Agent,
-    planner: &mut Planner,
-    timings: &mut PlanTimings,
-) -> Result<Outcome> {
-    run_until_success(env, Mode::Test, r, escape_stuck, planned_policy(agent, planner, false, timings))
 }

@@ -1,8 +1,7 @@
 //! Evaluation episodes: run a policy until the goal is reached or the horizon ends.
-use crate::env::{GoalEnv, Mode, Observation};
+use crate::env::{ActionValue, GoalEnv, Mode, Observation, random_action};
 use crate::error::Result;
 use crate::rng::Rng;
-use crate::rollout::{ActionValue, random_action};
 
 /// How one evaluation episode ended.
 #[derive(Clone, Debug, PartialEq)]

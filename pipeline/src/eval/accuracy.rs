@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::replay::ReplayStore;
 use crate::rng::Rng;
 
-use super::planner::Planner;
+use crate::map::planner::Planner;
 
 /// Distance accuracy over a set of pairs.
 #[derive(Clone, Copy, Debug, PartialEq)]

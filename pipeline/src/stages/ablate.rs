@@ -1,6 +1,6 @@
 //! The `ablate` stage: evaluate a trained run's latest learner with the planner over a grid of
 //! planner settings (τ × landmarks × sampler × seed), without retraining, into
-//! `RUN/ablation.parquet` (DESIGN §7, schema `ablation/1`).
+//! `RUN/ablation.parquet` (docs/DESIGN.md §7, schema `ablation/1`).
 //!
 //! Each cell builds its own map from the run's replay (landmark draws from the cell's seed) and
 //! runs test-mode episodes whose resets depend on the seed only, so every setting of one seed
@@ -15,15 +15,15 @@ use arrow::array::{ArrayRef, Float32Array, Float64Array, StringArray, UInt32Arra
 use arrow::datatypes::{DataType, Field, Float32Type, Float64Type, Schema, UInt32Type, UInt64Type};
 use arrow::record_batch::RecordBatch;
 
-use crate::config::{ExperimentConfig, Sampler};
-use crate::env;
+use crate::config::Sampler;
 use crate::error::{Error, Result};
-use crate::lock::{Access, RunLock};
+use crate::eval::planned::planned_test_outcome;
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables::{parse_sampler, sampler_name};
 use crate::rng::rng;
+use crate::run::load::Learner;
+use crate::run::lock::{Access, RunLock};
 use crate::table::{self, ColumnType, TableFile, TableMeta};
-use crate::train;
 
 /// Schema version of `ablation.parquet`.
 pub const SCHEMA: &str = "ablation/1";
@@ -150,7 +150,7 @@ pub fn table_path(run: &Path, shard: Option<Shard>) -> PathBuf {
 }
 
 /// The run-folder locks a sweep holds: the whole folder, or for a shard the folder shared with
-/// the other shards and the shard's own table exclusively (see [`crate::lock`]).
+/// the other shards and the shard's own table exclusively (see [`crate::run::lock`]).
 fn lock_run(run: &Path, shard: Option<Shard>) -> Result<Vec<RunLock>> {
     match shard {
         None => Ok(vec![RunLock::acquire(run, "ablate", Access::Exclusive)?]),
@@ -179,9 +179,19 @@ fn shard_tables(run: &Path) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Read an ablation table.
-pub fn read_rows(path: &Path) -> Result<Vec<AblationRow>> {
-    let t = TableFile::open(path, SCHEMA)?.read(&[
+/// Metadata key of the `--set` overrides a sweep ran with (a JSON list of `key=value`).
+const OVERRIDES_KEY: &str = "overrides";
+
+/// Read an ablation table: its rows and the `--set` overrides they were measured with.
+pub fn read_rows(path: &Path) -> Result<(Vec<AblationRow>, Vec<String>)> {
+    let file = TableFile::open(path, SCHEMA)?;
+    let overrides = match file.meta().get(OVERRIDES_KEY) {
+        None => Vec::new(),
+        Some(json) => serde_json::from_str(json).map_err(|e| {
+            Error::table(path, format!("metadata `{OVERRIDES_KEY}` is not a list of strings: {e}"))
+        })?,
+    };
+    let t = file.read(&[
         ("tau", ColumnType::Exact(DataType::Float32)),
         ("n_landmarks", ColumnType::Exact(DataType::UInt32)),
         ("sampler", ColumnType::Exact(DataType::Utf8)),
@@ -213,11 +223,12 @@ pub fn read_rows(path: &Path) -> Result<Vec<AblationRow>> {
             trained_env_steps: trained[i],
         });
     }
-    Ok(rows)
+    Ok((rows, overrides))
 }
 
-/// Write `rows` as an ablation table at `path` (atomically).
-pub fn write_rows(path: &Path, env_name: &str, rows: &[AblationRow]) -> Result<()> {
+/// Write `rows`, measured with the `--set` overrides `overrides`, as an ablation table at `path`
+/// (atomically).
+pub fn write_rows(path: &Path, env_name: &str, overrides: &[String], rows: &[AblationRow]) -> Result<()> {
     let schema = Arc::new(Schema::new(vec![
         Field::new("tau", DataType::Float32, false),
         Field::new("n_landmarks", DataType::UInt32, false),
@@ -239,7 +250,8 @@ pub fn write_rows(path: &Path, env_name: &str, rows: &[AblationRow]) -> Result<(
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
     ];
     let batch = RecordBatch::try_new(schema, columns).map_err(|e| Error::Other(e.to_string()))?;
-    table::write_table(path, &batch, &TableMeta::new(SCHEMA, env_name))?;
+    let overrides = serde_json::to_string(overrides).map_err(|e| Error::Other(e.to_string()))?;
+    table::write_table(path, &batch, &TableMeta::new(SCHEMA, env_name).with(OVERRIDES_KEY, overrides))?;
     Ok(())
 }
 
@@ -254,25 +266,44 @@ pub struct AblationReport {
     pub path: PathBuf,
 }
 
-/// Sweep `grid` (or its `shard`) over `run`'s latest learner with `episodes` test episodes per
-/// cell (default `train.eval_episodes`). Rows already in the output table, or with no shard in
-/// any shard table of the run, count as done when they were measured on the same checkpoint
-/// with the same number of episodes. `on_cell` sees each cell as it finishes.
+/// How [`ablate`] runs beside its grid.
+#[derive(Clone, Debug, Default)]
+pub struct AblateOptions {
+    /// One shard of the grid's cells (`--shard i/n`), or all of them.
+    pub shard: Option<Shard>,
+    /// Test episodes per cell (default `train.eval_episodes`).
+    pub episodes: Option<u32>,
+    /// `key=value` overrides (`--set`), keys under [`super::PLANNING_KEYS`] except the grid's
+    /// own (`planner.tau`, `planner.landmarks`, `planner.sampler`).
+    pub overrides: Vec<String>,
+    /// The checkpoint's episode (`--checkpoint N`; the latest when `None`).
+    pub checkpoint: Option<u64>,
+}
+
+/// Config keys each cell of the grid sets itself.
+const GRID_KEYS: &[&str] = &["planner.tau", "planner.landmarks", "planner.sampler"];
+
+/// Sweep `grid` (or its `options.shard`) over `run`'s learner with `options.episodes` test
+/// episodes per cell. Rows already in the output table, or with no shard in any shard table of
+/// the run, count as done when they were measured on the same checkpoint with the same number
+/// of episodes and the same overrides. `on_cell` sees each cell as it finishes.
 pub fn ablate(
     run: &Path,
     grid: &Grid,
-    shard: Option<Shard>,
-    episodes: Option<u32>,
+    options: &AblateOptions,
     mut on_cell: impl FnMut(&AblationRow),
 ) -> Result<AblationReport> {
     grid.validate()?;
-    let config = ExperimentConfig::load_resolved(run)?;
+    let AblateOptions { shard, episodes, ref overrides, checkpoint } = *options;
+    if let Some(raw) = overrides.iter().find(|raw| GRID_KEYS.contains(&super::override_key(raw))) {
+        return Err(Error::input(format!(
+            "ablate --set {raw}: the grid sets this key (--taus, --landmarks, --samplers)"
+        )));
+    }
+    let config = super::stage_config(run, "ablate", overrides)?;
     let _locks = lock_run(run, shard)?;
-    tch::set_num_threads(config.train.threads as i32);
-    let mut env = env::make(&config.env, &config.env_config)?;
-    let (_, ckpt) = train::latest_checkpoint(run)?;
-    let progress = train::read_progress(&ckpt)?;
-    let n = episodes.unwrap_or(config.train.eval_episodes);
+    let learner = Learner::open(run, config, checkpoint)?;
+    let n = episodes.unwrap_or(learner.config.train.eval_episodes);
     if n == 0 {
         return Err(Error::input("--episodes must be at least 1"));
     }
@@ -283,15 +314,16 @@ pub fn ablate(
     }
     let mut done: Vec<AblationRow> = Vec::new();
     for source in sources.iter().filter(|p| p.exists()) {
-        for row in read_rows(source)? {
-            let current = row.trained_env_steps == progress.env_steps && row.episodes == n;
+        let (found, measured_with) = read_rows(source)?;
+        for row in found.into_iter().filter(|_| measured_with == *overrides) {
+            let current = row.trained_env_steps == learner.progress.env_steps && row.episodes == n;
             if current && !done.iter().any(|d| d.cell == row.cell) {
                 done.push(row);
             }
         }
     }
-    let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt))?;
-    let store = train::load_replay(&config, run, Some(progress.replay_shards))?;
+    let store = learner.replay(run)?;
+    let Learner { config, mut env, agent, progress } = learner;
     let mut rows = Vec::new();
     let mut ran = 0;
     let metric = env.goal_metric();
@@ -321,7 +353,7 @@ pub fn ablate(
         let (mut successes, mut steps) = (0u32, 0u64);
         for e in 0..u64::from(n) {
             let mut r = rng(cell.seed, STREAM_ABLATE_EPISODES | e);
-            let o = train::planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), &mut planner)?;
+            let o = planned_test_outcome(env.as_mut(), &mut r, escape, agent.as_ref(), &mut planner)?;
             successes += u32::from(o.success);
             steps += u64::from(o.steps);
         }
@@ -335,9 +367,9 @@ pub fn ablate(
         on_cell(&row);
         rows.push(row);
         ran += 1;
-        write_rows(&path, &config.env, &rows)?;
+        write_rows(&path, &config.env, overrides, &rows)?;
     }
-    write_rows(&path, &config.env, &rows)?;
+    write_rows(&path, &config.env, overrides, &rows)?;
     Ok(AblationReport { rows, ran, path })
 }
 
@@ -405,8 +437,8 @@ mod tests {
                 trained_env_steps: 1234,
             })
             .collect();
-        write_rows(&path, "reach2d", &rows).unwrap();
-        assert_eq!(read_rows(&path).unwrap(), rows);
+        write_rows(&path, "reach2d", &["planner.min_edge=1".to_string()], &rows).unwrap();
+        assert_eq!(read_rows(&path).unwrap(), (rows, vec!["planner.min_edge=1".to_string()]));
         std::fs::write(&path, b"not parquet").unwrap();
         assert!(matches!(read_rows(&path), Err(Error::Table { .. })));
     }

@@ -1,0 +1,101 @@
+//! The module layering of docs/DESIGN.md §8 holds in the code: every top-level module of the
+//! library uses (`crate::<module>`) only modules of lower layers, so there is no import cycle
+//! and the picture in the design document is the code's.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The layers of the design document's ```layers block: module name → layer.
+fn layers() -> BTreeMap<String, usize> {
+    let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/DESIGN.md");
+    let text = std::fs::read_to_string(&doc).expect("docs/DESIGN.md");
+    let block = text.split("```layers\n").nth(1).expect("a ```layers block in docs/DESIGN.md");
+    let block = block.split("```").next().unwrap();
+    let mut out = BTreeMap::new();
+    for line in block.lines().filter(|l| !l.trim().is_empty()) {
+        let mut words = line.split_whitespace();
+        let layer: usize = words.next().unwrap().parse().expect("a layer number first");
+        // Module names are the lower-case words before the description's double space.
+        let names = line
+            .trim_start()
+            .split("  ")
+            .map(str::trim)
+            .find(|w| !w.is_empty() && w.parse::<usize>().is_err());
+        for name in names.expect("module names").split_whitespace() {
+            assert!(out.insert(name.to_string(), layer).is_none(), "{name} is listed twice");
+        }
+    }
+    out
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The `crate::<module>` names used in `text`, outside comments.
+fn uses(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for line in text.lines().map(str::trim_start).filter(|l| !l.starts_with("//")) {
+        for (i, _) in line.match_indices("crate::") {
+            if line[..i].ends_with('$') || line[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+                continue;
+            }
+            let name: String =
+                line[i + 7..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            out.push(name);
+        }
+    }
+    out
+}
+
+#[test]
+fn every_module_uses_only_lower_layers() {
+    let layers = layers();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut seen = std::collections::BTreeSet::new();
+    let mut violations = Vec::new();
+    for file in &files {
+        let rel = file.strip_prefix(&src).unwrap();
+        let first = rel.components().next().unwrap().as_os_str().to_str().unwrap();
+        if first == "bin" || first == "lib.rs" {
+            continue;
+        }
+        let module = first.trim_end_matches(".rs");
+        let Some(&own) = layers.get(module) else {
+            violations.push(format!("{}: module `{module}` is not in docs/DESIGN.md §8", rel.display()));
+            continue;
+        };
+        seen.insert(module.to_string());
+        for used in uses(&std::fs::read_to_string(file).unwrap()) {
+            if used == module || used == "Error" || used == "Result" {
+                continue;
+            }
+            match layers.get(&used) {
+                Some(&l) if l < own => {}
+                Some(&l) => violations
+                    .push(format!("{}: `{module}` (layer {own}) uses `{used}` (layer {l})", rel.display())),
+                None => violations.push(format!("{}: uses `{used}`, which §8 does not list", rel.display())),
+            }
+        }
+    }
+    assert!(violations.is_empty(), "layering broken:\n{}", violations.join("\n"));
+    let listed: std::collections::BTreeSet<String> = layers.keys().cloned().collect();
+    assert_eq!(seen, listed, "§8 lists modules the library does not have, or misses some");
+}
+
+#[test]
+fn the_check_sees_a_use_of_a_higher_layer() {
+    // The control: the scanner finds `crate::` paths in code and skips them in comments.
+    let found = uses(
+        "use crate::map::planner::Planner;\n// crate::stages in a comment\nlet x = crate::run::map_dir(p);",
+    );
+    assert_eq!(found, vec!["map".to_string(), "run".to_string()]);
+}
