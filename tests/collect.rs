@@ -234,3 +234,39 @@ fn bad_stage_flags_are_usage_errors() {
         bin("ablate").args(["--run", "no/such/run", "--taus", "2", "--landmarks", "10"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "stderr: {}", stderr(&out));
 }
+
+#[test]
+fn threads_do_not_change_the_replay_and_env_options_apply() {
+    let (_tmp, run) = run_dir();
+    let two = run.with_file_name("two");
+    let args = |out: &Path, extra: &[&str]| {
+        let mut a: Vec<String> =
+            ["--env", "reach2d", "--episodes", "6", "--seed", "4", "--shard-episodes", "4"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        a.extend(["--out".to_string(), out.to_str().unwrap().to_string()]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run_with = |out: &Path, extra: &[&str]| {
+        let a = args(out, extra);
+        collect(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    ok(&run_with(&run, &["--threads", "1"]));
+    ok(&run_with(&two, &["--threads", "2"]));
+    assert_eq!(episodes(&run), episodes(&two));
+
+    // Dense reward: minus the goal distance, never the sparse 0 / −1 alone.
+    let dense = run.with_file_name("dense");
+    ok(&run_with(&dense, &["--set", "env_config.reward=\"dense\""]));
+    let rewards: Vec<f32> = episodes(&dense).iter().flat_map(|e| e.reward.clone()).collect();
+    assert!(rewards.iter().all(|r| *r <= 0.0) && rewards.iter().any(|r| *r != 0.0 && *r != -1.0));
+
+    // Keys outside env_config, or unknown ones, are bad input.
+    let bad = run_with(&run.with_file_name("bad"), &["--set", "train.seed=1"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("only env_config.*"), "{}", stderr(&bad));
+    let unknown = run_with(&run.with_file_name("bad2"), &["--set", "env_config.gravity=1"]);
+    assert_eq!(unknown.status.code(), Some(2), "{}", stderr(&unknown));
+}

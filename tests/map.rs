@@ -547,3 +547,60 @@ fn evaluate_runs_given_and_drawn_pairs_and_refuses_bad_ones() {
         assert_exit(&evaluate_bin(&all), 2, needle);
     }
 }
+
+#[test]
+fn stages_take_a_checkpoint_overrides_and_threads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let r = run.to_str().unwrap();
+    let mut cfg = tiny_for(12);
+    cfg.train.keep_checkpoints = 3;
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let at = |e: u64| train::read_progress(&train::checkpoint(&run, Some(e)).unwrap().1).unwrap().env_steps;
+    let (at_6, at_12) = (at(6), at(12));
+    assert!(at_6 < at_12);
+
+    // build-map and evaluate at an older checkpoint agree with each other ...
+    let o = build_map_bin(&["--run", r, "--checkpoint", "6", "--threads", "2"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    assert_eq!(map_built_from(&run), (6, at_6));
+    let o = evaluate_bin(&["--run", r, "--episodes", "2", "--checkpoint", "6", "--out", "eval-6.parquet"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let f = TableFile::open(&run.join("eval-6.parquet"), evaluate::SCHEMA).unwrap();
+    let t = f.read(&[("trained_env_steps", ColumnType::Exact(DataType::UInt64))]).unwrap();
+    assert!(t.primitive::<UInt64Type>("trained_env_steps").unwrap().iter().all(|&s| s == at_6));
+    // ... and the latest learner refuses that map.
+    assert_exit(&evaluate_bin(&["--run", r, "--episodes", "2"]), 2, "episode 6");
+    // A checkpoint the run does not keep is named with the ones it does.
+    assert_exit(
+        &evaluate_bin(&["--run", r, "--checkpoint", "7"]),
+        2,
+        "no checkpoint at episode 7 (it keeps: 6, 12)",
+    );
+    assert_exit(&build_map_bin(&["--run", r, "--checkpoint", "7"]), 2, "no checkpoint at episode 7");
+
+    // --set reaches the planner settings; the learner's keys are refused.
+    let o = build_map_bin(&["--run", r, "--set", "planner.landmarks=8"]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let f = TableFile::open(&tables::landmarks_path(&map_dir(&run)), tables::LANDMARKS_SCHEMA).unwrap();
+    assert_eq!(f.meta_parse::<usize>("k").unwrap(), 8);
+    assert_exit(&build_map_bin(&["--run", r, "--set", "train.seed=3"]), 2, "only planner.*");
+    assert_exit(&build_map_bin(&["--run", r, "--set", "planner.nope=1"]), 2, "unknown key");
+    assert_exit(&build_map_bin(&["--run", r, "--threads", "0"]), 2, "train.threads");
+
+    // ablate: --set applies to every cell and is part of what makes a row done.
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["--run", r, "--taus", "4", "--landmarks", "8", "--episodes", "1"];
+        args.extend_from_slice(extra);
+        ablate_bin(&args)
+    };
+    assert_exit(&sweep(&["--set", "planner.tau=3"]), 2, "the grid sets");
+    let o = sweep(&["--checkpoint", "6", "--set", "planner.min_edge=0"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 cell(s) run"), "{}", stderr(&o));
+    let (rows, overrides) = landmark::stages::ablate::read_rows(&run.join("ablation.parquet")).unwrap();
+    assert_eq!((rows[0].trained_env_steps, overrides), (at_6, vec!["planner.min_edge=0".to_string()]));
+    let same = sweep(&["--checkpoint", "6", "--set", "planner.min_edge=0"]);
+    assert!(String::from_utf8_lossy(&same.stdout).contains("0 cell(s) run"), "{}", stderr(&same));
+    let other = sweep(&["--checkpoint", "6"]);
+    assert!(String::from_utf8_lossy(&other.stdout).contains("1 cell(s) run"), "{}", stderr(&other));
+}
