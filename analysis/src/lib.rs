@@ -2,7 +2,7 @@
 //!
 //! The pipeline (`landmark`) writes one folder per run, `runs/<profile>/<experiment>/seed-<n>/`,
 //! holding `config.toml`, `metrics.parquet`, `eval.parquet`, `map/` (and `maps/ckpt-N/`) and,
-//! for sweeps, `ablation.parquet` (DESIGN §7). This crate finds those folders
+//! for sweeps, `ablation.parquet` (docs/DESIGN.md §7). This crate finds those folders
 //! ([`runs::discover`]), reads the tables with polars and checks their schemas ([`tables`]),
 //! computes the paper's summaries ([`summary`]), draws PNG figures ([`plot`]) and writes a
 //! Markdown report linking all of them ([`report`]). Errors are the pipeline's

@@ -20,39 +20,39 @@ pub const LARGE_ANTMAZE: [(&str, [f64; 7]); 4] = [
 pub fn reference(experiment: &str) -> Option<&'static str> {
     Some(match experiment.trim_end_matches("-her") {
         "fourroom" => {
-            "Paper Fig. 3d (figure only, no numbers): success rate of the planner vs DQN+HER on FourRoom; the planner is better."
+            "Paper Fig. 2d (figure only, no numbers): success rate of the planner vs DQN+HER on FourRoom; the planner is better."
         }
         "fourroom-mde" => {
-            "Paper Fig. 3b (figure only): \"Our method has a much lower MDE at the very beginning stage, which means that the estimated value is more accurate.\""
+            "Paper Fig. 2b (figure only): \"Our method has a much lower MDE at the very beginning stage, which means that the estimated value is more accurate.\""
         }
         "fourroom-max-distance" => {
-            "Paper Fig. 3c (figure only): \"the planning module have a larger output range than DQN\" (the network alone underestimates distances to distant goals)."
+            "Paper Fig. 2c (figure only): \"the planning module have a larger output range than DQN\" (the network alone underestimates distances to distant goals)."
         }
         "reach2d" => {
-            "Paper Fig. 5a (figure only): on 2DReach \"our method achieves better performance\" than HER."
+            "Paper Fig. 4a (figure only): on 2DReach \"our method achieves better performance\" than HER."
         }
         "push2d" => {
-            "Paper Fig. 5b (figure only): on 2DPush \"our method achieves better performance\" than HER."
+            "Paper Fig. 4b (figure only): on 2DPush \"our method achieves better performance\" than HER."
         }
         "fetch-reach-blocked" => {
-            "Paper Fig. 5c (figure only): better than HER on BlockedFetchReach, \"but the improvement is not so remarkable\" (horizon 50)."
+            "Paper Fig. 4c (figure only): better than HER on BlockedFetchReach, \"but the improvement is not so remarkable\" (horizon 50)."
         }
         "fetch-push" => {
-            "Paper Fig. 5d (figure only): better than HER on FetchPush, \"but the improvement is not so remarkable\" (horizon 50)."
+            "Paper Fig. 4d (figure only): better than HER on FetchPush, \"but the improvement is not so remarkable\" (horizon 50)."
         }
         "pointmaze" => {
-            "Paper Fig. 5e (figure only): on PointMaze (12×12, test goal on the far side within 500 steps) planning is \"significantly better and remains stable, while HER can hardly learn a reliable policy\"."
+            "Paper Fig. 4e (figure only): on PointMaze (12×12, test goal on the far side within 500 steps) planning is \"significantly better and remains stable, while HER can hardly learn a reliable policy\"."
         }
         "antmaze" => {
-            "Paper Fig. 5f (figure only): on AntMaze (12×12) planning is \"significantly better and remains stable, while HER can hardly learn a reliable policy\"."
+            "Paper Fig. 4f (figure only): on AntMaze (12×12) planning is \"significantly better and remains stable, while HER can hardly learn a reliable policy\"."
         }
-        "acrobot" => "Paper Fig. 5 (figure only): Acrobot, planner vs HER.",
-        "antmaze-complex" => "Paper Fig. 5 (figure only): Complex AntMaze (56×56), planner vs HER.",
+        "acrobot" => "Paper Fig. 4h (figure only): Acrobot, planner vs HER.",
+        "antmaze-complex" => "Paper Fig. 4g (figure only): Complex AntMaze (56×56), planner vs HER.",
         "antmaze-large" | "antmaze-large-dense" => {
             "Paper Table 1 gives numbers; see the Large AntMaze table (ours sparse 0.5 and dense 0.9 at 2M env steps)."
         }
         "antmaze-levels" => {
-            "Paper Fig. 7 (figure only): over 0–2.5M env steps, easier levels are mastered sooner and with fewer steps, and stay more stable."
+            "Paper Fig. 5 (figure only): over 0–2.5M env steps, easier levels are mastered sooner and with fewer steps, and stay more stable."
         }
         "antmaze-fps" => {
             "Paper Fig. 6b (figure only): on fixed-start AntMaze \"FPS has much higher success rate than uniform sampling\"."

@@ -441,7 +441,7 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
 }
 
 fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
-    w.section("Multi-level AntMaze: success and steps per difficulty level (paper Fig. 7)");
+    w.section("Multi-level AntMaze: success and steps per difficulty level (paper Fig. 5)");
     let mut rows: Vec<(Run, summary::LevelRow)> = Vec::new();
     for run in runs {
         let path = run.file("eval.parquet");
@@ -814,7 +814,7 @@ fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
 }
 
 fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
-    w.section("FourRoom: mean distance error and max distance (paper Fig. 3b, 3c)");
+    w.section("FourRoom: mean distance error and max distance (paper Fig. 2b, 2c)");
     let group: Vec<&Metrics> = metrics.iter().collect();
     for (stem, (a, b), y, key) in [
         ("fourroom-mde", ("mde", "mde_network"), "mean distance error", "fourroom-mde"),

@@ -1,7 +1,7 @@
 //! Reading the pipeline's Parquet tables with polars, checking the columns the summaries use.
 //!
 //! A missing column, a column of the wrong type or a file that is not Parquet is a
-//! [`Error::Table`] (exit code 2). Extra columns are allowed (DESIGN §7: columns may be added,
+//! [`Error::Table`] (exit code 2). Extra columns are allowed (docs/DESIGN.md §7: columns may be added,
 //! never renamed).
 use std::path::Path;
 
@@ -45,7 +45,7 @@ impl Kind {
     }
 }
 
-/// `metrics.parquet` (DESIGN §7).
+/// `metrics.parquet` (docs/DESIGN.md §7).
 pub const METRICS: &[(&str, Kind)] = &[
     ("env_steps", Kind::U64),
     ("episode", Kind::U64),

@@ -1,4 +1,4 @@
-//! The metrics table of a run (`metrics.parquet`, DESIGN §7): one row per recorded value, long
+//! The metrics table of a run (`metrics.parquet`, docs/DESIGN.md §7): one row per recorded value, long
 //! format, with columns `env_steps` u64, `episode` u64, `wall_s` f64, `phase` utf8
 //! (`train` / `eval` / `map`), `metric` utf8 and `value` f64.
 //!
@@ -308,7 +308,7 @@ mod tests {
         assert_eq!(bits(&back), bits(&log));
         assert_eq!(back.series(Phase::Eval, SUCCESS_RATE), vec![(0, 0.0), (500, 0.3)]);
 
-        // The file is the DESIGN §7 contract: column names, types, metadata.
+        // The file is the docs/DESIGN.md §7 contract: column names, types, metadata.
         let file = TableFile::open(&path, SCHEMA).unwrap();
         assert_eq!(file.meta().get(table::SCHEMA_KEY), Some("metrics/1"));
         assert_eq!(file.meta().get(table::ENV_KEY), Some("fourroom"));

@@ -19,7 +19,7 @@ struct Args {
     /// Test episodes per setting (per setting and level with --levels).
     #[arg(long)]
     episodes: Option<u32>,
-    /// Draw test goals at each difficulty level of the env (maze envs; paper Fig. 7).
+    /// Draw test goals at each difficulty level of the env (maze envs; paper Fig. 5).
     #[arg(long)]
     levels: bool,
     /// Build this many landmark maps afresh from the latest checkpoint and replay and spread

@@ -1,6 +1,6 @@
 //! Maze layouts for the MuJoCo maze envs: cells as data, their continuous geometry, the MJCF
 //! walls, start/goal sampling in free space, the ground-truth distance oracle and the
-//! difficulty levels of the paper's multi-level evaluation (Fig. 7).
+//! difficulty levels of the paper's multi-level evaluation (Fig. 5).
 //!
 //! Coordinates follow the authors (HIRO): with `(i0, j0)` the start cell and `s` the scale, cell
 //! `(i, j)` (row `i`, column `j` of the layout) is the square of side `s` centred at

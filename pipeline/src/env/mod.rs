@@ -333,7 +333,7 @@ pub trait GoalEnv: Send {
         None
     }
 
-    /// Number of goal difficulty levels (paper Fig. 7) the env defines; 0 when it has none.
+    /// Number of goal difficulty levels (paper Fig. 5) the env defines; 0 when it has none.
     fn test_levels(&self) -> u8 {
         0
     }

@@ -1,5 +1,5 @@
 //! How well the planner's and the network's distances match an env's ground-truth oracle
-//! (paper §6.1, Fig. 4): the mean distortion error `|D(s, g) − D_gt(s, g)| / D_gt(s, g)` and
+//! (paper §6.1, Fig. 2): the mean distortion error `|D(s, g) − D_gt(s, g)| / D_gt(s, g)` and
 //! the largest estimate, over state–goal pairs drawn from the replay.
 use crate::agent::{Agent, distances};
 use crate::config::{DistanceKind, Precision};

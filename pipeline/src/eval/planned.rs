@@ -1,5 +1,5 @@
 //! Planned episodes: the learner acting towards the subgoals the landmark planner picks
-//! (paper §5.3), for training episodes, evaluations and the `evaluate`/`ablate` stages alike.
+//! (paper §5.4), for training episodes, evaluations and the `evaluate`/`ablate` stages alike.
 use std::time::Instant;
 
 use crate::agent::Agent;

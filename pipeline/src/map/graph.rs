@@ -1,4 +1,4 @@
-//! The landmark graph (paper §5.2–5.3): a dense weight matrix over the landmarks, the τ clip
+//! The landmark graph (paper §5.3–5.4): a dense weight matrix over the landmarks, the τ clip
 //! that keeps only edges the local distance estimate can be trusted for, and all-pairs shortest
 //! paths over what is kept.
 //!

@@ -1,4 +1,4 @@
-//! Landmark selection (paper §5.2): draw `n_candidates` states uniformly from the replay, then
+//! Landmark selection (paper §5.3): draw `n_candidates` states uniformly from the replay, then
 //! reduce them to `k` landmarks by farthest point sampling (FPS), or, for the ablation, by a
 //! uniform draw.
 //!

@@ -1,4 +1,4 @@
-//! The landmark map (paper §5.2–5.3): landmark selection ([`landmarks`]) and the landmark graph
+//! The landmark map (paper §5.3–5.4): landmark selection ([`landmarks`]) and the landmark graph
 //! with its shortest paths ([`graph`]), both over plain arrays; the map of a learner and the
 //! planner over it ([`planner`], which reads distances from an [`crate::agent::Agent`]'s
 //! values); and the map's tables ([`tables`]).

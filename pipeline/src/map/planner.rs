@@ -1,4 +1,4 @@
-//! The landmark map of a learner and the planner over it (paper §5.2–5.3, DESIGN §1 and §6).
+//! The landmark map of a learner and the planner over it (paper §5.3–5.4, docs/DESIGN.md §1 and §6).
 //!
 //! A map refresh costs one batched distance call over all landmark pairs plus all-pairs shortest
 //! paths; a new goal costs one batched call of `k` rows plus an `O(k²)` min-plus for the goal

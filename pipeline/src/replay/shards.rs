@@ -1,4 +1,4 @@
-//! The replay table (DESIGN §7) on disk: one row per transition, in append-only shards
+//! The replay table (docs/DESIGN.md §7) on disk: one row per transition, in append-only shards
 //! `RUN/replay/part-NNNNN.parquet`.
 //!
 //! Columns: `episode` u64, `t` u32, `obs`, `achieved_goal`, `desired_goal` (vectors), `action`

@@ -93,7 +93,7 @@ pub fn map_dir(run: &Path) -> PathBuf {
 }
 
 /// `RUN/maps/ckpt-N/`: the map the trainer evaluated with at the checkpoint of episode `N`
-/// (the landmark map at several training stages, paper Fig. 8c).
+/// (the landmark map at several training stages, paper Fig. 6c).
 pub fn stage_map_dir(run: &Path, episode: u64) -> PathBuf {
     run.join("maps").join(format!("ckpt-{episode}"))
 }

@@ -168,7 +168,7 @@ impl EvalOptions {
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s learner (at
 /// `options.checkpoint`, the latest by default)
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
-/// difficulty levels (paper Fig. 7; an error for envs without levels). With the planner, the
+/// difficulty levels (paper Fig. 5; an error for envs without levels). With the planner, the
 /// map comes from `RUN/map/` (see [`tables::read_map`]; `build-map` must have run on the same
 /// checkpoint, else this is an [`Error::Input`] saying so) and the planner uses the settings it
 /// was built with — or, with `maps`, that many maps are built
