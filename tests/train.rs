@@ -521,3 +521,30 @@ fn progress_survives_its_json_round_trip_bit_for_bit() {
         assert_eq!(back.wall_s.to_bits(), wall_s.to_bits(), "{wall_s}");
     }
 }
+
+#[test]
+fn a_checkpoint_missing_a_tensor_is_a_bad_table_naming_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let cfg = small_reach(&[]);
+    Trainer::open(&cfg, &run, false).unwrap().run(Some(4), &ProgressBar::hidden()).unwrap();
+    let (_, ckpt) = train::latest_checkpoint(&run).unwrap();
+    let env = env::make("reach2d", &Default::default()).unwrap();
+    for missing in ["critic.", "critic_opt.m.0"] {
+        let copy = tmp.path().join(format!("copy-{missing}"));
+        std::fs::create_dir_all(&copy).unwrap();
+        for f in ["agent.pt", "agent.json"] {
+            std::fs::copy(ckpt.join(f), copy.join(f)).unwrap();
+        }
+        let file = copy.join("agent.pt");
+        let mut saved = tensors::load(&file).unwrap();
+        let key = saved.keys().find(|k| k.starts_with(missing)).unwrap().clone();
+        saved.remove(&key);
+        tensors::save(&saved, &file).unwrap();
+        let err = train::load_agent(&cfg, env.as_ref(), Some(&copy)).err().expect("a tensor is missing");
+        assert!(matches!(err, landmark::Error::Table { .. }), "{err:?}");
+        assert_eq!(err.exit_code(), 2);
+        let msg = err.to_string();
+        assert!(msg.contains(file.to_str().unwrap()) && msg.contains(&key), "{msg}");
+    }
+}

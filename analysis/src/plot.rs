@@ -48,7 +48,7 @@ pub fn register_font() -> Result<()> {
         find_font(&workspace_root()),
     ];
     let path = candidates.into_iter().flatten().next().ok_or_else(|| {
-        Error::Other(format!(
+        Error::runtime(format!(
             "no font for the figures: expected matplotlib's DejaVuSans.ttf under {}/.venv/lib/python3*/site-packages/matplotlib/mpl-data/fonts/ttf/ (run `make setup`), or a TTF in LANDMARK_FONT",
             workspace_root().display()
         ))
@@ -56,13 +56,13 @@ pub fn register_font() -> Result<()> {
     let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
     let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
     plotters::style::register_font(FONT, FontStyle::Normal, bytes)
-        .map_err(|_| Error::Other(format!("{}: not a usable TrueType font", path.display())))?;
+        .map_err(|_| Error::runtime(format!("{}: not a usable TrueType font", path.display())))?;
     let _ = FONT_PATH.set(path);
     Ok(())
 }
 
 fn draw_error(path: &Path) -> impl Fn(String) -> Error + '_ {
-    move |e| Error::Other(format!("{}: drawing failed: {e}", path.display()))
+    move |e| Error::runtime(format!("{}: drawing failed: {e}", path.display()))
 }
 
 /// Colours for successive series.

@@ -112,21 +112,21 @@ pub fn polars_error(path: &Path) -> impl Fn(PolarsError) -> Error + '_ {
 
 /// Column `name` as `f64` values (nulls as `None`).
 pub fn f64s(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
-    let err = |e: PolarsError| Error::Other(format!("column `{name}`: {e}"));
+    let err = |e: PolarsError| Error::caused(format!("column `{name}`"), e);
     let s = df.column(name).map_err(err)?.cast(&DataType::Float64).map_err(err)?;
     Ok(s.f64().map_err(err)?.iter().collect())
 }
 
 /// Column `name` as strings (nulls as empty).
 pub fn strings(df: &DataFrame, name: &str) -> Result<Vec<String>> {
-    let err = |e: PolarsError| Error::Other(format!("column `{name}`: {e}"));
+    let err = |e: PolarsError| Error::caused(format!("column `{name}`"), e);
     let s = df.column(name).map_err(err)?.cast(&DataType::String).map_err(err)?;
     Ok(s.str().map_err(err)?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
 }
 
 /// Column `name` as booleans (nulls as false).
 pub fn bools(df: &DataFrame, name: &str) -> Result<Vec<bool>> {
-    let err = |e: PolarsError| Error::Other(format!("column `{name}`: {e}"));
+    let err = |e: PolarsError| Error::caused(format!("column `{name}`"), e);
     let s = df.column(name).map_err(err)?;
     Ok(s.bool().map_err(err)?.iter().map(|v| v.unwrap_or(false)).collect())
 }

@@ -28,6 +28,11 @@ pub fn run(body: impl FnOnce() -> Result<()>) -> ! {
         Ok(()) => exit(0),
         Err(e) => {
             eprintln!("error: {e}");
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                eprintln!("  caused by: {c}");
+                cause = c.source();
+            }
             exit(e.exit_code())
         }
     }

@@ -568,7 +568,7 @@ impl ExperimentConfig {
     pub fn to_toml(&self) -> Result<String> {
         self.validate()?;
         let body = toml::to_string(&self.clone().filled())
-            .map_err(|e| Error::Other(format!("cannot write the config as TOML: {e}")))?;
+            .map_err(|e| Error::caused("cannot write the config as TOML", e))?;
         Ok(format!(
             "# Resolved experiment config (profile and overrides applied, defaults filled in).\n{body}"
         ))

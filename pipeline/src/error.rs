@@ -32,9 +32,16 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// Anything else: a failure of ours or of a dependency.
-    #[error("{0}")]
-    Other(String),
+    /// Anything else at run time: a failure of ours or of a dependency, with its cause when a
+    /// dependency raised one (printed after the message by the stage binaries).
+    #[error("{message}")]
+    Runtime {
+        /// What we were doing.
+        message: String,
+        /// The dependency's error.
+        #[source]
+        source: Option<Box<dyn std::error::Error + Send + Sync>>,
+    },
 }
 
 impl Error {
@@ -42,7 +49,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) | Error::Table { .. } | Error::NonFinite(_) => 2,
-            Error::Diverged(_) | Error::Io { .. } | Error::Other(_) => 1,
+            Error::Diverged(_) | Error::Io { .. } | Error::Runtime { .. } => 1,
         }
     }
 
@@ -54,6 +61,19 @@ impl Error {
     /// A rejected-table error for `path`.
     pub fn table(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
         Error::Table { path: path.as_ref().to_path_buf(), message: message.into() }
+    }
+
+    /// A run-time failure of ours, with no cause below it.
+    pub fn runtime(message: impl Into<String>) -> Self {
+        Error::Runtime { message: message.into(), source: None }
+    }
+
+    /// A run-time failure while doing `message`, caused by a dependency's `source`.
+    pub fn caused(
+        message: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Error::Runtime { message: message.into(), source: Some(Box::new(source)) }
     }
 
     /// An I/O error on `path`.

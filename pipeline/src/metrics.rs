@@ -200,7 +200,7 @@ impl MetricsLog {
             Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.value))),
         ];
         let batch = RecordBatch::try_new(schema(), columns)
-            .map_err(|e| Error::Other(format!("{}: cannot assemble metrics: {e}", path.display())))?;
+            .map_err(|e| Error::caused(format!("{}: cannot assemble metrics", path.display()), e))?;
         table::write_table(path, &batch, &TableMeta::new(SCHEMA, &self.env))?;
         Ok(())
     }

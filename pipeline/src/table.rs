@@ -126,19 +126,20 @@ impl TableWriter {
         let metadata: std::collections::HashMap<String, String> = meta.pairs.clone().into_iter().collect();
         let schema = Arc::new(schema.as_ref().clone().with_metadata(metadata));
         let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
-            .map_err(|e| Error::Other(format!("{}: cannot start Parquet writer: {e}", tmp.display())))?;
+            .map_err(|e| Error::caused(format!("{}: cannot start Parquet writer", tmp.display()), e))?;
         Ok(TableWriter { path: path.to_path_buf(), tmp, schema, mode, writer: Some(writer) })
     }
 
     /// Append one record batch (its schema must be the writer's).
     pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
         let writer = self.writer.as_mut().expect("TableWriter used after finish");
-        let batch = batch.clone().with_schema(self.schema.clone()).map_err(|e| {
-            Error::Other(format!("{}: batch does not fit the table: {e}", self.tmp.display()))
-        })?;
+        let batch = batch
+            .clone()
+            .with_schema(self.schema.clone())
+            .map_err(|e| Error::caused(format!("{}: batch does not fit the table", self.tmp.display()), e))?;
         writer
             .write(&batch)
-            .map_err(|e| Error::Other(format!("{}: cannot write batch: {e}", self.tmp.display())))
+            .map_err(|e| Error::caused(format!("{}: cannot write batch", self.tmp.display()), e))
     }
 
     /// Close the file, fsync it and move it to its real name; returns that name.
@@ -146,7 +147,7 @@ impl TableWriter {
         let writer = self.writer.take().expect("TableWriter finished twice");
         let file = writer
             .into_inner()
-            .map_err(|e| Error::Other(format!("{}: cannot finish Parquet file: {e}", self.tmp.display())))?;
+            .map_err(|e| Error::caused(format!("{}: cannot finish Parquet file", self.tmp.display()), e))?;
         file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
         drop(file);
         let result = commit(&self.tmp, &self.path, self.mode);

@@ -6,7 +6,11 @@
 //! no amsgrad), operation for operation.
 use std::collections::BTreeMap;
 
+use std::path::Path;
+
 use tch::{Kind, Tensor};
+
+use crate::error::{Error, Result};
 
 /// The parameters and state of an [`Adam`] at one moment (see [`Adam::snapshot`]).
 #[derive(Debug)]
@@ -123,15 +127,16 @@ impl Adam {
         out
     }
 
-    /// Restore a state saved by [`Adam::state`]; `None` names what is missing or misshapen.
-    pub fn load_state(&mut self, state: &BTreeMap<String, Tensor>) -> Result<(), String> {
-        let fetch = |key: &str, like: &Tensor| -> Result<Tensor, String> {
-            let t = state.get(key).ok_or_else(|| format!("optimiser state lacks `{key}`"))?;
+    /// Restore a state saved by [`Adam::state`] (read from checkpoint file `file`); a missing
+    /// or misshapen entry is a bad table ([`Error::Table`]) naming it.
+    pub fn load_state(&mut self, state: &BTreeMap<String, Tensor>, file: &Path) -> Result<()> {
+        let fetch = |key: &str, like: &Tensor| -> Result<Tensor> {
+            let t =
+                state.get(key).ok_or_else(|| Error::table(file, format!("optimiser state lacks `{key}`")))?;
             if t.size() != like.size() {
-                return Err(format!(
-                    "optimiser state `{key}` has shape {:?}, expected {:?}",
-                    t.size(),
-                    like.size()
+                return Err(Error::table(
+                    file,
+                    format!("optimiser state `{key}` has shape {:?}, expected {:?}", t.size(), like.size()),
                 ));
             }
             Ok(t.to_kind(Kind::Float).to_device(like.device()))
@@ -144,7 +149,7 @@ impl Adam {
                 self.exp_avg_sq[i].copy_(&v);
             });
         }
-        let step = state.get("step").ok_or("optimiser state lacks `step`")?;
+        let step = state.get("step").ok_or_else(|| Error::table(file, "optimiser state lacks `step`"))?;
         self.step = step.int64_value(&[0]).max(0) as u64;
         Ok(())
     }

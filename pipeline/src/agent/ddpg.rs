@@ -71,7 +71,7 @@ impl Ddpg {
         let (mut actor_target_vs, actor_target) = net(od + gd, ad);
         let (critic_vs, critic) = net(od + gd + ad, 1);
         let (mut critic_target_vs, critic_target) = net(od + gd + ad, 1);
-        let copy_err = |e: tch::TchError| Error::Other(format!("copying target networks: {e}"));
+        let copy_err = |e: tch::TchError| Error::caused("copying target networks", e);
         actor_target_vs.copy(&actor_vs).map_err(copy_err)?;
         critic_target_vs.copy(&critic_vs).map_err(copy_err)?;
         actor_target_vs.freeze();
@@ -281,13 +281,13 @@ impl Agent for Ddpg {
 
     fn load(&mut self, dir: &Path) -> Result<()> {
         let (saved, state): (_, DdpgState) = load_parts(dir)?;
-        tensors::import(&saved, "actor", &self.actor_vs)?;
-        tensors::import(&saved, "actor_target", &self.actor_target_vs)?;
-        tensors::import(&saved, "critic", &self.critic_vs)?;
-        tensors::import(&saved, "critic_target", &self.critic_target_vs)?;
-        let bad = |m: String| Error::table(dir, m);
-        self.actor_opt.load_state(&tensors::sub(&saved, "actor_opt")).map_err(bad)?;
-        self.critic_opt.load_state(&tensors::sub(&saved, "critic_opt")).map_err(bad)?;
+        let file = dir.join(super::TENSORS_FILE);
+        tensors::import(&saved, "actor", &self.actor_vs, &file)?;
+        tensors::import(&saved, "actor_target", &self.actor_target_vs, &file)?;
+        tensors::import(&saved, "critic", &self.critic_vs, &file)?;
+        tensors::import(&saved, "critic_target", &self.critic_target_vs, &file)?;
+        self.actor_opt.load_state(&tensors::sub(&saved, "actor_opt"), &file)?;
+        self.critic_opt.load_state(&tensors::sub(&saved, "critic_opt"), &file)?;
         if state.obs_norm.dim() != self.obs_dim || state.goal_norm.dim() != self.goal_dim {
             return Err(Error::table(dir, "normaliser widths do not match the env"));
         }

@@ -56,7 +56,7 @@ impl Dqn {
         let q = mlp(&q_vs.root(), input, &cfg.hidden, n_actions as i64);
         let mut target_vs = nn::VarStore::new(device);
         let target = mlp(&target_vs.root(), input, &cfg.hidden, n_actions as i64);
-        target_vs.copy(&q_vs).map_err(|e| Error::Other(format!("copying the target network: {e}")))?;
+        target_vs.copy(&q_vs).map_err(|e| Error::caused("copying the target network", e))?;
         target_vs.freeze();
         let opt = Adam::new(q_vs.trainable_variables(), cfg.lr);
         Ok(Dqn {
@@ -201,9 +201,10 @@ impl Agent for Dqn {
 
     fn load(&mut self, dir: &Path) -> Result<()> {
         let (saved, state): (_, DqnState) = load_parts(dir)?;
-        tensors::import(&saved, "q", &self.q_vs)?;
-        tensors::import(&saved, "q_target", &self.target_vs)?;
-        self.opt.load_state(&tensors::sub(&saved, "opt")).map_err(|m| Error::table(dir, m))?;
+        let file = dir.join(super::TENSORS_FILE);
+        tensors::import(&saved, "q", &self.q_vs, &file)?;
+        tensors::import(&saved, "q_target", &self.target_vs, &file)?;
+        self.opt.load_state(&tensors::sub(&saved, "opt"), &file)?;
         self.state = state;
         self.bf16.invalidate();
         Ok(())

@@ -56,7 +56,7 @@ pub fn bf16_copy(
 ) -> Result<(nn::VarStore, nn::Sequential)> {
     let mut vs = nn::VarStore::new(src.device());
     let net = mlp(&vs.root(), input, hidden, output);
-    vs.copy(src).map_err(|e| Error::Other(format!("copying a network to bfloat16: {e}")))?;
+    vs.copy(src).map_err(|e| Error::caused("copying a network to bfloat16", e))?;
     vs.bfloat16();
     vs.freeze();
     Ok((vs, net))

@@ -69,7 +69,8 @@ fn save_parts<T: serde::Serialize>(
 ) -> Result<()> {
     tensors::save(tensors, &dir.join(TENSORS_FILE))?;
     let path = dir.join(STATE_FILE);
-    let json = serde_json::to_string(state).map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
+    let json = serde_json::to_string(state)
+        .map_err(|e| Error::caused(format!("cannot write {}", path.display()), e))?;
     std::fs::write(&path, json).map_err(|e| Error::io(&path, e))
 }
 

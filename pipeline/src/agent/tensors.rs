@@ -36,21 +36,26 @@ pub fn export(out: &mut BTreeMap<String, Tensor>, prefix: &str, vs: &nn::VarStor
     }
 }
 
-/// Copy the tensors saved under `prefix.` into `vs`, which must have exactly those variables
-/// with the same shapes.
-pub fn import(saved: &BTreeMap<String, Tensor>, prefix: &str, vs: &nn::VarStore) -> Result<()> {
+/// Copy the tensors saved under `prefix.` (read from checkpoint file `file`) into `vs`, which
+/// must have exactly those variables with the same shapes; a missing or misshapen tensor is a
+/// bad table ([`Error::Table`]).
+pub fn import(saved: &BTreeMap<String, Tensor>, prefix: &str, vs: &nn::VarStore, file: &Path) -> Result<()> {
     let vars = vs.variables();
     tch::no_grad(|| {
         for (name, mut t) in vars {
             let key = format!("{prefix}.{name}");
-            let s =
-                saved.get(&key).ok_or_else(|| Error::input(format!("checkpoint lacks tensor `{key}`")))?;
+            let s = saved
+                .get(&key)
+                .ok_or_else(|| Error::table(file, format!("checkpoint lacks tensor `{key}`")))?;
             if s.size() != t.size() {
-                return Err(Error::input(format!(
-                    "checkpoint tensor `{key}` has shape {:?}, the network needs {:?}",
-                    s.size(),
-                    t.size()
-                )));
+                return Err(Error::table(
+                    file,
+                    format!(
+                        "checkpoint tensor `{key}` has shape {:?}, the network needs {:?}",
+                        s.size(),
+                        t.size()
+                    ),
+                ));
             }
             t.copy_(&s.to_device(t.device()));
         }
@@ -62,7 +67,7 @@ pub fn import(saved: &BTreeMap<String, Tensor>, prefix: &str, vs: &nn::VarStore)
 pub fn save(tensors: &BTreeMap<String, Tensor>, path: &Path) -> Result<()> {
     let named: Vec<(&str, Tensor)> =
         tensors.iter().map(|(k, v)| (k.as_str(), v.to_device(Device::Cpu))).collect();
-    Tensor::save_multi(&named, path).map_err(|e| Error::Other(format!("{}: {e}", path.display())))
+    Tensor::save_multi(&named, path).map_err(|e| Error::caused(format!("cannot write {}", path.display()), e))
 }
 
 /// Load named tensors saved by [`save`].

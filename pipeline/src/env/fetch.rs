@@ -227,7 +227,7 @@ impl Fetch {
     /// reset to the identity (gymnasium-robotics' `reset_mocap_welds`).
     fn load(path: &std::path::Path, blocks: &[Block]) -> Result<Sim> {
         let mut spec = MjSpec::from_xml(path)
-            .map_err(|e| Error::Other(format!("MuJoCo could not parse {}: {e}", path.display())))?;
+            .map_err(|e| Error::runtime(format!("MuJoCo could not parse {}: {e}", path.display())))?;
         for (k, b) in blocks.iter().enumerate() {
             spec.world_body_mut()
                 .add_geom()
@@ -240,7 +240,7 @@ impl Fetch {
                 .with_rgba([0.6, 0.3, 0.2, 1.0]);
         }
         let model =
-            spec.compile().map_err(|e| Error::Other(format!("MuJoCo rejected {}: {e}", path.display())))?;
+            spec.compile().map_err(|e| Error::runtime(format!("MuJoCo rejected {}: {e}", path.display())))?;
         let mut sim = MjData::new(Box::new(model));
         let welds: Vec<usize> = (0..sim.model().eq_type().len())
             .filter(|&i| sim.model().eq_type()[i] == MjtEq::mjEQ_WELD)
@@ -257,7 +257,7 @@ impl Fetch {
     fn ids(m: &MjModel, has_object: bool) -> Result<Ids> {
         let mocap_body = object_id(m, MjtObjBase::mjOBJ_BODY, "robot0:mocap")?;
         let mocap = usize::try_from(m.body_mocapid()[mocap_body])
-            .map_err(|_| Error::Other("robot0:mocap is not a mocap body".into()))?;
+            .map_err(|_| Error::runtime("robot0:mocap is not a mocap body"))?;
         let finger = |name: &str| Ok((qpos_address(m, name)?, dof_address(m, name)?));
         let object = if has_object {
             Some((object_id(m, MjtObjBase::mjOBJ_SITE, "object0")?, qpos_address(m, "object0:joint")?))

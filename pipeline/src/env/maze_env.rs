@@ -441,7 +441,7 @@ impl AntAgent {
     pub fn new(maze: &Maze, assets: &Assets) -> Result<Self> {
         let ant = assets.read(ANT_ASSET)?;
         if ant.matches("</worldbody>").count() != 1 {
-            return Err(Error::Other(format!("{ANT_ASSET} does not have exactly one </worldbody>")));
+            return Err(Error::runtime(format!("{ANT_ASSET} does not have exactly one </worldbody>")));
         }
         let xml =
             ant.replacen("</worldbody>", &format!("{}</worldbody>", maze.walls_mjcf(0.5 * maze.scale())), 1);
@@ -450,7 +450,7 @@ impl AntAgent {
         object_id(m, MjtObjBase::mjOBJ_BODY, "torso")?;
         let (nq, nv, nu) = (m.ffi().nq, m.ffi().nv, m.ffi().nu);
         if (nq, nv, nu) != (15, 14, 8) {
-            return Err(Error::Other(format!(
+            return Err(Error::runtime(format!(
                 "{ANT_ASSET}: expected nq 15, nv 14, nu 8, found {nq}, {nv}, {nu}"
             )));
         }

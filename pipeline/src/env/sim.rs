@@ -81,7 +81,7 @@ impl Assets {
 /// Compile MJCF text into a fresh simulation; `what` names the model in errors.
 pub(crate) fn compile_xml(xml: &str, what: &str) -> Result<Sim> {
     let model = MjModel::from_xml_string(xml)
-        .map_err(|e| Error::Other(format!("MuJoCo rejected the {what} model: {e}")))?;
+        .map_err(|e| Error::runtime(format!("MuJoCo rejected the {what} model: {e}")))?;
     Ok(MjData::new(Box::new(model)))
 }
 
@@ -89,7 +89,7 @@ pub(crate) fn compile_xml(xml: &str, what: &str) -> Result<Sim> {
 pub(crate) fn object_id(model: &MjModel, kind: MjtObjBase, name: &str) -> Result<usize> {
     model
         .name_to_id(kind, name)
-        .ok_or_else(|| Error::Other(format!("the MuJoCo model has no {kind:?} named `{name}`")))
+        .ok_or_else(|| Error::runtime(format!("the MuJoCo model has no {kind:?} named `{name}`")))
 }
 
 /// Copy the continuous `action` into `out` (whose length is the action dimension), clipped to

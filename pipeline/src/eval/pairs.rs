@@ -124,7 +124,7 @@ fn far_pairs(env: &mut dyn GoalEnv, n: usize, r: &mut Rng) -> Result<Vec<Pair>> 
             }
         }
     }
-    Err(Error::Other(format!("env `{name}`: found only {} far pairs in {} draws", far.len(), n * 1000)))
+    Err(Error::runtime(format!("env `{name}`: found only {} far pairs in {} draws", far.len(), n * 1000)))
 }
 
 /// The `q` quantile of the finite values (nearest rank).

@@ -312,9 +312,8 @@ mod tests {
             Ok(())
         });
         assert!(matches!(nan_metric, Err(Error::NonFinite(_))));
-        let failing =
-            farthest_point_sampling_with(3, 3, &mut rng(0, 0), |_, _| Err(Error::Other("net".into())));
-        assert!(matches!(failing, Err(Error::Other(_))));
+        let failing = farthest_point_sampling_with(3, 3, &mut rng(0, 0), |_, _| Err(Error::runtime("net")));
+        assert!(matches!(failing, Err(Error::Runtime { .. })));
     }
 
     #[test]

@@ -121,7 +121,7 @@ pub fn write_map(
     let k = map.k;
     let batch = |fields: Vec<Field>, columns: Vec<ArrayRef>| {
         RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
-            .map_err(|e| Error::Other(format!("cannot assemble a map table: {e}")))
+            .map_err(|e| Error::caused("cannot assemble a map table", e))
     };
 
     let landmarks = batch(

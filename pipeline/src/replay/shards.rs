@@ -166,7 +166,7 @@ fn to_batch(spec: &ReplaySpec, episodes: &[&Episode]) -> Result<RecordBatch> {
         Arc::new(BooleanArray::from(success)),
     ];
     RecordBatch::try_new(Arc::new(arrow_schema(spec)), arrays)
-        .map_err(|e| Error::Other(format!("cannot assemble replay batch: {e}")))
+        .map_err(|e| Error::caused("cannot assemble replay batch", e))
 }
 
 /// Write `episodes` (validated against `spec`; ids unique) as one new shard at `path`.

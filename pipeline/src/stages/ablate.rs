@@ -249,8 +249,10 @@ pub fn write_rows(path: &Path, env_name: &str, overrides: &[String], rows: &[Abl
         Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.mean_steps))),
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
     ];
-    let batch = RecordBatch::try_new(schema, columns).map_err(|e| Error::Other(e.to_string()))?;
-    let overrides = serde_json::to_string(overrides).map_err(|e| Error::Other(e.to_string()))?;
+    let batch = RecordBatch::try_new(schema, columns)
+        .map_err(|e| Error::caused("cannot assemble the ablation table", e))?;
+    let overrides =
+        serde_json::to_string(overrides).map_err(|e| Error::caused("cannot write the overrides", e))?;
     table::write_table(path, &batch, &TableMeta::new(SCHEMA, env_name).with(OVERRIDES_KEY, overrides))?;
     Ok(())
 }

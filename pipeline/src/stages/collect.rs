@@ -90,7 +90,7 @@ pub fn collect(opts: &CollectOptions, progress: &ProgressBar) -> Result<CollectS
             .map_init(
                 || env::make(&opts.env, &opts.env_config),
                 |made, &id| {
-                    let env = made.as_mut().map_err(|e| Error::Other(e.to_string()))?;
+                    let env = made.as_mut().map_err(|e| Error::runtime(e.to_string()))?;
                     let mut r = rng(opts.seed, id);
                     let episode = run_episode(env.as_mut(), Mode::Train, id, &mut r, |_, r| {
                         Ok(random_action(&action_space, r))

@@ -387,7 +387,7 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
     ];
     let batch = RecordBatch::try_new(schema, columns)
-        .map_err(|e| Error::Other(format!("cannot assemble the eval table: {e}")))?;
+        .map_err(|e| Error::caused("cannot assemble the eval table", e))?;
     let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
     table::write_table(path, &batch, &meta)
 }

@@ -557,7 +557,8 @@ impl Trainer {
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         self.agent.save(&tmp)?;
-        let state = serde_json::to_string_pretty(&self.progress).map_err(|e| Error::Other(e.to_string()))?;
+        let state = serde_json::to_string_pretty(&self.progress)
+            .map_err(|e| Error::caused("cannot write the trainer state", e))?;
         std::fs::write(tmp.join(TRAINER_FILE), state).map_err(|e| Error::io(tmp.join(TRAINER_FILE), e))?;
         self.metrics.write(&tmp.join(METRICS_FILE))?;
         if dir.exists() {
