@@ -548,3 +548,18 @@ fn a_checkpoint_missing_a_tensor_is_a_bad_table_naming_the_file() {
         assert!(msg.contains(file.to_str().unwrap()) && msg.contains(&key), "{msg}");
     }
 }
+
+#[test]
+fn a_run_stopped_before_its_first_checkpoint_resumes_from_zero() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (stopped, whole) = (tmp.path().join("stopped"), tmp.path().join("whole"));
+    let cfg = small_reach(&["train.episodes=6"]);
+    // Opened (config.toml written) and killed before any checkpoint.
+    drop(Trainer::open(&cfg, &stopped, false).unwrap());
+    assert!(stopped.join("config.toml").exists() && train::checkpoints(&stopped).unwrap().is_empty());
+    assert!(Trainer::open(&cfg, &stopped, false).is_err(), "a fresh start is still refused");
+    Trainer::open(&cfg, &stopped, true).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    Trainer::open(&cfg, &whole, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    assert_eq!(metrics_of(&stopped), metrics_of(&whole));
+    assert_eq!(replay_of(&stopped), replay_of(&whole));
+}

@@ -25,8 +25,8 @@ use crate::rng::{Rng, rng};
 use crate::rollout::run_episode;
 use crate::run::lock::{Access, RunLock};
 use crate::run::{
-    self, METRICS_FILE, Progress, TRAINER_FILE, checkpoint_dir, checkpoints, latest_checkpoint, load_agent,
-    push_warm_start, read_progress,
+    self, METRICS_FILE, Progress, TRAINER_FILE, checkpoint_dir, checkpoints, load_agent, push_warm_start,
+    read_progress,
 };
 
 /// RNG stream families (high bits), combined with a counter in the low bits.
@@ -172,7 +172,7 @@ struct Window {
 
 impl Trainer {
     /// Start a new run in `run` (which must not hold one), or with `resume` continue the run
-    /// there from its latest checkpoint. A fresh run saves the resolved config as `config.toml`;
+    /// there from its latest checkpoint (from zero when it stopped before its first one). A fresh run saves the resolved config as `config.toml`;
     /// a resumed run uses the saved one, and `config` must equal it.
     pub fn open(config: &ExperimentConfig, run: &Path, resume: bool) -> Result<Trainer> {
         tch::set_num_threads(config.train.threads as i32);
@@ -192,16 +192,22 @@ impl Trainer {
             }
             // Before anything is removed: another writer may be using these shards.
             let lock = RunLock::acquire(run, "train", Access::Exclusive)?;
-            let (_, ckpt) = latest_checkpoint(run)?;
-            let progress = read_progress(&ckpt)?;
+            let (progress, ckpt, metrics) = match checkpoints(run)?.pop() {
+                Some((_, ckpt)) => {
+                    let metrics = MetricsLog::read(&ckpt.join(METRICS_FILE))?;
+                    (read_progress(&ckpt)?, Some(ckpt), metrics)
+                }
+                // Stopped before its first checkpoint: nothing of it is kept, so it starts over
+                // from zero, which is exactly what an uninterrupted run did.
+                None => (Progress::default(), None, MetricsLog::new(&config.env)),
+            };
             // Shards written after the checkpoint are dropped: the resumed run regenerates them.
             for (index, path) in replay::list_shards(&replay_dir)? {
                 if index >= progress.replay_shards {
                     std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
                 }
             }
-            let metrics = MetricsLog::read(&ckpt.join(METRICS_FILE))?;
-            (lock, progress, Some(ckpt), metrics)
+            (lock, progress, ckpt, metrics)
         } else {
             let lock = RunLock::acquire(run, "train", Access::Exclusive)?;
             if run.join("config.toml").exists() || !checkpoints(run)?.is_empty() {
