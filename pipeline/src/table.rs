@@ -300,6 +300,43 @@ pub fn vector_type(width: usize) -> DataType {
     DataType::FixedSizeList(vector_item_field(), to_i32_width(width))
 }
 
+/// A table's columns as they are assembled, each field written beside its array (its type is
+/// the array's), so a writer lists every column once and schema and data cannot drift apart.
+#[derive(Default)]
+pub struct Columns {
+    fields: Vec<Field>,
+    arrays: Vec<ArrayRef>,
+}
+
+impl Columns {
+    /// No columns yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add the non-nullable column `name` holding `array`.
+    pub fn with(self, name: &str, array: impl Array + 'static) -> Self {
+        self.push(name, false, Arc::new(array))
+    }
+
+    /// Add the nullable column `name` holding `array`.
+    pub fn with_nullable(self, name: &str, array: impl Array + 'static) -> Self {
+        self.push(name, true, Arc::new(array))
+    }
+
+    fn push(mut self, name: &str, nullable: bool, array: ArrayRef) -> Self {
+        self.fields.push(Field::new(name, array.data_type().clone(), nullable));
+        self.arrays.push(array);
+        self
+    }
+
+    /// The record batch of the columns; `what` names the table in an error.
+    pub fn batch(self, what: &str) -> Result<RecordBatch> {
+        RecordBatch::try_new(Arc::new(arrow::datatypes::Schema::new(self.fields)), self.arrays)
+            .map_err(|e| Error::caused(format!("cannot assemble {what}"), e))
+    }
+}
+
 /// A non-nullable vector column field named `name` of width `width`.
 pub fn vector_field(name: &str, width: usize) -> Field {
     Field::new(name, vector_type(width), false)

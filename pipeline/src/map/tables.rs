@@ -7,15 +7,13 @@
 //! map was built with (`tau`, `sampler`, `shortest_path`, ...). [`read_map`] rebuilds a
 //! [`LandmarkMap`] from the landmarks and edges and recomputes the shortest paths.
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use arrow::array::{Array, ArrayRef, BooleanArray, Float32Array, UInt32Array, UInt64Array};
-use arrow::datatypes::{DataType, Field, Float32Type, Schema, UInt32Type, UInt64Type};
-use arrow::record_batch::RecordBatch;
+use arrow::array::{Array, BooleanArray, Float32Array, UInt32Array, UInt64Array};
+use arrow::datatypes::{DataType, Float32Type, UInt32Type, UInt64Type};
 
 use crate::config::{PlannerConfig, Sampler, ShortestPathKind};
 use crate::error::{Error, Result};
-use crate::table::{self, ColumnType, TableFile, TableMeta, vector_array, vector_field};
+use crate::table::{self, ColumnType, Columns, TableFile, TableMeta, vector_array};
 
 use super::graph::Weights;
 use super::planner::{LandmarkMap, shortest_path_method};
@@ -119,60 +117,32 @@ pub fn write_map(
     from: MapCheckpoint,
 ) -> Result<()> {
     let k = map.k;
-    let batch = |fields: Vec<Field>, columns: Vec<ArrayRef>| {
-        RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
-            .map_err(|e| Error::caused("cannot assemble a map table", e))
-    };
-
-    let landmarks = batch(
-        vec![
-            Field::new("landmark", DataType::UInt32, false),
-            vector_field("obs", map.obs_dim),
-            vector_field("achieved_goal", map.goal_dim),
-            Field::new("episode", DataType::UInt64, false),
-            Field::new("t", DataType::UInt32, false),
-        ],
-        vec![
-            Arc::new(UInt32Array::from_iter_values((0..k).map(u32_index))),
-            Arc::new(vector_array(&map.obs, map.obs_dim)),
-            Arc::new(vector_array(&map.goals, map.goal_dim)),
-            Arc::new(UInt64Array::from_iter_values(map.sources.iter().map(|s| s.0))),
-            Arc::new(UInt32Array::from_iter_values(map.sources.iter().map(|s| s.1))),
-        ],
-    )?;
+    let landmarks = Columns::new()
+        .with("landmark", UInt32Array::from_iter_values((0..k).map(u32_index)))
+        .with("obs", vector_array(&map.obs, map.obs_dim))
+        .with("achieved_goal", vector_array(&map.goals, map.goal_dim))
+        .with("episode", UInt64Array::from_iter_values(map.sources.iter().map(|s| s.0)))
+        .with("t", UInt32Array::from_iter_values(map.sources.iter().map(|s| s.1)))
+        .batch("the landmarks table")?;
 
     let pairs = || (0..k).flat_map(move |i| (0..k).map(move |j| (i, j)));
-    let src = || Arc::new(UInt32Array::from_iter_values(pairs().map(|(i, _)| u32_index(i))));
-    let dst = || Arc::new(UInt32Array::from_iter_values(pairs().map(|(_, j)| u32_index(j))));
-    let edges = batch(
-        vec![
-            Field::new("src", DataType::UInt32, false),
-            Field::new("dst", DataType::UInt32, false),
-            Field::new("distance", DataType::Float32, false),
-            Field::new("kept", DataType::Boolean, false),
-        ],
-        vec![
-            src(),
-            dst(),
-            Arc::new(Float32Array::from_iter_values(pairs().map(|(i, j)| map.estimates.get(i, j)))),
-            Arc::new(BooleanArray::from_iter(pairs().map(|(i, j)| Some(map.kept.get(i, j).is_finite())))),
-        ],
-    )?;
+    let pair_columns = || {
+        Columns::new()
+            .with("src", UInt32Array::from_iter_values(pairs().map(|(i, _)| u32_index(i))))
+            .with("dst", UInt32Array::from_iter_values(pairs().map(|(_, j)| u32_index(j))))
+    };
+    let edges = pair_columns()
+        .with("distance", Float32Array::from_iter_values(pairs().map(|(i, j)| map.estimates.get(i, j))))
+        .with("kept", BooleanArray::from_iter(pairs().map(|(i, j)| Some(map.kept.get(i, j).is_finite()))))
+        .batch("the edges table")?;
 
-    let distances = batch(
-        vec![
-            Field::new("src", DataType::UInt32, false),
-            Field::new("dst", DataType::UInt32, false),
-            Field::new("distance", DataType::Float32, false),
-            Field::new("next_hop", DataType::UInt32, true),
-        ],
-        vec![
-            src(),
-            dst(),
-            Arc::new(Float32Array::from_iter_values(pairs().map(|(i, j)| map.paths.distance(i, j)))),
-            Arc::new(UInt32Array::from_iter(pairs().map(|(i, j)| map.paths.next_hop(i, j).map(u32_index)))),
-        ],
-    )?;
+    let distances = pair_columns()
+        .with("distance", Float32Array::from_iter_values(pairs().map(|(i, j)| map.paths.distance(i, j))))
+        .with_nullable(
+            "next_hop",
+            UInt32Array::from_iter(pairs().map(|(i, j)| map.paths.next_hop(i, j).map(u32_index))),
+        )
+        .batch("the distances table")?;
 
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let path = |name: &str| dir.join(name);

@@ -9,11 +9,9 @@
 //! `RUN/ablation-i-of-n.parquet`, and a later unsharded call merges the shard files it finds
 //! (cells already done are never redone).
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use arrow::array::{ArrayRef, Float32Array, Float64Array, StringArray, UInt32Array, UInt64Array};
-use arrow::datatypes::{DataType, Field, Float32Type, Float64Type, Schema, UInt32Type, UInt64Type};
-use arrow::record_batch::RecordBatch;
+use arrow::array::{Float32Array, Float64Array, StringArray, UInt32Array, UInt64Array};
+use arrow::datatypes::{DataType, Float32Type, Float64Type, UInt32Type, UInt64Type};
 
 use crate::config::Sampler;
 use crate::error::{Error, Result};
@@ -23,7 +21,7 @@ use crate::map::tables::{parse_sampler, sampler_name};
 use crate::rng::rng;
 use crate::run::load::Learner;
 use crate::run::lock::{Access, RunLock};
-use crate::table::{self, ColumnType, TableFile, TableMeta};
+use crate::table::{self, ColumnType, Columns, TableFile, TableMeta};
 
 /// Schema version of `ablation.parquet`.
 pub const SCHEMA: &str = "ablation/1";
@@ -229,28 +227,16 @@ pub fn read_rows(path: &Path) -> Result<(Vec<AblationRow>, Vec<String>)> {
 /// Write `rows`, measured with the `--set` overrides `overrides`, as an ablation table at `path`
 /// (atomically).
 pub fn write_rows(path: &Path, env_name: &str, overrides: &[String], rows: &[AblationRow]) -> Result<()> {
-    let schema = Arc::new(Schema::new(vec![
-        Field::new("tau", DataType::Float32, false),
-        Field::new("n_landmarks", DataType::UInt32, false),
-        Field::new("sampler", DataType::Utf8, false),
-        Field::new("seed", DataType::UInt64, false),
-        Field::new("episodes", DataType::UInt32, false),
-        Field::new("success_rate", DataType::Float64, false),
-        Field::new("mean_steps", DataType::Float64, false),
-        Field::new("trained_env_steps", DataType::UInt64, false),
-    ]));
-    let columns: Vec<ArrayRef> = vec![
-        Arc::new(Float32Array::from_iter_values(rows.iter().map(|r| r.cell.tau))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.cell.landmarks))),
-        Arc::new(StringArray::from_iter_values(rows.iter().map(|r| sampler_name(r.cell.sampler)))),
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.cell.seed))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.episodes))),
-        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.success_rate))),
-        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.mean_steps))),
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
-    ];
-    let batch = RecordBatch::try_new(schema, columns)
-        .map_err(|e| Error::caused("cannot assemble the ablation table", e))?;
+    let batch = Columns::new()
+        .with("tau", Float32Array::from_iter_values(rows.iter().map(|r| r.cell.tau)))
+        .with("n_landmarks", UInt32Array::from_iter_values(rows.iter().map(|r| r.cell.landmarks)))
+        .with("sampler", StringArray::from_iter_values(rows.iter().map(|r| sampler_name(r.cell.sampler))))
+        .with("seed", UInt64Array::from_iter_values(rows.iter().map(|r| r.cell.seed)))
+        .with("episodes", UInt32Array::from_iter_values(rows.iter().map(|r| r.episodes)))
+        .with("success_rate", Float64Array::from_iter_values(rows.iter().map(|r| r.success_rate)))
+        .with("mean_steps", Float64Array::from_iter_values(rows.iter().map(|r| r.mean_steps)))
+        .with("trained_env_steps", UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps)))
+        .batch("the ablation table")?;
     let overrides =
         serde_json::to_string(overrides).map_err(|e| Error::caused("cannot write the overrides", e))?;
     table::write_table(path, &batch, &TableMeta::new(SCHEMA, env_name).with(OVERRIDES_KEY, overrides))?;

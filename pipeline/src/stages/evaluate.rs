@@ -5,11 +5,8 @@
 //! Episode `i` of either setting resets from the same RNG stream, so both settings see the same
 //! starts and goals.
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use arrow::array::{ArrayRef, BooleanArray, Float32Array, UInt8Array, UInt32Array, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
+use arrow::array::{BooleanArray, Float32Array, UInt8Array, UInt32Array, UInt64Array};
 
 use indicatif::ProgressBar;
 
@@ -25,7 +22,7 @@ use crate::rng::rng;
 use crate::run;
 use crate::run::load::Learner;
 use crate::run::lock::{Access, RunLock};
-use crate::table::{self, TableMeta, vector_array, vector_field};
+use crate::table::{self, Columns, TableMeta, vector_array};
 
 /// Schema version of `eval.parquet`.
 pub const SCHEMA: &str = "eval/1";
@@ -360,34 +357,19 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
     let gd = report.goal_dim;
     let flat =
         |f: fn(&EvalRow) -> &[f32]| -> Vec<f32> { rows.iter().flat_map(|r| f(r).iter().copied()).collect() };
-    let schema = Arc::new(Schema::new(vec![
-        Field::new("episode", DataType::UInt64, false),
-        Field::new("planner", DataType::Boolean, false),
-        vector_field("start", gd),
-        vector_field("goal", gd),
-        Field::new("success", DataType::Boolean, false),
-        Field::new("steps", DataType::UInt32, false),
-        Field::new("final_distance", DataType::Float32, false),
-        Field::new("oracle_distance", DataType::Float32, true),
-        Field::new("level", DataType::UInt8, true),
-        Field::new("planned_distance", DataType::Float32, true),
-        Field::new("trained_env_steps", DataType::UInt64, false),
-    ]));
-    let columns: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.episode))),
-        Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(r.planner)))),
-        Arc::new(vector_array(&flat(|r| &r.start), gd)),
-        Arc::new(vector_array(&flat(|r| &r.goal), gd)),
-        Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(r.success)))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.steps))),
-        Arc::new(Float32Array::from_iter_values(rows.iter().map(|r| r.final_distance))),
-        Arc::new(Float32Array::from_iter(rows.iter().map(|r| r.oracle_distance))),
-        Arc::new(UInt8Array::from_iter(rows.iter().map(|r| r.level))),
-        Arc::new(Float32Array::from_iter(rows.iter().map(|r| r.planned_distance))),
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps))),
-    ];
-    let batch = RecordBatch::try_new(schema, columns)
-        .map_err(|e| Error::caused("cannot assemble the eval table", e))?;
+    let batch = Columns::new()
+        .with("episode", UInt64Array::from_iter_values(rows.iter().map(|r| r.episode)))
+        .with("planner", BooleanArray::from_iter(rows.iter().map(|r| Some(r.planner))))
+        .with("start", vector_array(&flat(|r| &r.start), gd))
+        .with("goal", vector_array(&flat(|r| &r.goal), gd))
+        .with("success", BooleanArray::from_iter(rows.iter().map(|r| Some(r.success))))
+        .with("steps", UInt32Array::from_iter_values(rows.iter().map(|r| r.steps)))
+        .with("final_distance", Float32Array::from_iter_values(rows.iter().map(|r| r.final_distance)))
+        .with_nullable("oracle_distance", Float32Array::from_iter(rows.iter().map(|r| r.oracle_distance)))
+        .with_nullable("level", UInt8Array::from_iter(rows.iter().map(|r| r.level)))
+        .with_nullable("planned_distance", Float32Array::from_iter(rows.iter().map(|r| r.planned_distance)))
+        .with("trained_env_steps", UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps)))
+        .batch("the eval table")?;
     let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
     table::write_table(path, &batch, &meta)
 }
