@@ -73,7 +73,8 @@ fn trained(run: &Path) -> Setup {
     let (_, ckpt) = train::latest_checkpoint(run).expect("a checkpoint");
     let progress = train::read_progress(&ckpt).expect("its progress");
     let agent = train::load_agent(&config, env.as_ref(), Some(&ckpt)).expect("the learner");
-    let store = train::load_replay(&config, run, Some(progress.replay_shards)).expect("the replay");
+    let store =
+        train::load_replay(&config, env.as_ref(), run, Some(progress.replay_shards)).expect("the replay");
     Setup { config, env, store, agent }
 }
 

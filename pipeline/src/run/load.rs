@@ -70,12 +70,17 @@ pub fn push_warm_start(store: &mut ReplayStore, config: &ExperimentConfig, env: 
 
 /// The replay a run's learner was trained on, in a [`ReplayStore`] of the config's capacity:
 /// `train.warm_start`'s episodes (if set), then the run's own shards with index below `shards`
-/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on).
-/// Fails with [`Error::Input`] when no episode at all is found.
-pub fn load_replay(config: &ExperimentConfig, run: &Path, shards: Option<u32>) -> Result<ReplayStore> {
-    let env = env::make(&config.env, &config.env_config)?;
+/// (all of them with `None`; a checkpoint's `replay_shards` covers what it was trained on),
+/// checked against `env` (the config's). Fails with [`Error::Input`] when no episode at all is
+/// found.
+pub fn load_replay(
+    config: &ExperimentConfig,
+    env: &dyn GoalEnv,
+    run: &Path,
+    shards: Option<u32>,
+) -> Result<ReplayStore> {
     let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), config.train.replay_capacity)?;
-    push_warm_start(&mut store, config, env.as_ref())?;
+    push_warm_start(&mut store, config, env)?;
     let dir = replay::replay_dir(run);
     for (index, path) in replay::list_shards(&dir)? {
         if shards.is_some_and(|n| index >= n) {
@@ -124,6 +129,6 @@ impl Learner {
 
     /// The replay the checkpoint was trained on (see [`load_replay`]).
     pub fn replay(&self, run: &Path) -> Result<ReplayStore> {
-        load_replay(&self.config, run, Some(self.progress.replay_shards))
+        load_replay(&self.config, self.env.as_ref(), run, Some(self.progress.replay_shards))
     }
 }

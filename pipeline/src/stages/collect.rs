@@ -4,8 +4,7 @@ use std::path::{Path, PathBuf};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 
-use crate::env::random_action;
-use crate::env::{self, EnvConfig, Mode};
+use crate::env::{self, EnvConfig, Mode, random_action};
 use crate::error::{Error, Result};
 use crate::replay::{self, ReplaySpec, ReplayWriter};
 use crate::rng::rng;

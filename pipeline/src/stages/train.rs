@@ -571,7 +571,7 @@ impl Trainer {
             std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         }
         std::fs::rename(&tmp, &dir).map_err(|e| Error::io(&dir, e))?;
-        self.metrics.write(&self.run.join(METRICS_FILE))?;
+        self.metrics.write(&run::metrics_file(&self.run))?;
         let all = checkpoints(&self.run)?;
         let keep = self.config.train.keep_checkpoints.max(1) as usize;
         for (_, old) in all.iter().take(all.len().saturating_sub(keep)) {
