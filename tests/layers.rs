@@ -1,5 +1,6 @@
 //! The module layering of docs/DESIGN.md §8 holds in the code: every top-level module of the
-//! library uses (`crate::<module>`) only modules of lower layers, so there is no import cycle
+//! two library crates (`landmark-core`, then `landmark`) uses (`crate::<module>`) only modules of
+//! lower layers, the core's modules are all below the pipeline's, so there is no import cycle
 //! and the picture in the design document is the code's.
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -54,41 +55,68 @@ fn uses(text: &str) -> Vec<String> {
     out
 }
 
+/// The library crates whose modules the table places, lowest first, with their `src` folders.
+fn crates() -> [(&'static str, PathBuf); 2] {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    [("landmark-core", root.join("core/src")), ("landmark", root.join("pipeline/src"))]
+}
+
 #[test]
 fn every_module_uses_only_lower_layers() {
     let layers = layers();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    rust_files(&src, &mut files);
     let mut seen = std::collections::BTreeSet::new();
     let mut violations = Vec::new();
-    for file in &files {
-        let rel = file.strip_prefix(&src).unwrap();
-        let first = rel.components().next().unwrap().as_os_str().to_str().unwrap();
-        if first == "bin" || first == "lib.rs" {
-            continue;
-        }
-        let module = first.trim_end_matches(".rs");
-        let Some(&own) = layers.get(module) else {
-            violations.push(format!("{}: module `{module}` is not in docs/DESIGN.md §8", rel.display()));
-            continue;
-        };
-        seen.insert(module.to_string());
-        for used in uses(&std::fs::read_to_string(file).unwrap()) {
-            if used == module || used == "Error" || used == "Result" {
+    // The highest layer of a core module and the lowest of a pipeline one: core must be below.
+    let (mut core_top, mut pipeline_bottom) = (0, usize::MAX);
+    for (krate, src) in crates() {
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        for file in &files {
+            let rel = file.strip_prefix(&src).unwrap();
+            let first = rel.components().next().unwrap().as_os_str().to_str().unwrap();
+            if first == "bin" || first == "lib.rs" {
                 continue;
             }
-            match layers.get(&used) {
-                Some(&l) if l < own => {}
-                Some(&l) => violations
-                    .push(format!("{}: `{module}` (layer {own}) uses `{used}` (layer {l})", rel.display())),
-                None => violations.push(format!("{}: uses `{used}`, which §8 does not list", rel.display())),
+            let module = first.trim_end_matches(".rs");
+            let Some(&own) = layers.get(module) else {
+                violations.push(format!(
+                    "{krate} {}: module `{module}` is not in docs/DESIGN.md §8",
+                    rel.display()
+                ));
+                continue;
+            };
+            seen.insert((module.to_string(), krate));
+            if krate == "landmark-core" {
+                core_top = core_top.max(own);
+            } else {
+                pipeline_bottom = pipeline_bottom.min(own);
+            }
+            for used in uses(&std::fs::read_to_string(file).unwrap()) {
+                if used == module || used == "Error" || used == "Result" {
+                    continue;
+                }
+                match layers.get(&used) {
+                    Some(&l) if l < own => {}
+                    Some(&l) => violations.push(format!(
+                        "{krate} {}: `{module}` (layer {own}) uses `{used}` (layer {l})",
+                        rel.display()
+                    )),
+                    None => violations
+                        .push(format!("{krate} {}: uses `{used}`, which §8 does not list", rel.display())),
+                }
             }
         }
     }
     assert!(violations.is_empty(), "layering broken:\n{}", violations.join("\n"));
+    assert!(core_top < pipeline_bottom, "a landmark-core module sits at or above a landmark one in §8");
+    let modules: std::collections::BTreeSet<String> = seen.iter().map(|(m, _)| m.clone()).collect();
     let listed: std::collections::BTreeSet<String> = layers.keys().cloned().collect();
-    assert_eq!(seen, listed, "§8 lists modules the library does not have, or misses some");
+    assert_eq!(modules, listed, "§8 lists modules the crates do not have, or misses some");
+    let in_both = |m: &&String| {
+        seen.contains(&((*m).clone(), "landmark-core")) && seen.contains(&((*m).clone(), "landmark"))
+    };
+    let both: Vec<&String> = modules.iter().filter(in_both).collect();
+    assert!(both.is_empty(), "modules defined in both crates: {both:?}");
 }
 
 #[test]

@@ -188,7 +188,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
     let overrides = BuildMapOptions {
         landmarks: Some(k),
         tau: Some(3.5),
-        sampler: Some(landmark::config::Sampler::Uniform),
+        sampler: Some(landmark::map::Sampler::Uniform),
         ..BuildMapOptions::default()
     };
     let built = build_run_map(&run, &overrides).unwrap();
@@ -279,7 +279,7 @@ fn ablate_bin(args: &[&str]) -> Output {
 
 #[test]
 fn ablate_resumes_and_shards_partition_the_grid() {
-    use landmark::config::Sampler;
+    use landmark::map::Sampler;
     use landmark::stages::ablate::{self, AblateOptions, Grid, Shard};
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");

@@ -6,8 +6,9 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
+use landmark::agent::Precision;
 use landmark::agent::{self, Agent, tensors};
-use landmark::config::{ExperimentConfig, Precision};
+use landmark::config::ExperimentConfig;
 use landmark::env::{self, Mode};
 use landmark::metrics::MetricsLog;
 use landmark::replay::{self, Episode};
@@ -409,9 +410,9 @@ fn distances_come_from_values() {
     let a = train::load_agent(&cfg, env.as_ref(), None).unwrap();
     let (obs, goals) = probes("fourroom");
     let mut v = a.values(&obs, &goals, Precision::F32).unwrap();
-    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::config::DistanceKind::NegV, Precision::F32)
+    let d = agent::distances(a.as_ref(), &obs, &goals, landmark::agent::DistanceKind::NegV, Precision::F32)
         .unwrap();
-    agent::values_to_distances(&mut v, a.gamma(), landmark::config::DistanceKind::NegV);
+    agent::values_to_distances(&mut v, a.gamma(), landmark::agent::DistanceKind::NegV);
     assert_eq!(d, v);
     assert!(d.iter().all(|x| *x >= 0.0));
 }

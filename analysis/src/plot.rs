@@ -299,10 +299,9 @@ pub fn landmark_map(path: &Path, fig: &MapFigure) -> Result<()> {
 /// the plane envs (`reach2d`, `push2d`, `plane-open`) and the mazes (`pointmaze`, `antmaze*`).
 /// `None` for envs whose goal space is not the plane (fourroom, acrobot, fetch-*).
 pub fn env_walls(env: &str) -> Option<(Rect, Vec<Rect>)> {
-    use landmark::env::geometry::{Arena, Rect as R};
-    use landmark::env::maze::Maze;
-    use landmark::env::maze_env::MazeTask;
-    use landmark::env::plane;
+    use landmark_core::geometry::{Arena, Rect as R};
+    use landmark_core::maze::Maze;
+    use landmark_core::tasks::{MazeTask, plane};
     let rect = |r: &R| [[r.min[0] as f64, r.min[1] as f64], [r.max[0] as f64, r.max[1] as f64]];
     let arena = |a: &Arena| Some((rect(a.bounds()), a.obstacles().iter().map(rect).collect()));
     let maze = |m: &Maze| {

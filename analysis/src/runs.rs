@@ -201,7 +201,7 @@ mod tests {
 
     #[test]
     fn map_dirs_order_stages_by_episode_then_final() {
-        use landmark::run::{map_dir, stage_map_dir};
+        use landmark_core::layout::{map_dir, stage_map_dir};
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("seed-1");
         let touch = |d: &Path, files: &[&str]| {

@@ -4,8 +4,8 @@
 //! `cargo bench --bench ddpg_update [-- THREADS]` (default 2 threads).
 use std::time::Instant;
 
+use landmark::agent::DdpgConfig;
 use landmark::agent::{Agent, ddpg::Ddpg};
-use landmark::config::DdpgConfig;
 use landmark::env::{ActionSpace, BoxSpace, EnvSpec, RewardKind};
 use landmark::replay::{ActionKind, Batch, BatchActions};
 use rand::Rng as _;

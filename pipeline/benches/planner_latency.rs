@@ -20,9 +20,11 @@ use std::time::Instant;
 
 use landmark::agent::Agent;
 
-use landmark::config::{ExperimentConfig, PlannerConfig, Precision};
+use landmark::agent::Precision;
+use landmark::config::ExperimentConfig;
 use landmark::env::random_action;
 use landmark::env::{self, EnvConfig, GoalEnv, GoalMetric, Mode};
+use landmark::map::PlannerConfig;
 use landmark::map::planner::{Planner, build_map};
 use landmark::replay::{ReplaySpec, ReplayStore};
 use landmark::rng::rng;
@@ -62,7 +64,8 @@ fn untrained_antmaze() -> Setup {
                 .expect("episode");
         store.push(ep).expect("push");
     }
-    let agent = landmark::agent::build(&config, env.spec(), tch::Device::Cpu, 0).expect("agent");
+    let agent = landmark::agent::build(config.learner(), env.spec(), config.train.gamma, tch::Device::Cpu, 0)
+        .expect("agent");
     Setup { config, env, store, agent }
 }
 

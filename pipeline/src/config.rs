@@ -10,8 +10,15 @@
 //!
 //! `train` saves the result with [`ExperimentConfig::save_resolved`] as `RUN/config.toml`, every
 //! value explicit, and later stages read it back with [`ExperimentConfig::load_resolved`].
+//!
+//! Each section is owned by the code that uses it, with its defaults and its own checks:
+//! `[env_config]` by [`crate::env::EnvConfig`], `[her]` by [`crate::replay::HerConfig`],
+//! `[ddpg]` / `[dqn]` by [`crate::agent::DdpgConfig`] / [`crate::agent::DqnConfig`],
+//! `[planner]` by [`crate::map::PlannerConfig`]; `[train]` ([`TrainConfig`], the schedule of
+//! the trainer and the settings of every stage) is this module's. This module holds what spans
+//! sections: loading, profiles, overrides, and the checks across sections (the learner fits the
+//! env's actions, only the learner's own table is given, the value's meaning fits the reward).
 use std::collections::BTreeSet;
-use std::fmt;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
@@ -19,8 +26,11 @@ use std::sync::LazyLock;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
+use crate::agent::{Algo, DdpgConfig, DistanceKind, DqnConfig, LearnerConfig};
+use crate::check::{Check, Interval, Invalid, at_least, in_range};
 use crate::env::{self, EnvConfig};
 use crate::error::{Error, Result};
+use crate::map::PlannerConfig;
 use crate::replay::HerConfig;
 use crate::table;
 
@@ -32,338 +42,6 @@ pub const DEFAULT_PROFILE: &str = "quick";
 
 /// Name of the resolved config inside a run folder.
 pub const RESOLVED_FILE: &str = "config.toml";
-
-/// Which learner a run trains.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Algo {
-    /// HER-DDPG, for continuous actions.
-    Ddpg,
-    /// HER-DQN, for discrete actions.
-    Dqn,
-}
-
-impl Algo {
-    /// The name used in configs: `ddpg` or `dqn`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algo::Ddpg => "ddpg",
-            Algo::Dqn => "dqn",
-        }
-    }
-}
-
-impl fmt::Display for Algo {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// How a value `V(s, g)` becomes the planner's distance `d(s, g)`, the unit of every map
-/// distance and of `planner.tau` / `planner.min_edge`.
-///
-/// Under the sparse reward (−1 per step until within δ) a goal `k` steps away has value
-/// `V = −(1 − γᵏ)/(1 − γ)`. `discount-inverse` solves that for `k`, so distances are steps and
-/// add up along a path, as the shortest-path solve assumes. `neg-v` is the paper's `d = −V`,
-/// which counts steps only for `k ≪ 1/(1 − γ)`: at γ = 0.99 a value of −38 is 48 steps
-/// ([`neg_v_in_steps`]). Under the dense reward `−‖ag − g‖` no conversion gives steps: `V` is a
-/// discounted sum of goal distances, only `neg-v` is accepted, and τ is in that unit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DistanceKind {
-    /// `d = −V`, the paper's approximation for γ ≈ 1 (and the only reading of a dense value).
-    NegV,
-    /// `d = ln(1 + (1 − γ)·V) / ln γ`, the exact inverse of a discounted −1 stream: steps.
-    #[default]
-    DiscountInverse,
-}
-
-/// The steps `k` behind a `neg-v` distance `d = −V` at discount `gamma`: the `k` with
-/// `(1 − γᵏ)/(1 − γ) = d` (`+∞` at and beyond `1/(1 − γ)`). Converts the authors' thresholds,
-/// which are in `−V` units, into steps.
-pub fn neg_v_in_steps(d: f64, gamma: f64) -> f64 {
-    let inner = 1.0 - (1.0 - gamma) * d;
-    if inner <= 0.0 { f64::INFINITY } else { inner.ln() / gamma.ln() }
-}
-
-/// DDPG settings (`[ddpg]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DdpgConfig {
-    /// Hidden layer widths of actor and critic.
-    pub hidden: Vec<i64>,
-    /// Actor learning rate.
-    pub actor_lr: f64,
-    /// Critic learning rate.
-    pub critic_lr: f64,
-    /// Target networks track the online ones as `target ← polyak·target + (1 − polyak)·online`.
-    pub polyak: f64,
-    /// Updates between target-network moves.
-    pub target_update_every: u32,
-    /// Std of the Gaussian exploration noise, as a fraction of the action bound.
-    pub action_noise: f64,
-    /// Probability of a uniformly random action while exploring.
-    pub random_eps: f64,
-    /// Weight of the L2 penalty on the (normalised) actor output.
-    pub action_l2: f64,
-    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
-    /// with the sparse reward (refused with the dense one, which is unbounded below).
-    pub clip_target: bool,
-    /// Normalise observations and goals with running statistics.
-    pub normalize: bool,
-    /// Bound on normalised inputs.
-    pub norm_clip: f32,
-}
-
-impl Default for DdpgConfig {
-    fn default() -> Self {
-        DdpgConfig {
-            hidden: vec![256, 256, 256],
-            actor_lr: 1e-3,
-            critic_lr: 1e-3,
-            polyak: 0.95,
-            target_update_every: 1,
-            action_noise: 0.2,
-            random_eps: 0.3,
-            action_l2: 1.0,
-            clip_target: true,
-            normalize: true,
-            norm_clip: 5.0,
-        }
-    }
-}
-
-/// DQN settings (`[dqn]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DqnConfig {
-    /// Hidden layer widths of the Q-network.
-    pub hidden: Vec<i64>,
-    /// Learning rate.
-    pub lr: f64,
-    /// Target network tracking, as for DDPG.
-    pub polyak: f64,
-    /// Updates between target-network moves.
-    pub target_update_every: u32,
-    /// ε of the ε-greedy policy at the start of training.
-    pub epsilon_start: f64,
-    /// ε after `epsilon_decay_episodes` episodes (and from then on).
-    pub epsilon_end: f64,
-    /// Episodes over which ε decays linearly.
-    pub epsilon_decay_episodes: u64,
-    /// Choose the target's action with the online network (double DQN).
-    pub double_dqn: bool,
-    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
-    /// with the sparse reward (refused with the dense one, which is unbounded below).
-    pub clip_target: bool,
-}
-
-impl Default for DqnConfig {
-    fn default() -> Self {
-        DqnConfig {
-            hidden: vec![256, 256],
-            lr: 1e-3,
-            polyak: 0.95,
-            target_update_every: 1,
-            epsilon_start: 1.0,
-            epsilon_end: 0.1,
-            epsilon_decay_episodes: 200,
-            double_dqn: true,
-            clip_target: true,
-        }
-    }
-}
-
-/// How landmarks are picked from the candidates.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Sampler {
-    /// Farthest point sampling (the paper's choice).
-    #[default]
-    Fps,
-    /// Uniformly random candidates (the ablation).
-    Uniform,
-}
-
-/// All-pairs shortest paths over the landmark graph.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ShortestPathKind {
-    /// Exact Floyd–Warshall.
-    #[default]
-    Exact,
-    /// The authors' softmax-weighted min-plus iteration (`soft_rounds`, `soft_temperature`).
-    Soft,
-}
-
-/// How the next subgoal is chosen among the landmarks.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SubgoalKind {
-    /// `argmin_i d(s, l_i) + D(l_i, g)` (the paper).
-    #[default]
-    Argmin,
-    /// Sampled with probabilities `softmax(−score / subgoal_temperature)` (the authors' code).
-    Softmax,
-}
-
-/// Which planner rules apply (`planner.rule`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PlannerRule {
-    /// The paper's planner exactly: shortest paths over the τ-clipped graph, the landmark
-    /// minimising `d(s, l) + D(l, g)` from the network's distances, straight for `g` when
-    /// `d(s, g) ≤ τ`. Each addition below is off whatever its key says: `min_edge` = 0,
-    /// `best_incoming`, `replan_stuck`, `follow_route` and `nearest_fallback` false.
-    Paper,
-    /// The paper's planner with each addition as its own key says.
-    #[default]
-    Ours,
-}
-
-/// Number format of the planner's large distance calls: the landmark pairs of a map refresh
-/// and the goal column. A step's small batches, training and acting always use `f32`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    /// The trained weights as they are.
-    #[default]
-    F32,
-    /// A bfloat16 copy of the weights and activations (accumulation stays `f32`): about 2.7×
-    /// the matrix throughput on CPUs with AVX-512 BF16, at ~0.4% relative rounding per layer.
-    Bf16,
-}
-
-/// The landmark map and planner (`[planner]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlannerConfig {
-    /// Use the planner at all (training exploration and test-mode evaluation).
-    pub enabled: bool,
-    /// Landmarks in the map.
-    pub landmarks: usize,
-    /// Replay states drawn uniformly as candidates before sampling landmarks.
-    pub candidates: usize,
-    /// Edge clip threshold τ in the distance's unit (steps under the default `discount-inverse`;
-    /// see [`DistanceKind`]): estimated distances above it are not trusted.
-    pub tau: f64,
-    /// Landmark sampler.
-    pub sampler: Sampler,
-    /// `paper` (exactly the paper's planner) or `ours` (with the additions below as set).
-    pub rule: PlannerRule,
-    /// Addition: keep each landmark's best incoming edge even above τ, as the authors' code
-    /// does (the paper keeps only edges within τ).
-    pub best_incoming: bool,
-    /// Addition: least cost, in steps, of a move to a landmark (or goal) the agent is not
-    /// already within δ of. The learned distance counts steps until *within δ*, so it is ≈ 0 between landmarks
-    /// closer than δ plus one step; summed along a path such zeros made every landmark look a
-    /// step from every goal (measured on reach2d: `D(l, g)` ≈ 0.7 for all landmarks).
-    pub min_edge: f64,
-    /// Shortest-path algorithm.
-    pub shortest_path: ShortestPathKind,
-    /// Rounds of the soft min-plus iteration.
-    pub soft_rounds: u32,
-    /// Temperature T of the soft min-plus iteration, in steps (the authors' `heat = 0.9` on
-    /// values is T = 1/0.9).
-    pub soft_temperature: f64,
-    /// Number format of the planner's distance calls.
-    pub precision: Precision,
-    /// Subgoal rule.
-    pub subgoal: SubgoalKind,
-    /// Temperature of softmax subgoal sampling.
-    pub subgoal_temperature: f64,
-    /// Training episodes between map rebuilds.
-    pub refresh_every: u64,
-    /// Maps a planned evaluation spreads its test episodes over, each built afresh from the
-    /// replay (the authors rebuild the map for every test episode): success then averages over
-    /// landmark draws instead of hanging on one map.
-    pub eval_maps: u32,
-    /// Addition: in test episodes, drop the subgoal landmark and plan again when the observation repeats
-    /// exactly while heading for it: env and greedy policy are deterministic, so the agent
-    /// would stay there for good (on the plane, pressed into a wall towards a landmark round a
-    /// corner). Observations with velocities or time never repeat, so MuJoCo envs are
-    /// unaffected.
-    pub replan_stuck: bool,
-    /// Addition: a landmark already within δ costs 0 to reach, and when it is the best one the
-    /// planner heads for the next landmark on its route (or the goal, where the route leaves the
-    /// map): under the paper's rule an agent at its subgoal keeps that subgoal.
-    pub follow_route: bool,
-    /// Addition: when no landmark is within τ of the goal (or of the state), trust the nearest
-    /// one, so an unmapped goal is approached through the map's frontier rather than straight
-    /// through walls (the paper then has no route and heads straight for the goal).
-    pub nearest_fallback: bool,
-    /// Fraction of training episodes driven by the planner once warm.
-    pub plan_prob: f64,
-    /// Training episodes before the planner drives any.
-    pub warmup_episodes: u64,
-}
-
-impl Default for PlannerConfig {
-    fn default() -> Self {
-        PlannerConfig {
-            enabled: false,
-            landmarks: 100,
-            candidates: 1000,
-            tau: 5.0,
-            sampler: Sampler::Fps,
-            rule: PlannerRule::Ours,
-            best_incoming: true,
-            min_edge: 1.0,
-            shortest_path: ShortestPathKind::Exact,
-            soft_rounds: 20,
-            soft_temperature: 1.0 / 0.9,
-            precision: Precision::F32,
-            subgoal: SubgoalKind::Argmin,
-            subgoal_temperature: 1.0,
-            refresh_every: 1,
-            eval_maps: 10,
-            replan_stuck: true,
-            follow_route: true,
-            nearest_fallback: true,
-            plan_prob: 0.5,
-            warmup_episodes: 20,
-        }
-    }
-}
-
-impl PlannerConfig {
-    /// The settings the planner runs with: these, or under `rule = "paper"` these with every
-    /// addition turned off.
-    pub fn effective(&self) -> PlannerConfig {
-        match self.rule {
-            PlannerRule::Ours => self.clone(),
-            PlannerRule::Paper => PlannerConfig {
-                min_edge: 0.0,
-                best_incoming: false,
-                replan_stuck: false,
-                follow_route: false,
-                nearest_fallback: false,
-                ..self.clone()
-            },
-        }
-    }
-
-    fn check(&self) -> Check {
-        at_least("planner.landmarks", self.landmarks as u64, 2)?;
-        if self.candidates < self.landmarks {
-            return Err(Invalid::across(
-                &["planner.candidates", "planner.landmarks"],
-                format!(
-                    "`planner.candidates` = {} is out of range; it must be at least `planner.landmarks` = {}",
-                    self.candidates, self.landmarks
-                ),
-            ));
-        }
-        in_range("planner.tau", self.tau, Interval::Positive)?;
-        in_range("planner.min_edge", self.min_edge, Interval::NonNegative)?;
-        at_least("planner.soft_rounds", self.soft_rounds.into(), 1)?;
-        in_range("planner.soft_temperature", self.soft_temperature, Interval::Positive)?;
-        in_range("planner.subgoal_temperature", self.subgoal_temperature, Interval::Positive)?;
-        at_least("planner.refresh_every", self.refresh_every, 1)?;
-        at_least("planner.eval_maps", u64::from(self.eval_maps), 1)?;
-        in_range("planner.plan_prob", self.plan_prob, Interval::Probability)
-    }
-}
 
 /// The training loop's budget and schedule (`[train]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -584,6 +262,14 @@ impl ExperimentConfig {
         self.dqn.as_ref().unwrap_or(&DEFAULT_DQN)
     }
 
+    /// The learner `algo` names, with its settings, for [`crate::agent::build`].
+    pub fn learner(&self) -> LearnerConfig<'_> {
+        match self.algo {
+            Algo::Ddpg => LearnerConfig::Ddpg(self.ddpg()),
+            Algo::Dqn => LearnerConfig::Dqn(self.dqn()),
+        }
+    }
+
     /// Check every value: the env is known and `algo` fits its action space, only the learner's
     /// own table is given, and every number is in range (see each field's checks in the module
     /// source; [`HerConfig::validate`] for `[her]`). Fails with [`Error::Input`] naming the key.
@@ -599,10 +285,10 @@ impl ExperimentConfig {
             Err(e) => {
                 let invalid = blame_type_error(&table)
                     .unwrap_or_else(|| Invalid { keys: Vec::new(), message: e.message().trim().to_string() });
-                return Err(invalid.into_error(source, overrides));
+                return Err(blame(invalid, source, overrides));
             }
         };
-        config.check().map_err(|e| e.into_error(source, overrides))?;
+        config.check().map_err(|e| blame(e, source, overrides))?;
         Ok(config.filled())
     }
 
@@ -670,7 +356,7 @@ impl ExperimentConfig {
             Algo::Ddpg => self.ddpg().check()?,
             Algo::Dqn => self.dqn().check()?,
         }
-        self.her.validate().map_err(|e| Invalid::new("her", e.to_string()))?;
+        self.her.check()?;
         self.train.check()?;
         self.planner.check()?;
         self.check_reward_meaning()
@@ -706,42 +392,6 @@ impl ExperimentConfig {
                  of goal distances)",
             ));
         }
-        Ok(())
-    }
-}
-
-impl DdpgConfig {
-    fn check(&self) -> Check {
-        check_hidden("ddpg.hidden", &self.hidden)?;
-        in_range("ddpg.actor_lr", self.actor_lr, Interval::LearningRate)?;
-        in_range("ddpg.critic_lr", self.critic_lr, Interval::LearningRate)?;
-        in_range("ddpg.polyak", self.polyak, Interval::Polyak)?;
-        at_least("ddpg.target_update_every", self.target_update_every.into(), 1)?;
-        in_range("ddpg.action_noise", self.action_noise, Interval::NonNegative)?;
-        in_range("ddpg.random_eps", self.random_eps, Interval::Probability)?;
-        in_range("ddpg.action_l2", self.action_l2, Interval::NonNegative)?;
-        in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)
-    }
-}
-
-impl DqnConfig {
-    fn check(&self) -> Check {
-        check_hidden("dqn.hidden", &self.hidden)?;
-        in_range("dqn.lr", self.lr, Interval::LearningRate)?;
-        in_range("dqn.polyak", self.polyak, Interval::Polyak)?;
-        at_least("dqn.target_update_every", self.target_update_every.into(), 1)?;
-        in_range("dqn.epsilon_start", self.epsilon_start, Interval::Probability)?;
-        in_range("dqn.epsilon_end", self.epsilon_end, Interval::Probability)?;
-        if self.epsilon_end > self.epsilon_start {
-            return Err(Invalid::across(
-                &["dqn.epsilon_end", "dqn.epsilon_start"],
-                format!(
-                    "`dqn.epsilon_end` = {:?} exceeds `dqn.epsilon_start` = {:?}; ε only decays",
-                    self.epsilon_end, self.epsilon_start
-                ),
-            ));
-        }
-        // `epsilon_decay_episodes`: any value; 0 means ε is `epsilon_end` from the start.
         Ok(())
     }
 }
@@ -793,107 +443,19 @@ fn bad_device(text: &str) -> String {
     format!("`train.device` = {text:?} is not a device; expected cpu, cuda or cuda:N")
 }
 
-/// A rejected value: the dotted key it is under and the whole message (which names the key).
-#[derive(Debug)]
-struct Invalid {
-    /// The key, or for a check across fields every key involved.
-    keys: Vec<String>,
-    message: String,
-}
-
-type Check = std::result::Result<(), Invalid>;
-
-impl Invalid {
-    fn new(key: &str, message: impl Into<String>) -> Self {
-        Invalid { keys: vec![key.to_string()], message: message.into() }
+/// `invalid`'s message prefixed with the file, and with the `--set` that set one of its keys,
+/// if any.
+fn blame(invalid: Invalid, source: &str, overrides: &[Override]) -> Error {
+    let related = |a: &str, b: &str| {
+        !a.is_empty()
+            && (a == b
+                || a.strip_prefix(b).is_some_and(|r| r.starts_with('.'))
+                || b.strip_prefix(a).is_some_and(|r| r.starts_with('.')))
+    };
+    match overrides.iter().rev().find(|o| invalid.keys.iter().any(|k| related(k, &o.key))) {
+        Some(o) => Error::input(format!("{source}: --set {}: {}", o.raw, invalid.message)),
+        None => Error::input(format!("{source}: {}", invalid.message)),
     }
-
-    /// A rejected combination of the values under `keys`.
-    fn across(keys: &[&str], message: impl Into<String>) -> Self {
-        Invalid { keys: keys.iter().map(|k| k.to_string()).collect(), message: message.into() }
-    }
-
-    /// The message prefixed with the file, and with the `--set` that set the key, if any.
-    fn into_error(self, source: &str, overrides: &[Override]) -> Error {
-        let related = |a: &str, b: &str| {
-            !a.is_empty()
-                && (a == b
-                    || a.strip_prefix(b).is_some_and(|r| r.starts_with('.'))
-                    || b.strip_prefix(a).is_some_and(|r| r.starts_with('.')))
-        };
-        match overrides.iter().rev().find(|o| self.keys.iter().any(|k| related(k, &o.key))) {
-            Some(o) => Error::input(format!("{source}: --set {}: {}", o.raw, self.message)),
-            None => Error::input(format!("{source}: {}", self.message)),
-        }
-    }
-}
-
-/// The allowed ranges of real-valued fields.
-#[derive(Clone, Copy)]
-enum Interval {
-    /// (0, 1): γ.
-    Discount,
-    /// (0, 1]: learning rates.
-    LearningRate,
-    /// [0, 1): target tracking.
-    Polyak,
-    /// [0, 1]: probabilities.
-    Probability,
-    /// [0, ∞), finite.
-    NonNegative,
-    /// (0, ∞), finite.
-    Positive,
-}
-
-impl Interval {
-    fn contains(self, v: f64) -> bool {
-        match self {
-            Interval::Discount => v > 0.0 && v < 1.0,
-            Interval::LearningRate => v > 0.0 && v <= 1.0,
-            Interval::Polyak => (0.0..1.0).contains(&v),
-            Interval::Probability => (0.0..=1.0).contains(&v),
-            Interval::NonNegative => v.is_finite() && v >= 0.0,
-            Interval::Positive => v.is_finite() && v > 0.0,
-        }
-    }
-
-    fn label(self) -> &'static str {
-        match self {
-            Interval::Discount => "(0, 1)",
-            Interval::LearningRate => "(0, 1]",
-            Interval::Polyak => "[0, 1)",
-            Interval::Probability => "[0, 1]",
-            Interval::NonNegative => "[0, ∞)",
-            Interval::Positive => "(0, ∞)",
-        }
-    }
-}
-
-fn in_range(key: &str, value: f64, interval: Interval) -> Check {
-    if interval.contains(value) {
-        return Ok(());
-    }
-    Err(Invalid::new(key, format!("`{key}` = {value:?} is out of range {}", interval.label())))
-}
-
-fn at_least(key: &str, value: u64, min: u64) -> Check {
-    if value >= min {
-        return Ok(());
-    }
-    Err(Invalid::new(key, format!("`{key}` = {value} is out of range; it must be at least {min}")))
-}
-
-fn check_hidden(key: &str, hidden: &[i64]) -> Check {
-    if hidden.is_empty() {
-        return Err(Invalid::new(key, format!("`{key}` is empty; give at least one layer width")));
-    }
-    if let Some(w) = hidden.iter().find(|&&w| w < 1) {
-        return Err(Invalid::new(
-            key,
-            format!("`{key}` = {hidden:?} holds width {w}, which is out of range; widths must be at least 1"),
-        ));
-    }
-    Ok(())
 }
 
 /// Read and parse a TOML file; a missing file or a syntax error is bad input.
@@ -1112,6 +674,7 @@ pub fn env_config_from_overrides(overrides: &[String]) -> Result<EnvConfig> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agent::neg_v_in_steps;
 
     const CONTINUOUS: &str = r#"
 env = "reach2d"
@@ -1417,6 +980,20 @@ episodes = 30
             ("train.warm_start=\"\"", "`train.warm_start` is empty"),
             ("her.relabel_prob=1.5", "`her.relabel_prob` = 1.5 is out of range [0, 1]"),
             ("her.future_window=0", "`her.future_window` = 0 is out of range"),
+            ("her.moved_share=2", "`her.moved_share` = 2.0 is out of range [0, 1]"),
+            ("planner.landmarks=1", "`planner.landmarks` = 1 is out of range; it must be at least 2"),
+            (
+                "planner.candidates=10",
+                "`planner.candidates` = 10 is out of range; it must be at least `planner.landmarks` = 100",
+            ),
+            ("planner.tau=0", "`planner.tau` = 0.0 is out of range (0, ∞)"),
+            ("planner.min_edge=-1", "`planner.min_edge` = -1.0 is out of range [0, ∞)"),
+            (
+                "planner.tau=0.5",
+                "`planner.min_edge` = 1.0 exceeds `planner.tau` = 0.5: every edge would be raised",
+            ),
+            ("planner.plan_prob=1.5", "`planner.plan_prob` = 1.5 is out of range [0, 1]"),
+            ("planner.eval_maps=0", "`planner.eval_maps` = 0 is out of range"),
             ("seeds=[]", "`seeds` is empty"),
             ("seeds=[1, 2, 1]", "`seeds` lists seed 1 twice"),
             ("env=maze", "`env` = \"maze\" is not a known env; known envs: fourroom"),
@@ -1455,6 +1032,9 @@ episodes = 30
         )
         .unwrap();
         assert_eq!(c.ddpg().polyak, 0.0);
+        // The paper's rule ignores `min_edge`, so τ below it is fine there.
+        let c = load(CONTINUOUS, "quick", &["planner.tau=0.5", "planner.rule=paper"]).unwrap();
+        assert_eq!(c.planner.effective().min_edge, 0.0);
     }
 
     #[test]

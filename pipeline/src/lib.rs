@@ -11,18 +11,17 @@
 #![warn(missing_docs)]
 
 pub mod agent;
-pub mod cli;
 pub mod config;
 pub mod env;
-pub mod error;
 pub mod eval;
 pub mod map;
-pub mod metrics;
 pub mod replay;
-pub mod rng;
 pub mod rollout;
 pub mod run;
 pub mod stages;
-pub mod table;
+
+// The modules that need neither libtorch nor MuJoCo live in `landmark-core`; they keep their
+// paths here.
+pub use landmark_core::{check, cli, error, metrics, rng, table};
 
 pub use error::{Error, Result};

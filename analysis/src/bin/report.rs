@@ -17,10 +17,10 @@ struct Args {
     out: PathBuf,
 }
 
-/// Ends through `landmark::cli`, as the stage binaries do: the process links the same native
-/// libraries, whose exit-time finalisers are skipped.
+/// Parses and ends through `landmark_core::cli`, as the stage binaries do: bad flags exit 2 with
+/// the usage.
 fn main() {
-    let args: Args = landmark::cli::parse();
+    let args: Args = landmark_core::cli::parse();
     let code = match landmark_analysis::report::write_report(&args.runs, &args.out) {
         Ok(r) => {
             println!(
@@ -36,5 +36,5 @@ fn main() {
             e.exit_code()
         }
     };
-    landmark::cli::exit(code)
+    landmark_core::cli::exit(code)
 }

@@ -12,12 +12,77 @@ use super::adam::Adam;
 use super::mlp::{Bf16Copies, bf16_copy, mlp};
 use super::normalizer::Normalizer;
 use super::tensors::{self, rows};
-use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
-use crate::config::{DdpgConfig, Precision};
+use super::{
+    Agent, CHUNK_ROWS, Losses, Precision, count_update, finite, finite_loss, load_parts, save_parts,
+    td_target,
+};
+use crate::check::{Check, Interval, at_least, hidden_widths, in_range};
 use crate::env::{ActionSpace, ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
 use crate::rng::Rng;
+
+/// DDPG settings (`[ddpg]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DdpgConfig {
+    /// Hidden layer widths of actor and critic.
+    pub hidden: Vec<i64>,
+    /// Actor learning rate.
+    pub actor_lr: f64,
+    /// Critic learning rate.
+    pub critic_lr: f64,
+    /// Target networks track the online ones as `target ← polyak·target + (1 − polyak)·online`.
+    pub polyak: f64,
+    /// Updates between target-network moves.
+    pub target_update_every: u32,
+    /// Std of the Gaussian exploration noise, as a fraction of the action bound.
+    pub action_noise: f64,
+    /// Probability of a uniformly random action while exploring.
+    pub random_eps: f64,
+    /// Weight of the L2 penalty on the (normalised) actor output.
+    pub action_l2: f64,
+    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
+    /// with the sparse reward (refused with the dense one, which is unbounded below).
+    pub clip_target: bool,
+    /// Normalise observations and goals with running statistics.
+    pub normalize: bool,
+    /// Bound on normalised inputs.
+    pub norm_clip: f32,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        DdpgConfig {
+            hidden: vec![256, 256, 256],
+            actor_lr: 1e-3,
+            critic_lr: 1e-3,
+            polyak: 0.95,
+            target_update_every: 1,
+            action_noise: 0.2,
+            random_eps: 0.3,
+            action_l2: 1.0,
+            clip_target: true,
+            normalize: true,
+            norm_clip: 5.0,
+        }
+    }
+}
+
+impl DdpgConfig {
+    /// Check every `[ddpg]` value, naming the key of a rejected one.
+    pub fn check(&self) -> Check {
+        hidden_widths("ddpg.hidden", &self.hidden)?;
+        in_range("ddpg.actor_lr", self.actor_lr, Interval::LearningRate)?;
+        in_range("ddpg.critic_lr", self.critic_lr, Interval::LearningRate)?;
+        in_range("ddpg.polyak", self.polyak, Interval::Polyak)?;
+        at_least("ddpg.target_update_every", self.target_update_every.into(), 1)?;
+        in_range("ddpg.action_noise", self.action_noise, Interval::NonNegative)?;
+        in_range("ddpg.random_eps", self.random_eps, Interval::Probability)?;
+        in_range("ddpg.action_l2", self.action_l2, Interval::NonNegative)?;
+        in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)
+    }
+}
 
 /// The actor's and critic's online and target networks with their optimisers.
 pub struct Ddpg {
@@ -183,15 +248,6 @@ impl Ddpg {
     }
 }
 
-fn finite_loss(name: &str, loss: &Tensor) -> Result<f64> {
-    let v = loss.double_value(&[]);
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(Error::Diverged(format!("DDPG {name} loss is {v}; stopping before the update")))
-    }
-}
-
 impl Agent for Ddpg {
     fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>> {
         let mut unit = finite(self.policy_unit(obs, goals), "the DDPG actor")?;
@@ -226,12 +282,11 @@ impl Agent for Ddpg {
         let target = tch::no_grad(|| {
             let a_next = self.actor_target.forward(&x_next).tanh();
             let q_next = self.critic_target.forward(&Tensor::cat(&[&x_next, &a_next], 1));
-            let y = r + q_next * self.gamma;
-            if self.cfg.clip_target { y.clamp(-1.0 / (1.0 - self.gamma), 0.0) } else { y }
+            td_target(r, q_next, self.gamma, self.cfg.clip_target)
         });
         let q = self.critic.forward(&Tensor::cat(&[&x, &a], 1));
         let critic_loss = (q - target).square().mean(None);
-        let critic = finite_loss("critic", &critic_loss)?;
+        let critic = finite_loss("DDPG critic", &critic_loss)?;
         // The actor's loss reads the stepped critic; should it fail, the critic's step is taken
         // back, so a failed update changes nothing (the `Agent` contract).
         let before = self.critic_opt.snapshot();
@@ -240,14 +295,16 @@ impl Agent for Ddpg {
         let pi = self.actor.forward(&x).tanh();
         let q_pi = self.critic.forward(&Tensor::cat(&[&x, &pi], 1));
         let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
-        let actor = finite_loss("actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
+        let actor =
+            finite_loss("DDPG actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
         self.actor_opt.backward_step(&actor_loss);
 
-        self.state.updates += 1;
-        if self.state.updates.is_multiple_of(self.cfg.target_update_every as u64) {
-            tensors::polyak(&self.actor_target_vs, &self.actor_vs, self.cfg.polyak);
-            tensors::polyak(&self.critic_target_vs, &self.critic_vs, self.cfg.polyak);
-        }
+        count_update(
+            &mut self.state.updates,
+            self.cfg.target_update_every,
+            self.cfg.polyak,
+            &[(&self.actor_target_vs, &self.actor_vs), (&self.critic_target_vs, &self.critic_vs)],
+        );
         Ok(Losses { critic, actor: Some(actor) })
     }
 

@@ -10,12 +10,79 @@ use tch::{Device, Kind, Tensor, nn, nn::Module};
 use super::adam::Adam;
 use super::mlp::{Bf16Copies, bf16_copy, mlp};
 use super::tensors::{self, rows};
-use super::{Agent, CHUNK_ROWS, Losses, finite, load_parts, save_parts};
-use crate::config::{DqnConfig, Precision};
+use super::{
+    Agent, CHUNK_ROWS, Losses, Precision, count_update, finite, finite_loss, load_parts, save_parts,
+    td_target,
+};
+use crate::check::{Check, Interval, Invalid, at_least, hidden_widths, in_range};
 use crate::env::{ActionSpace, ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, BatchActions, Episode};
 use crate::rng::Rng;
+
+/// DQN settings (`[dqn]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnConfig {
+    /// Hidden layer widths of the Q-network.
+    pub hidden: Vec<i64>,
+    /// Learning rate.
+    pub lr: f64,
+    /// Target network tracking, as for DDPG.
+    pub polyak: f64,
+    /// Updates between target-network moves.
+    pub target_update_every: u32,
+    /// ε of the ε-greedy policy at the start of training.
+    pub epsilon_start: f64,
+    /// ε after `epsilon_decay_episodes` episodes (and from then on).
+    pub epsilon_end: f64,
+    /// Episodes over which ε decays linearly.
+    pub epsilon_decay_episodes: u64,
+    /// Choose the target's action with the online network (double DQN).
+    pub double_dqn: bool,
+    /// Clamp TD targets to `[−1/(1−γ), 0]`: the value range of rewards in `[−1, 0]`, so only
+    /// with the sparse reward (refused with the dense one, which is unbounded below).
+    pub clip_target: bool,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            hidden: vec![256, 256],
+            lr: 1e-3,
+            polyak: 0.95,
+            target_update_every: 1,
+            epsilon_start: 1.0,
+            epsilon_end: 0.1,
+            epsilon_decay_episodes: 200,
+            double_dqn: true,
+            clip_target: true,
+        }
+    }
+}
+
+impl DqnConfig {
+    /// Check every `[dqn]` value, naming the key of a rejected one.
+    pub fn check(&self) -> Check {
+        hidden_widths("dqn.hidden", &self.hidden)?;
+        in_range("dqn.lr", self.lr, Interval::LearningRate)?;
+        in_range("dqn.polyak", self.polyak, Interval::Polyak)?;
+        at_least("dqn.target_update_every", self.target_update_every.into(), 1)?;
+        in_range("dqn.epsilon_start", self.epsilon_start, Interval::Probability)?;
+        in_range("dqn.epsilon_end", self.epsilon_end, Interval::Probability)?;
+        if self.epsilon_end > self.epsilon_start {
+            return Err(Invalid::across(
+                &["dqn.epsilon_end", "dqn.epsilon_start"],
+                format!(
+                    "`dqn.epsilon_end` = {:?} exceeds `dqn.epsilon_start` = {:?}; ε only decays",
+                    self.epsilon_end, self.epsilon_start
+                ),
+            ));
+        }
+        // `epsilon_decay_episodes`: any value; 0 means ε is `epsilon_end` from the start.
+        Ok(())
+    }
+}
 
 /// The online and target Q-networks and the optimiser.
 pub struct Dqn {
@@ -146,20 +213,18 @@ impl Agent for Dqn {
             } else {
                 q_next_target.amax([1].as_slice(), true)
             };
-            let y = r + q_next * self.gamma;
-            if self.cfg.clip_target { y.clamp(-1.0 / (1.0 - self.gamma), 0.0) } else { y }
+            td_target(r, q_next, self.gamma, self.cfg.clip_target)
         });
         let q = self.q.forward(&x).gather(1, &a.to_kind(Kind::Int64), false);
         let loss = (q - target).square().mean(None);
-        let critic = loss.double_value(&[]);
-        if !critic.is_finite() {
-            return Err(Error::Diverged(format!("DQN loss is {critic}; stopping before the update")));
-        }
+        let critic = finite_loss("DQN", &loss)?;
         self.opt.backward_step(&loss);
-        self.state.updates += 1;
-        if self.state.updates.is_multiple_of(self.cfg.target_update_every as u64) {
-            tensors::polyak(&self.target_vs, &self.q_vs, self.cfg.polyak);
-        }
+        count_update(
+            &mut self.state.updates,
+            self.cfg.target_update_every,
+            self.cfg.polyak,
+            &[(&self.target_vs, &self.q_vs)],
+        );
         Ok(Losses { critic, actor: None })
     }
 

@@ -1,10 +1,12 @@
 //! Goal-conditioned learners on tch: HER-DDPG (continuous actions) and HER-DQN (discrete),
-//! their shared pieces, and the value-to-distance conversion the planner uses.
+//! their shared pieces, and the value-to-distance conversion the planner uses. Each learner's
+//! config section (`[ddpg]`, `[dqn]`) lives beside it, with its defaults and checks.
+use std::fmt;
 use std::path::Path;
 
-use tch::Device;
+use serde::{Deserialize, Serialize};
+use tch::{Device, Tensor, nn};
 
-use crate::config::{Algo, DistanceKind, ExperimentConfig, Precision};
 use crate::env::{ActionValue, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, Episode};
@@ -16,6 +18,75 @@ pub mod dqn;
 pub mod mlp;
 pub mod normalizer;
 pub mod tensors;
+
+pub use ddpg::DdpgConfig;
+pub use dqn::DqnConfig;
+
+/// Which learner a run trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// HER-DDPG, for continuous actions.
+    Ddpg,
+    /// HER-DQN, for discrete actions.
+    Dqn,
+}
+
+impl Algo {
+    /// The name used in configs: `ddpg` or `dqn`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Ddpg => "ddpg",
+            Algo::Dqn => "dqn",
+        }
+    }
+}
+
+impl fmt::Display for Algo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How a value `V(s, g)` becomes the planner's distance `d(s, g)`, the unit of every map
+/// distance and of `planner.tau` / `planner.min_edge`.
+///
+/// Under the sparse reward (−1 per step until within δ) a goal `k` steps away has value
+/// `V = −(1 − γᵏ)/(1 − γ)`. `discount-inverse` solves that for `k`, so distances are steps and
+/// add up along a path, as the shortest-path solve assumes. `neg-v` is the paper's `d = −V`,
+/// which counts steps only for `k ≪ 1/(1 − γ)`: at γ = 0.99 a value of −38 is 48 steps
+/// ([`neg_v_in_steps`]). Under the dense reward `−‖ag − g‖` no conversion gives steps: `V` is a
+/// discounted sum of goal distances, only `neg-v` is accepted, and τ is in that unit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistanceKind {
+    /// `d = −V`, the paper's approximation for γ ≈ 1 (and the only reading of a dense value).
+    NegV,
+    /// `d = ln(1 + (1 − γ)·V) / ln γ`, the exact inverse of a discounted −1 stream: steps.
+    #[default]
+    DiscountInverse,
+}
+
+/// The steps `k` behind a `neg-v` distance `d = −V` at discount `gamma`: the `k` with
+/// `(1 − γᵏ)/(1 − γ) = d` (`+∞` at and beyond `1/(1 − γ)`). Converts the authors' thresholds,
+/// which are in `−V` units, into steps.
+pub fn neg_v_in_steps(d: f64, gamma: f64) -> f64 {
+    let inner = 1.0 - (1.0 - gamma) * d;
+    if inner <= 0.0 { f64::INFINITY } else { inner.ln() / gamma.ln() }
+}
+
+/// Number format of the planner's large distance calls: the landmark pairs of a map refresh
+/// and the goal column. A step's small batches, training and acting always use `f32`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// The trained weights as they are.
+    #[default]
+    F32,
+    /// A bfloat16 copy of the weights and activations (accumulation stays `f32`): about 2.7×
+    /// the matrix throughput on CPUs with AVX-512 BF16, at ~0.4% relative rounding per layer.
+    Bf16,
+}
 
 /// Losses of one update.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,6 +162,35 @@ fn finite(values: Vec<f32>, what: &str) -> Result<Vec<f32>> {
     match values.iter().find(|v| !v.is_finite()) {
         None => Ok(values),
         Some(v) => Err(Error::Diverged(format!("{what} produced {v}"))),
+    }
+}
+
+/// The TD target `r + γ·q_next` of both learners, clamped to `[−1/(1−γ), 0]` (the value range
+/// of rewards in `[−1, 0]`) when `clip`.
+fn td_target(reward: Tensor, q_next: Tensor, gamma: f64, clip: bool) -> Tensor {
+    let y = reward + q_next * gamma;
+    if clip { y.clamp(-1.0 / (1.0 - gamma), 0.0) } else { y }
+}
+
+/// The value of `loss`, or [`Error::Diverged`] naming `what` when it is not finite; checked
+/// before the optimiser steps, so a failed update changes nothing.
+fn finite_loss(what: &str, loss: &Tensor) -> Result<f64> {
+    let v = loss.double_value(&[]);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::Diverged(format!("{what} loss is {v}; stopping before the update")))
+    }
+}
+
+/// Count one update and, every `every` updates, move each `(target, online)` pair of networks
+/// towards the online one by `polyak`.
+fn count_update(updates: &mut u64, every: u32, polyak: f64, pairs: &[(&nn::VarStore, &nn::VarStore)]) {
+    *updates += 1;
+    if updates.is_multiple_of(u64::from(every)) {
+        for (target, online) in pairs {
+            tensors::polyak(target, online, polyak);
+        }
     }
 }
 
@@ -174,17 +274,33 @@ pub fn distances(
     Ok(v)
 }
 
-/// Build the learner a config asks for, for an env with `spec`, on `device`. Network weights
-/// are initialised from `seed` (libtorch's generator, seeded here).
-pub fn build(config: &ExperimentConfig, spec: &EnvSpec, device: Device, seed: u64) -> Result<Box<dyn Agent>> {
+/// Which learner to build, with its settings (an experiment config's
+/// `ExperimentConfig::learner`).
+#[derive(Clone, Copy, Debug)]
+pub enum LearnerConfig<'a> {
+    /// HER-DDPG with its `[ddpg]` settings.
+    Ddpg(&'a DdpgConfig),
+    /// HER-DQN with its `[dqn]` settings.
+    Dqn(&'a DqnConfig),
+}
+
+/// Build `learner` for an env with `spec`, discounting by `gamma`, on `device`. Network
+/// weights are initialised from `seed` (libtorch's generator, seeded here).
+pub fn build(
+    learner: LearnerConfig<'_>,
+    spec: &EnvSpec,
+    gamma: f64,
+    device: Device,
+    seed: u64,
+) -> Result<Box<dyn Agent>> {
     // libtorch's generator is process-wide: hold the lock from seeding to the last initialised
     // weight, so learners built on other threads at the same time cannot interleave draws.
     static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _guard = INIT.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     tch::manual_seed(seed as i64);
-    match config.algo {
-        Algo::Ddpg => Ok(Box::new(ddpg::Ddpg::new(config.ddpg(), spec, config.train.gamma, device)?)),
-        Algo::Dqn => Ok(Box::new(dqn::Dqn::new(config.dqn(), spec, config.train.gamma, device)?)),
+    match learner {
+        LearnerConfig::Ddpg(cfg) => Ok(Box::new(ddpg::Ddpg::new(cfg, spec, gamma, device)?)),
+        LearnerConfig::Dqn(cfg) => Ok(Box::new(dqn::Dqn::new(cfg, spec, gamma, device)?)),
     }
 }
 

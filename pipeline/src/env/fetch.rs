@@ -258,7 +258,7 @@ impl Fetch {
         let mocap_body = object_id(m, MjtObjBase::mjOBJ_BODY, "robot0:mocap")?;
         let mocap = usize::try_from(m.body_mocapid()[mocap_body])
             .map_err(|_| Error::runtime("robot0:mocap is not a mocap body"))?;
-        let finger = |name: &str| Ok((qpos_address(m, name)?, dof_address(m, name)?));
+        let finger = |name: &str| Ok::<_, Error>((qpos_address(m, name)?, dof_address(m, name)?));
         let object = if has_object {
             Some((object_id(m, MjtObjBase::mjOBJ_SITE, "object0")?, qpos_address(m, "object0:joint")?))
         } else {

@@ -369,6 +369,9 @@ impl GoalEnv for GridWorld {
 mod tests {
     use std::collections::HashSet;
 
+    use landmark_core::landmarks;
+    use rand::Rng as _;
+
     use super::*;
     use crate::env::{RewardKind, make};
     use crate::rng::rng;
@@ -540,5 +543,33 @@ mod tests {
     #[should_panic(expected = "at least two free cells")]
     fn layout_with_one_free_cell_panics() {
         GridWorld::new("one", &["#.#"], 5, &EnvConfig::default());
+    }
+
+    #[test]
+    fn fps_spreads_one_hot_goals_under_the_cell_metric() {
+        // Five cells of a corridor, one-hot: every raw pair is √2 apart, so Euclidean FPS takes
+        // the lowest indices after its first draw; the cell metric takes the corridor's ends.
+        let layout = GridLayout::parse(&["#######", "#.....#", "#######"]);
+        let cells: Vec<f32> = (1..=5).flat_map(|c| layout.one_hot((1, c))).collect();
+        let dim = layout.cells();
+        let mut seed = 0;
+        while rng(seed, 0).random_range(0..5usize) != 2 {
+            seed += 1;
+        }
+        let by_cells = landmarks::farthest_point_sampling(
+            &cells,
+            dim,
+            |a, b| layout.cell_distance(a, b),
+            3,
+            &mut rng(seed, 0),
+        );
+        assert_eq!(by_cells.unwrap(), vec![2, 0, 4], "middle, then both ends");
+        let raw =
+            landmarks::farthest_point_sampling(&cells, dim, crate::env::euclidean, 3, &mut rng(seed, 0))
+                .unwrap();
+        assert_eq!(raw, vec![2, 0, 1], "ties everywhere: index order");
+        let r =
+            landmarks::covering_radius(&cells, dim, |a, b| layout.cell_distance(a, b), &[2, 0, 4]).unwrap();
+        assert_eq!(r, 1.0);
     }
 }

@@ -60,66 +60,7 @@ pub trait MazeAgent: Send {
     }
 }
 
-/// The facts that tell the maze envs apart.
-#[derive(Clone, Debug)]
-pub struct MazeTask {
-    /// Registry name.
-    pub name: &'static str,
-    /// The maze.
-    pub maze: Maze,
-    /// Episode length in train mode.
-    pub train_horizon: u32,
-    /// Episode length in test mode.
-    pub test_horizon: u32,
-    /// Success threshold δ.
-    pub delta: f32,
-}
-
-impl MazeTask {
-    /// PointMaze: U-maze at scale 4 (12×12), horizons 200 / 500, δ 2.5.
-    pub fn pointmaze() -> Self {
-        MazeTask {
-            name: "pointmaze",
-            maze: Maze::u_maze(4.0),
-            train_horizon: 200,
-            test_horizon: 500,
-            delta: 2.5,
-        }
-    }
-
-    /// AntMaze: U-maze at scale 4, horizons 200 / 500, δ 2.5.
-    pub fn antmaze() -> Self {
-        MazeTask {
-            name: "antmaze",
-            maze: Maze::u_maze(4.0),
-            train_horizon: 200,
-            test_horizon: 500,
-            delta: 2.5,
-        }
-    }
-
-    /// Large AntMaze: U-maze at scale 8 (24×24), horizons 500 / 500, δ 5.
-    pub fn antmaze_large() -> Self {
-        MazeTask {
-            name: "antmaze-large",
-            maze: Maze::u_maze(8.0),
-            train_horizon: 500,
-            test_horizon: 500,
-            delta: 5.0,
-        }
-    }
-
-    /// Complex AntMaze: [`Maze::complex`] (56×56), horizons 500 / 1500, δ 5.
-    pub fn antmaze_complex() -> Self {
-        MazeTask {
-            name: "antmaze-complex",
-            maze: Maze::complex(),
-            train_horizon: 500,
-            test_horizon: 1500,
-            delta: 5.0,
-        }
-    }
-}
+pub use landmark_core::tasks::MazeTask;
 
 /// A goal-reaching env for agent `A` in a maze.
 pub struct MazeEnv<A: MazeAgent> {
@@ -767,5 +708,16 @@ mod tests {
         let mut env = point();
         env.reset(Mode::Train, &mut rng(0, 0));
         env.step(Action::Continuous(&[0.0; 8]));
+    }
+
+    #[test]
+    fn walls_mjcf_has_one_box_per_wall_cell_and_compiles() {
+        let m = Maze::u_maze(4.0);
+        let walls = m.walls_mjcf(2.0);
+        assert_eq!(walls.matches("<geom").count(), 18);
+        assert!(walls.contains(r#"name="wall_2_2" type="box" pos="4 4 1" size="2 2 1""#), "{walls}");
+        let xml = format!("<mujoco><worldbody>{walls}</worldbody></mujoco>");
+        let sim = compile_xml(&xml, "walls").unwrap();
+        assert_eq!(sim.model().ffi().ngeom, 18);
     }
 }

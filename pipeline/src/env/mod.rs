@@ -16,12 +16,14 @@ use crate::rng::Rng;
 pub mod acrobot;
 pub mod fetch;
 pub mod fourroom;
-pub mod geometry;
 pub mod grid;
-pub mod maze;
 pub mod maze_env;
 pub mod plane;
 pub mod sim;
+
+// Planar geometry, mazes and the oracle trait need no MuJoCo: they live in `landmark-core`.
+pub use landmark_core::geometry::DistanceOracle;
+pub use landmark_core::{geometry, maze};
 
 /// Which start/goal distribution and horizon an episode uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -206,18 +208,6 @@ impl Step {
         let (ag, g) = (&observation.achieved_goal, &observation.desired_goal);
         Step { reward: env.compute_reward(ag, g), is_success: env.is_success(ag, g), truncated, observation }
     }
-}
-
-/// Ground-truth distances in goal space, for evaluation (MDE, difficulty levels) and tests.
-pub trait DistanceOracle: Send + Sync {
-    /// Shortest feasible distance from goal-space point `from` to `to` (`f32::INFINITY` when
-    /// unreachable). The unit is the env's own (documented per env).
-    fn distance(&self, from: &[f32], to: &[f32]) -> f32;
-
-    /// Whether [`DistanceOracle::distance`] counts env steps (grid BFS), so that it can be
-    /// compared with learned distances, which are in steps (the distortion error). Path lengths
-    /// in the plane or a maze are not: an agent covers a varying length per step.
-    fn counts_steps(&self) -> bool;
 }
 
 /// Euclidean distance between two goal-space points.

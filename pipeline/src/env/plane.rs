@@ -8,46 +8,14 @@
 //! first). A move stops at its first contact with an obstacle or the border, without sliding;
 //! faces and the border are free (see [`geometry`](super::geometry)). Distances are Euclidean
 //! in plane units.
-use super::geometry::{Arena, Point, Rect};
+use super::geometry::{Arena, Point};
 use super::{
     Action, ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
 };
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 
-/// Side of the square plane of reach2d and push2d.
-pub const SIZE: f32 = 15.0;
-/// The agent's start in both modes (centre of the lower-left arm).
-pub const START: Point = [2.5, 2.5];
-/// The test goal (centre of the upper-left arm): reaching it means going round the U.
-pub const TEST_GOAL: Point = [2.5, 12.5];
-/// Push2d's test start of the block B (lower arm, in front of the agent).
-pub const PUSH_TEST_BLOCK: Point = [7.5, 2.5];
-/// Push2d: B moves with A once they are at most this far apart at the start of a step.
-pub const ATTACH_RADIUS: f32 = 0.5;
-/// Success threshold δ of reach2d and push2d.
-pub const DELTA: f32 = 1.0;
-
-/// Side of the square plane of `plane-open`.
-pub const OPEN_SIZE: f32 = 5.0;
-/// `plane-open`'s test start (near the lower-left corner).
-pub const OPEN_TEST_START: Point = [0.5, 0.5];
-/// `plane-open`'s test goal (near the upper-right corner).
-pub const OPEN_TEST_GOAL: Point = [4.5, 4.5];
-/// `plane-open`'s success threshold δ.
-pub const OPEN_DELTA: f32 = 0.5;
-/// `plane-open`'s episode length in both modes.
-pub const OPEN_HORIZON: u32 = 20;
-
-/// The U-shaped arena of both envs.
-pub fn u_arena() -> Arena {
-    Arena::new(Rect::new([0.0, 0.0], [SIZE, SIZE]), vec![Rect::new([0.0, 5.0], [10.0, 10.0])])
-}
-
-/// The arena of `plane-open`: the square `[0, 5]²` without obstacles.
-pub fn open_arena() -> Arena {
-    Arena::new(Rect::new([0.0, 0.0], [OPEN_SIZE, OPEN_SIZE]), Vec::new())
-}
+pub use landmark_core::tasks::plane::*;
 
 /// Ground truth for a plane env: the exact length of the shortest obstacle-avoiding path
 /// between two goal-space points `(x, y)` (plane units). Points that are not free, or not
@@ -492,6 +460,7 @@ impl GoalEnv for Push2d {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::geometry::Rect;
     use crate::env::{RewardKind, make};
     use crate::rng::rng;
 

@@ -2,7 +2,7 @@
 //! (paper §6.1, Fig. 2): the mean distortion error `|D(s, g) − D_gt(s, g)| / D_gt(s, g)` and
 //! the largest estimate, over state–goal pairs drawn from the replay.
 use crate::agent::{Agent, distances};
-use crate::config::{DistanceKind, Precision};
+use crate::agent::{DistanceKind, Precision};
 use crate::env::DistanceOracle;
 use crate::error::Result;
 use crate::replay::ReplayStore;

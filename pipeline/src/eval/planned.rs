@@ -107,9 +107,9 @@ pub fn planned_test_outcome(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::PlannerConfig;
     use crate::env::euclidean;
     use crate::env::plane::Reach2d;
+    use crate::map::PlannerConfig;
     use crate::map::planner::tests::{KnownDistance, euclidean_planner, map_of};
 
     #[test]

@@ -5,8 +5,9 @@
 //! column `D(l_i, g)`; a step costs one batch of `k + 1` rows and an `O(k)` scan.
 use rand::Rng as _;
 
+use super::config::{PlannerConfig, Sampler, ShortestPathKind, SubgoalKind};
 use crate::agent::{Agent, distances};
-use crate::config::{DistanceKind, PlannerConfig, Precision, Sampler, ShortestPathKind, SubgoalKind};
+use crate::agent::{DistanceKind, Precision};
 use crate::env::GoalMetric;
 use crate::error::{Error, Result};
 use crate::replay::ReplayStore;
@@ -679,7 +680,7 @@ pub(crate) mod tests {
 
     #[test]
     fn the_paper_rule_turns_every_addition_off() {
-        use crate::config::PlannerRule;
+        use crate::map::PlannerRule;
         let agent = KnownDistance(walled);
         let (map, ours) = square_map(&agent, 2.5);
         let paper_cfg =

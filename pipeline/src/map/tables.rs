@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use arrow::array::{Array, BooleanArray, Float32Array, UInt32Array, UInt64Array};
 use arrow::datatypes::{DataType, Float32Type, UInt32Type, UInt64Type};
 
-use crate::config::{PlannerConfig, Sampler, ShortestPathKind};
+use super::config::{PlannerConfig, Sampler, ShortestPathKind};
 use crate::error::{Error, Result};
 use crate::table::{self, ColumnType, Columns, TableFile, TableMeta, vector_array};
 

@@ -3,6 +3,7 @@
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
+use crate::check::{Check, Interval, at_least, in_range};
 use crate::env::GoalEnv;
 use crate::error::{Error, Result};
 use crate::rng::Rng;
@@ -34,25 +35,12 @@ impl Default for HerConfig {
 }
 
 impl HerConfig {
-    /// Fail with [`Error::Input`] unless `relabel_prob` and `moved_share` are in `[0, 1]` and
+    /// Check every `[her]` value: `relabel_prob` and `moved_share` in `[0, 1]`,
     /// `future_window ≥ 1`.
-    pub fn validate(&self) -> Result<()> {
-        if !(0.0..=1.0).contains(&self.relabel_prob) {
-            return Err(Error::input(format!(
-                "`her.relabel_prob` = {:?} is out of range [0, 1]",
-                self.relabel_prob
-            )));
-        }
-        if self.future_window == 0 {
-            return Err(Error::input("`her.future_window` = 0 is out of range; it must be at least 1"));
-        }
-        if !(0.0..=1.0).contains(&self.moved_share) {
-            return Err(Error::input(format!(
-                "`her.moved_share` = {:?} is out of range [0, 1]",
-                self.moved_share
-            )));
-        }
-        Ok(())
+    pub fn check(&self) -> Check {
+        in_range("her.relabel_prob", self.relabel_prob, Interval::Probability)?;
+        at_least("her.future_window", self.future_window.into(), 1)?;
+        in_range("her.moved_share", self.moved_share, Interval::Probability)
     }
 }
 
@@ -156,7 +144,7 @@ pub struct HerSampler {
 impl HerSampler {
     /// A sampler with a validated `config`.
     pub fn new(config: HerConfig) -> Result<Self> {
-        config.validate()?;
+        config.check()?;
         Ok(HerSampler { config })
     }
 

@@ -49,7 +49,8 @@ pub fn load_agent(
     ckpt: Option<&Path>,
 ) -> Result<Box<dyn Agent>> {
     let device = agent::parse_device(&config.train.device)?;
-    let mut agent = agent::build(config, env.spec(), device, config.train.seed)?;
+    let mut agent =
+        agent::build(config.learner(), env.spec(), config.train.gamma, device, config.train.seed)?;
     if let Some(dir) = ckpt {
         agent.load(dir)?;
     }

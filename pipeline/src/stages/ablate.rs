@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 use arrow::array::{Float32Array, Float64Array, StringArray, UInt32Array, UInt64Array};
 use arrow::datatypes::{DataType, Float32Type, Float64Type, UInt32Type, UInt64Type};
 
-use crate::config::Sampler;
 use crate::error::{Error, Result};
 use crate::eval::planned::planned_test_outcome;
+use crate::map::Sampler;
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables::{parse_sampler, sampler_name};
 use crate::rng::rng;

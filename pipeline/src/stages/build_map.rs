@@ -2,11 +2,11 @@
 //! under `RUN/map/` (see [`crate::map::tables`]).
 use std::path::Path;
 
-use crate::config::{PlannerConfig, Sampler};
 use crate::error::{Error, Result};
 use crate::map::GraphSummary;
 use crate::map::planner::{LandmarkMap, build_map};
 use crate::map::tables::write_map;
+use crate::map::{PlannerConfig, Sampler};
 use crate::rng::rng;
 use crate::run;
 use crate::run::load::Learner;

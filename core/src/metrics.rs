@@ -8,14 +8,12 @@
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
-use std::sync::Arc;
 
-use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
-use arrow::datatypes::{DataType, Field, Float64Type, Schema, UInt64Type};
-use arrow::record_batch::RecordBatch;
+use arrow::array::{Float64Array, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Float64Type, UInt64Type};
 
 use crate::error::{Error, Result};
-use crate::table::{self, ColumnType, TableFile, TableMeta};
+use crate::table::{self, ColumnType, Columns, TableFile, TableMeta};
 
 /// Schema version written to and required from `metrics.parquet`.
 pub const SCHEMA: &str = "metrics/1";
@@ -191,16 +189,14 @@ impl MetricsLog {
     pub fn write(&self, path: &Path) -> Result<()> {
         self.check_finite(path)?;
         let rows = &self.rows;
-        let columns: Vec<ArrayRef> = vec![
-            Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.env_steps))),
-            Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.episode))),
-            Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.wall_s))),
-            Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.phase.as_str()))),
-            Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.metric.as_str()))),
-            Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.value))),
-        ];
-        let batch = RecordBatch::try_new(schema(), columns)
-            .map_err(|e| Error::caused(format!("{}: cannot assemble metrics", path.display()), e))?;
+        let batch = Columns::new()
+            .with("env_steps", UInt64Array::from_iter_values(rows.iter().map(|r| r.env_steps)))
+            .with("episode", UInt64Array::from_iter_values(rows.iter().map(|r| r.episode)))
+            .with("wall_s", Float64Array::from_iter_values(rows.iter().map(|r| r.wall_s)))
+            .with("phase", StringArray::from_iter_values(rows.iter().map(|r| r.phase.as_str())))
+            .with("metric", StringArray::from_iter_values(rows.iter().map(|r| r.metric.as_str())))
+            .with("value", Float64Array::from_iter_values(rows.iter().map(|r| r.value)))
+            .batch(&format!("the metrics of {}", path.display()))?;
         table::write_table(path, &batch, &TableMeta::new(SCHEMA, &self.env))?;
         Ok(())
     }
@@ -266,20 +262,14 @@ impl MetricsLog {
     }
 }
 
-/// The Arrow schema of the table.
-pub fn schema() -> Arc<Schema> {
-    Arc::new(Schema::new(vec![
-        Field::new("env_steps", DataType::UInt64, false),
-        Field::new("episode", DataType::UInt64, false),
-        Field::new("wall_s", DataType::Float64, false),
-        Field::new("phase", DataType::Utf8, false),
-        Field::new("metric", DataType::Utf8, false),
-        Field::new("value", DataType::Float64, false),
-    ]))
-}
-
 #[cfg(test)]
 mod tests {
+    use std::sync::Arc;
+
+    use arrow::array::ArrayRef;
+    use arrow::datatypes::{Field, Schema};
+    use arrow::record_batch::RecordBatch;
+
     use super::*;
 
     fn sample() -> MetricsLog {

@@ -1,5 +1,6 @@
 //! Planar geometry for the 2-D envs: axis-aligned rectangular obstacles inside a rectangular
-//! border, first-contact motion, segment visibility and exact shortest paths.
+//! border, first-contact motion, segment visibility and exact shortest paths; and the
+//! [`DistanceOracle`] every env's ground truth implements.
 //!
 //! Conventions. Obstacles are *open* sets: a point on an obstacle's boundary is free, so bodies
 //! may touch faces and slide along them under their own motion. The border is closed: points on
@@ -12,6 +13,18 @@ use crate::rng::Rng;
 
 /// A point (or a displacement) in the plane.
 pub type Point = [f32; 2];
+
+/// Ground-truth distances in goal space, for evaluation (MDE, difficulty levels) and tests.
+pub trait DistanceOracle: Send + Sync {
+    /// Shortest feasible distance from goal-space point `from` to `to` (`f32::INFINITY` when
+    /// unreachable). The unit is the env's own (documented per env).
+    fn distance(&self, from: &[f32], to: &[f32]) -> f32;
+
+    /// Whether [`DistanceOracle::distance`] counts env steps (grid BFS), so that it can be
+    /// compared with learned distances, which are in steps (the distortion error). Path lengths
+    /// in the plane or a maze are not: an agent covers a varying length per step.
+    fn counts_steps(&self) -> bool;
+}
 
 /// Interior overlaps shorter than this (as a fraction of the segment) do not block visibility:
 /// they can only come from rounding in segments that graze a corner.

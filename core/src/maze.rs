@@ -8,7 +8,7 @@
 //! text lies at `y = (i − i0)·s`: the text is the maze drawn with `y` pointing down.
 //!
 //! Geometry. Free space is the union of the free cells' squares; walls are the wall cells'
-//! squares (closed sets, as in [`geometry`](super::geometry): a point on a wall face is free).
+//! squares (closed sets, as in [`geometry`](crate::geometry): a point on a wall face is free).
 //! For the planar computations the wall cells are merged into maximal horizontal runs plus
 //! vertical runs of two or more cells, so that no two wall rectangles merely share a face (a
 //! path along such a seam would pass between two wall cells). The oracle is exact: the length
@@ -16,9 +16,8 @@
 //! BFS would only approximate it).
 use std::fmt::Write as _;
 
-use super::DistanceOracle;
-use super::geometry::{Arena, Point, Rect};
 use crate::error::{Error, Result};
+use crate::geometry::{Arena, DistanceOracle, Point, Rect};
 use crate::rng::Rng;
 
 /// The U-maze of PointMaze and AntMaze (`1` wall, `0` free, `r` start): the start is the
@@ -519,17 +518,6 @@ mod tests {
         assert_eq!(edges, 32);
         assert_eq!(m.farthest_cell_center(), m.cell_center((3, 5)));
         assert!(m.max_distance() > 100.0);
-    }
-
-    #[test]
-    fn walls_mjcf_has_one_box_per_wall_cell_and_compiles() {
-        let m = Maze::u_maze(4.0);
-        let walls = m.walls_mjcf(2.0);
-        assert_eq!(walls.matches("<geom").count(), 18);
-        assert!(walls.contains(r#"name="wall_2_2" type="box" pos="4 4 1" size="2 2 1""#), "{walls}");
-        let xml = format!("<mujoco><worldbody>{walls}</worldbody></mujoco>");
-        let sim = crate::env::sim::compile_xml(&xml, "walls").unwrap();
-        assert_eq!(sim.model().ffi().ngeom, 18);
     }
 
     #[test]

@@ -1,7 +1,6 @@
-//! The report over a tiny synthetic runs folder: every figure and CSV is written and linked.
-mod common;
-
-use std::process::Command;
+//! The report (`landmark-analysis`) over a tiny synthetic runs folder written by this crate's own
+//! table writers: every figure and CSV is written and linked, and bad tables are bad input.
+mod fixtures;
 
 use landmark_analysis::report::write_report;
 
@@ -9,7 +8,7 @@ use landmark_analysis::report::write_report;
 fn report_writes_and_links_every_file() {
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("runs").join("quick");
-    common::synthetic_runs(&runs);
+    fixtures::synthetic_runs(&runs);
     // LANDMARK_KEEP_REPORT=DIR keeps the synthetic report for a look at the figures.
     let out = std::env::var_os("LANDMARK_KEEP_REPORT").map_or_else(|| tmp.path().join("report"), Into::into);
     let report = write_report(&runs, &out).unwrap();
@@ -86,7 +85,7 @@ fn report_writes_and_links_every_file() {
 fn corrupt_table_is_bad_input() {
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("quick");
-    let d = common::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
+    let d = fixtures::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
     std::fs::write(d.join("metrics.parquet"), b"not parquet").unwrap();
     let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
     assert_eq!(err.exit_code(), 2, "{err}");
@@ -94,35 +93,9 @@ fn corrupt_table_is_bad_input() {
 
     // A table with a column of the wrong type.
     std::fs::remove_file(d.join("metrics.parquet")).unwrap();
-    common::ablation(&d, "reach2d", &[(1.0, 5, landmark::config::Sampler::Fps, 1, 0.5)]);
+    fixtures::ablation(&d, "reach2d", &[(1.0, 5, landmark::map::Sampler::Fps, 1, 0.5)]);
     std::fs::rename(d.join("ablation.parquet"), d.join("metrics.parquet")).unwrap();
     let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
     assert_eq!(err.exit_code(), 2);
     assert!(err.to_string().contains("missing column `env_steps`"), "{err}");
-}
-
-#[test]
-fn binary_exit_codes() {
-    let tmp = tempfile::tempdir().unwrap();
-    let bin = env!("CARGO_BIN_EXE_report");
-    let missing = Command::new(bin)
-        .args(["--runs"])
-        .arg(tmp.path().join("nope"))
-        .arg("--out")
-        .arg(tmp.path().join("o"))
-        .output()
-        .unwrap();
-    assert_eq!(missing.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&missing.stderr).contains("no such runs folder"));
-
-    let runs = tmp.path().join("quick");
-    let d = common::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
-    common::metrics(&d, "reach2d", &[("success_rate", &[(100, 0.5), (200, 1.0)])]);
-    let ok =
-        Command::new(bin).arg("--runs").arg(&runs).arg("--out").arg(tmp.path().join("o")).output().unwrap();
-    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
-    assert!(tmp.path().join("o/index.md").is_file() && tmp.path().join("o/success-reach2d.png").is_file());
-
-    let bad = Command::new(bin).arg("--bogus").output().unwrap();
-    assert_eq!(bad.status.code(), Some(2));
 }

@@ -1,6 +1,6 @@
 //! The notebooks in analysis/notebooks run headless (nbclient, via notebooks/run.py) on a tiny
 //! synthetic runs folder named by LANDMARK_RUNS.
-mod common;
+mod fixtures;
 
 use std::path::Path;
 use std::process::Command;
@@ -16,8 +16,8 @@ fn notebooks_execute_on_synthetic_runs() {
     );
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("quick");
-    common::synthetic_runs(&runs);
-    let notebooks = crate_dir.join("notebooks");
+    fixtures::synthetic_runs(&runs);
+    let notebooks = crate_dir.join("../analysis/notebooks");
     let out = Command::new(&python)
         .arg(notebooks.join("run.py"))
         .arg(notebooks.join("success_curves.ipynb"))

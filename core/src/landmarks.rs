@@ -32,7 +32,7 @@ pub fn uniform_landmarks(n: usize, k: usize, rng: &mut Rng) -> Vec<usize> {
 }
 
 /// Farthest point sampling of `k` rows of `points` (`dim` values per row) under the goal-space
-/// `metric` (the env's [`crate::env::GoalEnv::goal_metric`]); see
+/// `metric` (the env's goal metric, `landmark::env::GoalEnv::goal_metric`); see
 /// [`farthest_point_sampling_with`] for the order of picks and ties.
 ///
 /// Under the Euclidean metric this picks what the authors' squared-L2 FPS picks (the square is
@@ -172,9 +172,11 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
-    use crate::env::euclidean;
-    use crate::env::grid::GridLayout;
     use crate::rng::rng;
+
+    fn euclidean(a: &[f32], b: &[f32]) -> f32 {
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+    }
 
     #[test]
     fn candidates_are_distinct_sorted_and_in_range() {
@@ -273,26 +275,6 @@ mod tests {
         .unwrap();
         // From 0: d(0, 1) = 5 > d(0, 2) = 1; the reverse direction would have chosen 2.
         assert_eq!(picks, vec![0, 1]);
-    }
-
-    #[test]
-    fn fps_spreads_one_hot_goals_under_the_cell_metric() {
-        // Five cells of a corridor, one-hot: every raw pair is √2 apart, so Euclidean FPS takes
-        // the lowest indices after its first draw; the cell metric takes the corridor's ends.
-        let layout = GridLayout::parse(&["#######", "#.....#", "#######"]);
-        let cells: Vec<f32> = (1..=5).flat_map(|c| layout.one_hot((1, c))).collect();
-        let dim = layout.cells();
-        let mut seed = 0;
-        while rng(seed, 0).random_range(0..5usize) != 2 {
-            seed += 1;
-        }
-        let by_cells =
-            farthest_point_sampling(&cells, dim, |a, b| layout.cell_distance(a, b), 3, &mut rng(seed, 0));
-        assert_eq!(by_cells.unwrap(), vec![2, 0, 4], "middle, then both ends");
-        let raw = farthest_point_sampling(&cells, dim, euclidean, 3, &mut rng(seed, 0)).unwrap();
-        assert_eq!(raw, vec![2, 0, 1], "ties everywhere: index order");
-        let r = covering_radius(&cells, dim, |a, b| layout.cell_distance(a, b), &[2, 0, 4]).unwrap();
-        assert_eq!(r, 1.0);
     }
 
     #[test]
