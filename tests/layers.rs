@@ -1,7 +1,8 @@
 //! The module layering of docs/DESIGN.md §8 holds in the code: every top-level module of the
 //! two library crates (`landmark-core`, then `landmark`) uses (`crate::<module>`) only modules of
 //! lower layers, the core's modules are all below the pipeline's, so there is no import cycle
-//! and the picture in the design document is the code's.
+//! and the picture in the design document is the code's; and neither `landmark-analysis` nor
+//! `landmark-core` depends on libtorch, MuJoCo or the pipeline.
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -126,4 +127,31 @@ fn the_check_sees_a_use_of_a_higher_layer() {
         "use crate::map::planner::Planner;\n// crate::stages in a comment\nlet x = crate::run::map_dir(p);",
     );
     assert_eq!(found, vec!["map".to_string(), "run".to_string()]);
+}
+
+#[test]
+fn the_analysis_crate_links_neither_libtorch_nor_mujoco() {
+    // `cargo tree` over the lock file, dev-dependencies included: what `cargo tree -p` shows.
+    let tree = |krate: &str| -> Vec<String> {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+        let out = std::process::Command::new(cargo)
+            .args(["tree", "--offline", "--prefix", "none", "-e", "normal,build,dev", "-p", krate])
+            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+            .output()
+            .expect("cargo tree runs");
+        assert!(out.status.success(), "cargo tree -p {krate}: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        text.lines().filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect()
+    };
+    let natives = ["tch", "torch-sys", "mujoco-rs", "landmark"];
+    // The control: the pipeline's own tree holds them, so the names are read right.
+    let pipeline = tree("landmark");
+    assert!(natives[..3].iter().all(|n| pipeline.iter().any(|p| p == n)), "{pipeline:?}");
+    for krate in ["landmark-analysis", "landmark-core"] {
+        let names = tree(krate);
+        assert!(names.iter().any(|n| n == krate), "{krate} is not in its own tree: {names:?}");
+        for native in natives {
+            assert!(!names.iter().any(|n| n == native), "{krate} depends on {native}: {names:?}");
+        }
+    }
 }
