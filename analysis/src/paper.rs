@@ -1,7 +1,7 @@
 //! What the paper (Huang, Liu, Su, NeurIPS 2019) reports, for the report to set beside ours.
 //!
 //! The paper states numbers only in Table 1 (Large AntMaze); every other result is a figure.
-//! For those, [`reference`] gives the figure and the claim the text makes, never a number read
+//! For those, [`reference()`] gives the figure and the claim the text makes, never a number read
 //! off a plot.
 
 /// Env-step marks of the paper's Table 1.

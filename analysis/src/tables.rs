@@ -26,7 +26,7 @@ pub enum Kind {
     Bool,
     /// Utf8 text.
     Str,
-    /// FixedSizeList<Float32> of any width.
+    /// `FixedSizeList<Float32>` of any width.
     Vector,
 }
 

@@ -21,30 +21,30 @@ pub const SCHEMA: &str = "metrics/1";
 /// File name of the table inside a run folder.
 pub const FILE: &str = "metrics.parquet";
 
-/// Success rate: [eval] in test mode, with the planner where the run uses one; [train] over the
+/// Success rate: \[eval\] in test mode, with the planner where the run uses one; \[train\] over the
 /// training episodes since the last evaluation.
 pub const SUCCESS_RATE: &str = "success_rate";
-/// [eval] Success rate of the goal-conditioned policy alone, in test mode.
+/// \[eval\] Success rate of the goal-conditioned policy alone, in test mode.
 pub const SUCCESS_RATE_NO_PLANNER: &str = "success_rate_no_planner";
-/// [eval] Success rate of the deterministic policy on train-mode starts and goals.
+/// \[eval\] Success rate of the deterministic policy on train-mode starts and goals.
 pub const SUCCESS_RATE_TRAIN_MODE: &str = "success_rate_train_mode";
-/// [train] Mean critic (or Q) loss since the last evaluation.
+/// \[train\] Mean critic (or Q) loss since the last evaluation.
 pub const CRITIC_LOSS: &str = "critic_loss";
-/// [train] Mean actor loss since the last evaluation (DDPG).
+/// \[train\] Mean actor loss since the last evaluation (DDPG).
 pub const ACTOR_LOSS: &str = "actor_loss";
-/// [eval] Mean distance error of the map's shortest paths against the oracle (where one exists).
+/// \[eval\] Mean distance error of the map's shortest paths against the oracle (where one exists).
 pub const MDE: &str = "mde";
-/// [eval] Mean distance error of the network's direct estimates against the oracle.
+/// \[eval\] Mean distance error of the network's direct estimates against the oracle.
 pub const MDE_NETWORK: &str = "mde_network";
-/// [eval] Largest finite map distance (where an oracle exists).
+/// \[eval\] Largest finite map distance (where an oracle exists).
 pub const MAX_DISTANCE: &str = "max_distance";
-/// [eval] Largest network distance estimate (where an oracle exists).
+/// \[eval\] Largest network distance estimate (where an oracle exists).
 pub const MAX_DISTANCE_NETWORK: &str = "max_distance_network";
-/// [map] Milliseconds to refresh the map (landmark sampling, edge weights, shortest paths).
+/// \[map\] Milliseconds to refresh the map (landmark sampling, edge weights, shortest paths).
 pub const PLANNER_REFRESH_MS: &str = "planner_refresh_ms";
-/// [map] Milliseconds of per-goal planner work (one batched call plus the min-plus).
+/// \[map\] Milliseconds of per-goal planner work (one batched call plus the min-plus).
 pub const PLANNER_GOAL_MS: &str = "planner_goal_ms";
-/// [map] Milliseconds of per-step planner work.
+/// \[map\] Milliseconds of per-step planner work.
 pub const PLANNER_STEP_MS: &str = "planner_step_ms";
 
 /// Every metric name the reports rely on.

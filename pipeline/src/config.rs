@@ -271,10 +271,11 @@ impl ExperimentConfig {
     }
 
     /// Check every value: the env is known and `algo` fits its action space, only the learner's
-    /// own table is given, and every number is in range (see each field's checks in the module
-    /// source; [`HerConfig::validate`] for `[her]`). Fails with [`Error::Input`] naming the key.
+    /// own table is given, every section passes its owner's `check` ([`HerConfig::check`],
+    /// [`DdpgConfig::check`], [`DqnConfig::check`], [`PlannerConfig::check`], [`TrainConfig`]'s)
+    /// and the reward fits the value's reading. Fails with [`Error::Input`] naming the key.
     pub fn validate(&self) -> Result<()> {
-        self.check().map_err(|e| Error::Input(e.message))
+        self.check().map_err(Error::from)
     }
 
     /// Deserialise a merged table, check it and fill in the learner's table. Errors are prefixed
