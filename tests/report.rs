@@ -79,6 +79,11 @@ fn report_writes_and_links_every_file() {
         "{index}"
     );
     assert!(index.contains("| HER alone | — | 0.25 [0.25, 0.25] | — | 1 |"), "{index}");
+    // The planner run's agent without its planner is a reference row, never the chosen rule.
+    assert!(
+        index.contains("| same agent, planner off | — | 0.25 [0.25, 0.25] | 0.50 [0.50, 0.50] | 1 |"),
+        "{index}"
+    );
 }
 
 #[test]

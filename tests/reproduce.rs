@@ -2,6 +2,7 @@
 //! a run whose `train` dies by a signal is reported FAILED and the script exits 1; a re-run
 //! resumes every such run (`train --resume`, then its map and evaluation) and exits 0; a third
 //! run does nothing again. `scripts/keep-results.sh` copies a run tree's small tables only.
+//! `scripts/rule-ablation.sh` evaluates each variant on both splits, or the part asked for.
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -108,6 +109,84 @@ fn keep_results_copies_the_small_tables_and_nothing_else() {
     let missing =
         Command::new("bash").arg(&script).arg(tmp.path().join("nowhere")).arg(&dest).output().unwrap();
     assert_eq!(missing.status.code(), Some(2));
+}
+
+/// A stand-in `evaluate` that logs its arguments and prints what the real one prints.
+const EVALUATE_LOGGED: &str =
+    "#!/bin/bash\necho \"$*\" >> \"$CALLS\"\necho 'success rate: 0.500 over 2 episode(s)'\necho wrote\n";
+
+#[test]
+fn rule_ablation_evaluates_every_variant_on_both_splits_or_the_part_asked_for() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let bin = dir.join("target/debug");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::write(bin.join("evaluate"), EVALUATE_LOGGED).unwrap();
+    std::fs::set_permissions(bin.join("evaluate"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let planner = dir.join("runs/reach2d/seed-1");
+    let her = dir.join("runs/reach2d-her/seed-1");
+    for (run, enabled) in [(&planner, true), (&her, false)] {
+        std::fs::create_dir_all(run).unwrap();
+        std::fs::write(run.join("config.toml"), format!("[planner]\nenabled = {enabled}\n")).unwrap();
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/rule-ablation.sh");
+    let ablate = |env: &[(&str, &str)]| -> (Output, Vec<String>) {
+        let _ = std::fs::remove_file(dir.join("calls.txt"));
+        let o = Command::new("bash")
+            .arg(&script)
+            .args([&planner, &her])
+            .env("CARGO_TARGET_DIR", dir.join("target"))
+            .env("CALLS", dir.join("calls.txt"))
+            .envs(env.iter().copied())
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
+        (o, text.lines().map(str::to_string).collect())
+    };
+    let (o, calls) = ablate(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The planner run: the agent alone, the paper's rule, ours and 5 additions, on 2 splits; HER: 2.
+    assert_eq!(calls.len(), 2 * 8 + 2, "{calls:#?}");
+    assert!(has(
+        &calls,
+        &["seed-1 --planner off --pairs far:50 --pairs-seed 2 --out eval-rule-agent-test.parquet"]
+    ));
+    assert!(has(
+        &calls,
+        &["reach2d-her/seed-1 --planner off", "--pairs-seed 1 --out eval-rule-her-validation.parquet"]
+    ));
+    assert!(has(
+        &calls,
+        &[
+            "--maps 5 --set planner.rule=ours --set planner.min_edge=1 --set planner.best_incoming=false",
+            "--out eval-rule-paper+min_edge-validation.parquet",
+        ]
+    ));
+    assert!(has(&calls, &["--set planner.rule=paper --out eval-rule-paper-test.parquet"]));
+    // Each evaluation's first line, prefixed with its run, variant and split.
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("reach2d/seed-1 ours test: success rate: 0.500"), "{out}");
+    assert!(!out.contains("wrote"), "{out}");
+
+    let (o, calls) = ablate(&[("SPLITS", "test"), ("VARIANTS", "agent ours"), ("N", "7"), ("MAPS", "2")]);
+    assert!(o.status.success());
+    assert_eq!(calls.len(), 3, "agent and ours on the planner run, HER alone: {calls:#?}");
+    assert!(calls.iter().all(|c| c.contains("far:7 --pairs-seed 2")));
+    assert!(has(&calls, &["--maps 2 --set planner.rule=ours --out eval-rule-ours-test.parquet"]));
+
+    // Unknown names are refused before any evaluation.
+    for env in [("VARIANTS", "ours paper+typo"), ("VARIANTS", "best"), ("SPLITS", "test train")] {
+        let (o, calls) = ablate(&[env]);
+        assert_eq!(o.status.code(), Some(2), "{env:?}");
+        assert!(calls.is_empty(), "{env:?}: {calls:#?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("rule-ablation: unknown"), "{env:?}");
+    }
+}
+
+/// Whether one of the logged calls holds every piece of `want`.
+fn has(calls: &[String], want: &[&str]) -> bool {
+    calls.iter().any(|c| want.iter().all(|w| c.contains(w)))
 }
 
 /// Every file under `dir`.

@@ -653,8 +653,12 @@ const RULE_VARIANTS: &[&str] = &[
     "ours",
 ];
 
+/// The reference row beside the rules: the planner run's own agent with its planner off, which
+/// separates what the planner adds at evaluation from what it changed in training.
+const AGENT_ALONE: &str = "agent";
+
 /// Success rate of each run's `eval-rule-<variant>-<split>.parquet` (planned rows, or unplanned
-/// ones for `her`), the runs that have one.
+/// ones for `her` and `agent`), the runs that have one.
 fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for run in runs {
@@ -663,7 +667,7 @@ fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
             continue;
         }
         let df = tables::read(&path, tables::EVAL)?;
-        let planned = variant != "her";
+        let planned = variant != "her" && variant != AGENT_ALONE;
         if let Some(&(_, _, rate, _)) = summary::eval_by_planner(&df, &path)?.iter().find(|r| r.0 == planned)
         {
             out.push(rate);
@@ -677,7 +681,7 @@ fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
 /// reported), with intervals over training seeds and the probability of beating HER alone.
 fn rule_ablation(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<()> {
     w.section("Planner rules on held-out far pairs");
-    w.para("`scripts/rule-ablation.sh RUN...` evaluates each trained run on far start–goal pairs (`evaluate --pairs far:N`): the paper's rule, each addition of ours alone on top of it, all of ours (`ours`), and HER alone on the `-her` runs. The rule is chosen by mean validation success (pairs seed 1) and reported on disjoint test pairs (pairs seed 2).");
+    w.para("`scripts/rule-ablation.sh RUN...` evaluates each trained run on far start–goal pairs (`evaluate --pairs far:N`): the paper's rule, each addition of ours alone on top of it, all of ours (`ours`), the same agent with its planner off (what the planner adds at evaluation, apart from what it changed in training), and HER alone on the `-her` runs. The rule is chosen among the planner variants by mean validation success (pairs seed 1) and reported on disjoint test pairs (pairs seed 2).");
     let mut any = false;
     for (name, runs) in by_exp.iter().filter(|(n, _)| !n.ends_with("-her")) {
         let her = by_exp.get(&format!("{name}-her")).map(Vec::as_slice).unwrap_or(&[]);
@@ -702,6 +706,11 @@ fn rule_ablation(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<
                 if best.is_none_or(|(_, b)| m > b) { Some((variant, m)) } else { best }
             })
             .map(|(v, _)| v);
+        let agent =
+            (rule_success(runs, AGENT_ALONE, "validation")?, rule_success(runs, AGENT_ALONE, "test")?);
+        if !agent.0.is_empty() || !agent.1.is_empty() {
+            rows.push((AGENT_ALONE, agent.0, agent.1));
+        }
         let _ = write!(w.md, "### {name}\n\n");
         let mut t = TextTable::new([
             "variant",
@@ -726,8 +735,13 @@ fn rule_ablation(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<
                 );
                 format!("{p:.2} [{plo:.2}, {phi:.2}]")
             };
-            let label =
-                if Some(*variant) == chosen { format!("{variant} (chosen)") } else { variant.to_string() };
+            let label = if Some(*variant) == chosen {
+                format!("{variant} (chosen)")
+            } else if *variant == AGENT_ALONE {
+                "same agent, planner off".to_string()
+            } else {
+                variant.to_string()
+            };
             t.push([
                 label,
                 num((!val.is_empty()).then(|| summary::mean(val)), 2),

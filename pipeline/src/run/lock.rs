@@ -69,8 +69,13 @@ fn lock_file(path: &Path, run: &Path, stage: &str, access: Access) -> Result<Run
     match attempt {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {
+            let why = match access {
+                _ if path.file_name() != Some(FILE.as_ref()) => "the same work is already running there",
+                Access::Exclusive => "it needs the folder to itself",
+                Access::Shared => "it cannot run beside a writer",
+            };
             return Err(Error::input(format!(
-                "{} is in use by {}; wait for it to finish or stop it (`{stage}` needs the folder to itself)",
+                "{} is in use by {}; wait for it to finish or stop it (`{stage}`: {why})",
                 run.display(),
                 holders(&mut file)
             )));
@@ -120,7 +125,9 @@ mod tests {
         let msg = err.to_string();
         assert_eq!(err.exit_code(), 2);
         assert!(msg.contains(&format!("pid {} (train)", std::process::id())), "{msg}");
-        assert!(RunLock::acquire(dir.path(), "ablate", Access::Shared).is_err());
+        assert!(msg.contains("(`evaluate`: it needs the folder to itself)"), "{msg}");
+        let msg = RunLock::acquire(dir.path(), "ablate", Access::Shared).unwrap_err().to_string();
+        assert!(msg.contains("(`ablate`: it cannot run beside a writer)"), "{msg}");
         drop(held);
         RunLock::acquire(dir.path(), "evaluate", Access::Exclusive).unwrap();
     }
@@ -144,7 +151,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let _run = RunLock::acquire(dir.path(), "ablate 1/2", Access::Shared).unwrap();
         let _one = RunLock::acquire_named(dir.path(), ".lock-ablation-1-of-2", "ablate 1/2").unwrap();
-        assert!(RunLock::acquire_named(dir.path(), ".lock-ablation-1-of-2", "ablate 1/2").is_err());
+        let msg = RunLock::acquire_named(dir.path(), ".lock-ablation-1-of-2", "ablate 1/2")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("(`ablate 1/2`: the same work is already running there)"), "{msg}");
         RunLock::acquire_named(dir.path(), ".lock-ablation-2-of-2", "ablate 2/2").unwrap();
     }
 }

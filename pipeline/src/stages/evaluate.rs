@@ -318,10 +318,20 @@ fn check_map_current(run: &Path, learner: MapCheckpoint) -> Result<()> {
 pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<(EvalReport, PathBuf)> {
     // A folder without a run is reported as such before a lock file is made in it.
     ExperimentConfig::load_resolved(run)?;
-    let _lock = RunLock::acquire(run, "evaluate", Access::Exclusive)?;
+    let _locks = eval_locks(run, &options.out)?;
     let report = evaluate(run, options, bar)?;
     let path = write_eval_file(&run.join(&options.out), &report)?;
     Ok((report, path))
+}
+
+/// The locks an evaluation holds: the run folder shared, so evaluations of one run into different
+/// tables go side by side (e.g. the splits of a rule ablation on two cores) but never beside a
+/// stage that rewrites its checkpoints or map; and `RUN/.lock-<out>` exclusively, so no two write
+/// the same table.
+pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
+    let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
+    let own = RunLock::acquire_named(run, &format!(".lock-{out}"), &format!("evaluate --out {out}"))?;
+    Ok([shared, own])
 }
 
 /// The planner over the map `build-map` wrote in `RUN/map/`, with the settings it was built with.
@@ -372,4 +382,25 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         .batch("the eval table")?;
     let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
     table::write_table(path, &batch, &meta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluations_into_different_tables_share_a_run_but_no_writer_joins_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = dir.path();
+        let _a = eval_locks(run, "eval-a.parquet").unwrap();
+        let _b = eval_locks(run, "eval-b.parquet").unwrap();
+        let same = eval_locks(run, "eval-a.parquet").unwrap_err();
+        assert_eq!(same.exit_code(), 2);
+        assert!(same.to_string().contains("evaluate --out eval-a.parquet"), "{same}");
+        for stage in ["train", "build-map"] {
+            assert!(RunLock::acquire(run, stage, Access::Exclusive).is_err(), "{stage} beside evaluations");
+        }
+        drop((_a, _b));
+        RunLock::acquire(run, "train", Access::Exclusive).unwrap();
+    }
 }
