@@ -120,6 +120,9 @@ fn bf16_values(agent: &dyn Agent, env_name: &str) -> Vec<f32> {
     for (x, y) in exact.iter().zip(&low) {
         assert!((x - y).abs() <= 0.02 * x.abs() + 0.05, "bf16 value {y} for f32 value {x}");
     }
+    // `auto` is exactly one of the two, the one this CPU computes natively.
+    let auto = agent.values(&obs, &goals, Precision::Auto).unwrap();
+    assert_eq!(auto, if Precision::Auto.on_this_cpu() == Precision::Bf16 { low.clone() } else { exact });
     low
 }
 

@@ -315,8 +315,7 @@ impl Agent for Ddpg {
     }
 
     fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
-        match precision {
-            Precision::F32 => Ok(self.value_rows(obs, goals, &self.actor, &self.critic, Kind::Float)),
+        match precision.on_this_cpu() {
             Precision::Bf16 => self.bf16.with(
                 || {
                     let (od, gd, ad) = (self.obs_dim as i64, self.goal_dim as i64, self.action_dim as i64);
@@ -325,6 +324,7 @@ impl Agent for Ddpg {
                 },
                 |nets| self.value_rows(obs, goals, nets[0], nets[1], Kind::BFloat16),
             ),
+            _ => Ok(self.value_rows(obs, goals, &self.actor, &self.critic, Kind::Float)),
         }
     }
 

@@ -233,8 +233,7 @@ impl Agent for Dqn {
     }
 
     fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
-        let q = match precision {
-            Precision::F32 => self.q_values(obs, goals),
+        let q = match precision.on_this_cpu() {
             Precision::Bf16 => self.bf16.with(
                 || {
                     Ok(vec![bf16_copy(
@@ -246,6 +245,7 @@ impl Agent for Dqn {
                 },
                 |nets| self.q_rows(obs, goals, nets[0], Kind::BFloat16),
             )?,
+            _ => self.q_values(obs, goals),
         };
         Ok(q.chunks_exact(self.n_actions)
             .map(|row| row.iter().copied().fold(f32::NEG_INFINITY, f32::max))

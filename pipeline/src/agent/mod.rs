@@ -85,7 +85,34 @@ pub enum Precision {
     F32,
     /// A bfloat16 copy of the weights and activations (accumulation stays `f32`): about 2.7×
     /// the matrix throughput on CPUs with AVX-512 BF16, at ~0.4% relative rounding per layer.
+    /// Where the CPU lacks bfloat16 arithmetic it is emulated and far slower (14× slower than
+    /// `f32` on an AVX2-only AMD EPYC, BENCHMARKS.md).
     Bf16,
+    /// `Bf16` where this CPU multiplies bfloat16 natively (AVX-512 BF16 on x86-64, the BF16
+    /// extension on AArch64), `F32` elsewhere: the fast format on each machine, never the
+    /// emulated one. Results then depend on the CPU, as floating point does anyway.
+    Auto,
+}
+
+impl Precision {
+    /// The format this machine computes in: `Auto` resolved, the others as they are.
+    pub fn on_this_cpu(self) -> Precision {
+        match self {
+            Precision::Auto if native_bf16() => Precision::Bf16,
+            Precision::Auto => Precision::F32,
+            fixed => fixed,
+        }
+    }
+}
+
+/// Whether this CPU has bfloat16 arithmetic (the standard library caches the detection).
+fn native_bf16() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx512bf16");
+    #[cfg(target_arch = "aarch64")]
+    return std::arch::is_aarch64_feature_detected!("bf16");
+    #[allow(unreachable_code)]
+    false
 }
 
 /// Losses of one update.
@@ -307,6 +334,25 @@ pub fn build(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn auto_precision_resolves_to_a_format_this_cpu_has() {
+        assert_eq!(Precision::F32.on_this_cpu(), Precision::F32);
+        assert_eq!(Precision::Bf16.on_this_cpu(), Precision::Bf16);
+        assert_ne!(Precision::Auto.on_this_cpu(), Precision::Auto);
+        // Linux names the same CPU flags (avx512_bf16 on x86-64, bf16 on AArch64).
+        if let Ok(flags) = std::fs::read_to_string("/proc/cpuinfo") {
+            let native = flags.split_whitespace().any(|f| f == "avx512_bf16" || f == "bf16");
+            let want = if native { Precision::Bf16 } else { Precision::F32 };
+            assert_eq!(Precision::Auto.on_this_cpu(), want, "cpuinfo says native bf16: {native}");
+        }
+        #[derive(Deserialize)]
+        struct Key {
+            precision: Precision,
+        }
+        let key: Key = toml::from_str("precision = \"auto\"").unwrap();
+        assert_eq!(key.precision, Precision::Auto);
+    }
 
     #[test]
     fn distance_conversions_match_the_closed_forms() {
