@@ -549,6 +549,23 @@ fn evaluate_runs_given_and_drawn_pairs_and_refuses_bad_ones() {
 }
 
 #[test]
+fn checkpoints_at_multiples_of_keep_every_outlive_the_latest_few() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let mut cfg = tiny_for(14);
+    (cfg.train.checkpoint_every, cfg.train.keep_checkpoints, cfg.train.keep_every) = (2, 2, 4);
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let kept: Vec<u64> = train::checkpoints(&run).unwrap().into_iter().map(|(e, _)| e).collect();
+    assert_eq!(kept, [4, 8, 12, 14], "multiples of 4, and the latest two (12, 14)");
+    // Without keep_every only the latest two remain.
+    let plain = tmp.path().join("plain");
+    cfg.train.keep_every = 0;
+    Trainer::open(&cfg, &plain, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let kept: Vec<u64> = train::checkpoints(&plain).unwrap().into_iter().map(|(e, _)| e).collect();
+    assert_eq!(kept, [12, 14]);
+}
+
+#[test]
 fn stages_take_a_checkpoint_overrides_and_threads() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");

@@ -75,6 +75,10 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// How many checkpoints to keep.
     pub keep_checkpoints: u32,
+    /// Checkpoints at multiples of this many episodes are also kept, besides the latest
+    /// `keep_checkpoints` (0: none), so a run can be evaluated along its training (e.g. the
+    /// AntMaze ablations at 0.8M env steps). A multiple of `checkpoint_every`.
+    pub keep_every: u64,
     /// `cpu`, `cuda` or `cuda:N`.
     pub device: String,
     /// Threads for libtorch and rayon (1 gives bit-reproducible runs).
@@ -98,6 +102,7 @@ impl Default for TrainConfig {
             escape_stuck: false,
             checkpoint_every: 50,
             keep_checkpoints: 2,
+            keep_every: 0,
             device: "cpu".into(),
             threads: 1,
             warm_start: None,
@@ -417,6 +422,15 @@ impl TrainConfig {
         at_least("train.eval_episodes", self.eval_episodes.into(), 1)?;
         at_least("train.checkpoint_every", self.checkpoint_every, 1)?;
         at_least("train.keep_checkpoints", self.keep_checkpoints.into(), 1)?;
+        if self.keep_every % self.checkpoint_every != 0 {
+            return Err(Invalid::across(
+                &["train.keep_every", "train.checkpoint_every"],
+                format!(
+                    "`train.keep_every` = {} is not a multiple of `train.checkpoint_every` = {}, so no checkpoint would fall on it",
+                    self.keep_every, self.checkpoint_every
+                ),
+            ));
+        }
         if !is_device_name(&self.device) {
             return Err(Invalid::new("train.device", bad_device(&self.device)));
         }
@@ -973,6 +987,7 @@ episodes = 30
             ("train.eval_episodes=0", "`train.eval_episodes` = 0 is out of range"),
             ("train.checkpoint_every=0", "`train.checkpoint_every` = 0 is out of range"),
             ("train.keep_checkpoints=0", "`train.keep_checkpoints` = 0 is out of range"),
+            ("train.keep_every=7", "`train.keep_every` = 7 is not a multiple of `train.checkpoint_every`"),
             ("train.episodes=0", "`train.episodes` = 0 is out of range"),
             ("train.threads=0", "`train.threads` = 0 is out of range"),
             ("train.device=gpu", "`train.device` = \"gpu\" is not a device"),

@@ -553,7 +553,7 @@ impl Trainer {
 
     /// Flush the pending episodes as a shard, then write the checkpoint folder atomically
     /// (`ckpt-N.tmp` renamed to `ckpt-N`), then the run's metrics table; old checkpoints
-    /// beyond `keep_checkpoints` are removed.
+    /// beyond `keep_checkpoints` are removed, except those at multiples of `keep_every`.
     fn checkpoint(&mut self) -> Result<()> {
         self.writer.write(&self.pending)?;
         self.pending.clear();
@@ -574,8 +574,11 @@ impl Trainer {
         self.metrics.write(&run::metrics_file(&self.run))?;
         let all = checkpoints(&self.run)?;
         let keep = self.config.train.keep_checkpoints.max(1) as usize;
-        for (_, old) in all.iter().take(all.len().saturating_sub(keep)) {
-            std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))?;
+        let every = self.config.train.keep_every;
+        for (episode, old) in all.iter().take(all.len().saturating_sub(keep)) {
+            if every == 0 || episode % every != 0 {
+                std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))?;
+            }
         }
         Ok(())
     }
