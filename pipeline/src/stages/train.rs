@@ -10,7 +10,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use rand::Rng as _;
 
-use crate::agent::Agent;
+use crate::agent::{Agent, Precision};
 use crate::config::ExperimentConfig;
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
@@ -233,6 +233,10 @@ impl Trainer {
             }
         }
         let agent = load_agent(config, env.as_ref(), ckpt.as_deref())?;
+        if config.planner.enabled && config.planner.precision == Precision::Auto {
+            // Which format `auto` took decides the refresh cost and its numerics on this CPU.
+            tracing::info!("planner.precision auto: {:?} on this CPU", Precision::Auto.on_this_cpu());
+        }
         Ok(Trainer {
             config: config.clone(),
             run: run.to_path_buf(),
