@@ -422,7 +422,7 @@ impl TrainConfig {
         at_least("train.eval_episodes", self.eval_episodes.into(), 1)?;
         at_least("train.checkpoint_every", self.checkpoint_every, 1)?;
         at_least("train.keep_checkpoints", self.keep_checkpoints.into(), 1)?;
-        if self.keep_every % self.checkpoint_every != 0 {
+        if !self.keep_every.is_multiple_of(self.checkpoint_every) {
             return Err(Invalid::across(
                 &["train.keep_every", "train.checkpoint_every"],
                 format!(

@@ -580,7 +580,7 @@ impl Trainer {
         let keep = self.config.train.keep_checkpoints.max(1) as usize;
         let every = self.config.train.keep_every;
         for (episode, old) in all.iter().take(all.len().saturating_sub(keep)) {
-            if every == 0 || episode % every != 0 {
+            if every == 0 || !episode.is_multiple_of(every) {
                 std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))?;
             }
         }
