@@ -27,6 +27,17 @@ fn reproduce(dir: &Path) -> Output {
         .unwrap()
 }
 
+/// Writes the stand-in stage binaries (name, script) as `DIR/target/debug/NAME`, executable.
+fn stand_ins(dir: &Path, scripts: &[(&str, &str)]) {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("target/debug");
+    std::fs::create_dir_all(&bin).unwrap();
+    for (name, text) in scripts {
+        std::fs::write(bin.join(name), text).unwrap();
+        std::fs::set_permissions(bin.join(name), std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}
+
 fn calls(dir: &Path, prefix: &str) -> usize {
     let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
     text.lines().filter(|l| l.starts_with(prefix)).count()
@@ -34,17 +45,18 @@ fn calls(dir: &Path, prefix: &str) -> usize {
 
 #[test]
 fn a_crashed_run_is_failed_and_resumed_by_the_next_reproduce() {
-    use std::os::unix::fs::PermissionsExt;
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    let bin = dir.join("target/debug");
-    std::fs::create_dir_all(&bin).unwrap();
-    for (name, text) in
-        [("train", TRAIN), ("evaluate", EVALUATE), ("build-map", OTHER), ("ablate", OTHER), ("report", OTHER)]
-    {
-        std::fs::write(bin.join(name), text).unwrap();
-        std::fs::set_permissions(bin.join(name), std::fs::Permissions::from_mode(0o755)).unwrap();
-    }
+    stand_ins(
+        dir,
+        &[
+            ("train", TRAIN),
+            ("evaluate", EVALUATE),
+            ("build-map", OTHER),
+            ("ablate", OTHER),
+            ("report", OTHER),
+        ],
+    );
 
     let first = reproduce(dir);
     let err = String::from_utf8_lossy(&first.stderr);
@@ -117,13 +129,9 @@ const EVALUATE_LOGGED: &str =
 
 #[test]
 fn rule_ablation_evaluates_every_variant_on_both_splits_or_the_part_asked_for() {
-    use std::os::unix::fs::PermissionsExt;
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    let bin = dir.join("target/debug");
-    std::fs::create_dir_all(&bin).unwrap();
-    std::fs::write(bin.join("evaluate"), EVALUATE_LOGGED).unwrap();
-    std::fs::set_permissions(bin.join("evaluate"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    stand_ins(dir, &[("evaluate", EVALUATE_LOGGED)]);
     let planner = dir.join("runs/reach2d/seed-1");
     let her = dir.join("runs/reach2d-her/seed-1");
     for (run, enabled) in [(&planner, true), (&her, false)] {
