@@ -285,10 +285,16 @@ fn eval_config(run: &Path, options: &EvalOptions) -> Result<ExperimentConfig> {
             )));
         }
     }
-    if options.out.contains('/') || !options.out.ends_with(".parquet") || options.out.starts_with('.') {
-        return Err(Error::input(format!("--out {}: expected a file name ending in .parquet", options.out)));
-    }
+    check_out(&options.out)?;
     super::stage_config(run, "evaluate", &options.overrides)
+}
+
+/// `--out` must name a table in the run folder itself.
+fn check_out(out: &str) -> Result<()> {
+    if out.contains('/') || !out.ends_with(".parquet") || out.starts_with('.') {
+        return Err(Error::input(format!("--out {out}: expected a file name ending in .parquet")));
+    }
+    Ok(())
 }
 
 /// Fail with [`Error::Input`] unless `RUN/map/` was built from the checkpoint `learner` (the
@@ -329,6 +335,7 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
 /// stage that rewrites its checkpoints or map; and `RUN/.lock-<out>` exclusively, so no two write
 /// the same table.
 pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
+    check_out(out)?;
     let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
     let own = RunLock::acquire_named(run, &format!(".lock-{out}"), &format!("evaluate --out {out}"))?;
     Ok([shared, own])
