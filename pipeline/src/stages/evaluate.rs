@@ -332,12 +332,14 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
 
 /// The locks an evaluation holds: the run folder shared, so evaluations of one run into different
 /// tables go side by side (e.g. the splits of a rule ablation on two cores) but never beside a
-/// stage that rewrites its checkpoints or map; and `RUN/.lock-<out>` exclusively, so no two write
-/// the same table.
+/// stage that rewrites its checkpoints or map; and `RUN/.lock-<out without .parquet>`
+/// exclusively, so no two write the same table (the name does not end in `.parquet`, so nothing
+/// that gathers a run's tables takes it for one).
 pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
     check_out(out)?;
     let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
-    let own = RunLock::acquire_named(run, &format!(".lock-{out}"), &format!("evaluate --out {out}"))?;
+    let stem = out.trim_end_matches(".parquet");
+    let own = RunLock::acquire_named(run, &format!(".lock-{stem}"), &format!("evaluate --out {out}"))?;
     Ok([shared, own])
 }
 
@@ -407,6 +409,10 @@ mod tests {
         for stage in ["train", "build-map"] {
             assert!(RunLock::acquire(run, stage, Access::Exclusive).is_err(), "{stage} beside evaluations");
         }
+        // No lock file passes for a table of the run.
+        let names: Vec<String> =
+            std::fs::read_dir(run).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        assert!(names.iter().all(|n| !n.ends_with(".parquet")), "{names:?}");
         drop((_a, _b));
         RunLock::acquire(run, "train", Access::Exclusive).unwrap();
     }
