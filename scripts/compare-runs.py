@@ -3,8 +3,8 @@
     python scripts/compare-runs.py RUNS_A RUNS_B
 
 Every Parquet table under A must exist under B with equal contents, and no table of B may be
-missing from A; `ablate --shard` files (`ablation-i-of-n.parquet`, the Slurm engine's pieces of
-a sweep, merged into ablation.parquet) are not compared. Wall-clock fields, which legitimately differ between two executions, are left
+missing from A; `ablate --shard` files (`NAME-i-of-n.parquet`, the Slurm engine's pieces of
+a sweep, merged into NAME.parquet) are not compared. Wall-clock fields, which legitimately differ between two executions, are left
 out: the `wall_s` column and the `*_ms` timing metrics of metrics.parquet (in the run folder and
 in its checkpoints). Exit 0 when equal, 1 listing the differences, 2 on bad arguments.
 """
@@ -27,7 +27,7 @@ def tables(root):
     return {
         p.relative_to(root)
         for p in root.rglob("*.parquet")
-        if ".slurm" not in p.parts and not re.fullmatch(r"ablation-\d+-of-\d+\.parquet", p.name)
+        if ".slurm" not in p.parts and not re.fullmatch(r".+-\d+-of-\d+\.parquet", p.name)
     }
 
 

@@ -320,12 +320,26 @@ fn ablate_resumes_and_shards_partition_the_grid() {
     let merged = ablate::ablate(&run, &grid, &two, |_| panic!("a shard's cell ran again")).unwrap();
     assert_eq!(merged.rows, full.rows);
 
+    // A sweep into a table of its own (--out) leaves ablation.parquet alone, and only its own
+    // shards merge into it (and none of its shards into ablation.parquet).
+    let own = AblateOptions { out: Some("ablation-fps.parquet".into()), ..two.clone() };
+    let part = ablate::ablate(&run, &grid, &AblateOptions { shard: Some(a), ..own.clone() }, |_| {}).unwrap();
+    assert!(part.path.ends_with("ablation-fps-1-of-2.parquet"));
+    let whole = ablate::ablate(&run, &grid, &own, |_| {}).unwrap();
+    assert_eq!((whole.ran, &whole.rows), (2, &full.rows), "its shard 1/2 merged, the other half run");
+    assert!(whole.path.ends_with("ablation-fps.parquet"));
+    let default = ablate::ablate(&run, &grid, &two, |_| panic!("a done cell ran again")).unwrap();
+    assert_eq!(default.rows, full.rows);
+    assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap().0, full.rows);
+
     // The binary: a bad shard or grid value exits 2; a run without a checkpoint too.
     let r = run.to_str().unwrap();
     let o = ablate_bin(&["--run", r, "--taus", "2", "--landmarks", "8", "--shard", "3/2"]);
     assert_exit(&o, 2, "--shard");
     let o = ablate_bin(&["--run", r, "--taus", "-1", "--landmarks", "8"]);
     assert_exit(&o, 2, "--taus");
+    let o = ablate_bin(&["--run", r, "--taus", "2", "--landmarks", "8", "--out", "../x.parquet"]);
+    assert_exit(&o, 2, "expected a file name");
     let o = ablate_bin(&[
         "--run",
         r,

@@ -1,5 +1,6 @@
 //! `ablate`: evaluate a trained run over a τ × landmarks × sampler × seed grid of planner
-//! settings without retraining, into `RUN/ablation.parquet` (resumable, shardable).
+//! settings without retraining, into `RUN/ablation.parquet` or `--out NAME` (resumable,
+//! shardable).
 use std::path::PathBuf;
 
 use clap::Parser;
@@ -29,9 +30,14 @@ struct Args {
     /// Test episodes per cell (default: the run's `train.eval_episodes`).
     #[arg(long)]
     episodes: Option<u32>,
-    /// Run only part i of n of the grid (1-based), into `RUN/ablation-i-of-n.parquet`.
+    /// Run only part i of n of the grid (1-based), into `RUN/ablation-i-of-n.parquet`
+    /// (`NAME-i-of-n.parquet` with `--out NAME.parquet`).
     #[arg(long)]
     shard: Option<String>,
+    /// File name of the table in the run folder (default `ablation.parquet`): a run can keep
+    /// several sweeps, e.g. one per checkpoint.
+    #[arg(long, value_name = "NAME")]
+    out: Option<String>,
     /// Sweep the checkpoint of this episode instead of the latest.
     #[arg(long, value_name = "EPISODE")]
     checkpoint: Option<u64>,
@@ -54,6 +60,7 @@ fn main() {
             episodes: args.episodes,
             overrides: args.config_flags.overrides(),
             checkpoint: args.checkpoint,
+            out: args.out,
         };
         let report = ablate(&args.run, &grid, &options, |row| {
             bar.inc(1);

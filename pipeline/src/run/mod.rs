@@ -10,7 +10,8 @@
 //! RUN/map/                       build-map's landmarks, edges and distances tables
 //! RUN/maps/ckpt-N/               the map the trainer evaluated with at checkpoint N
 //! RUN/eval.parquet               evaluate's table (or --out NAME)
-//! RUN/ablation.parquet           ablate's table (a shard's: RUN/ablation-i-of-n.parquet)
+//! RUN/ablation.parquet           ablate's table (a shard's: RUN/ablation-i-of-n.parquet;
+//!                                 with --out NAME.parquet: NAME.parquet, NAME-i-of-n.parquet)
 //! RUN/.lock                      the run-folder lock
 //! ```
 pub mod load;

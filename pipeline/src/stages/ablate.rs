@@ -7,7 +7,8 @@
 //! faces the same starts and goals. Cells are written as they finish, so an interrupted sweep
 //! resumes where it stopped; `--shard i/n` takes every n-th cell, writing
 //! `RUN/ablation-i-of-n.parquet`, and a later unsharded call merges the shard files it finds
-//! (cells already done are never redone).
+//! (cells already done are never redone). `--out NAME.parquet` keeps a sweep in a table of its
+//! own (shards `NAME-i-of-n.parquet`), so one run can hold several, e.g. one per checkpoint.
 use std::path::{Path, PathBuf};
 
 use arrow::array::{Float32Array, Float64Array, StringArray, UInt32Array, UInt64Array};
@@ -139,42 +140,55 @@ pub struct AblationRow {
     pub trained_env_steps: u64,
 }
 
-/// Where a sweep (or one shard of it) writes its table.
-pub fn table_path(run: &Path, shard: Option<Shard>) -> PathBuf {
+/// Where a sweep into the table `out` (or one shard of it) writes.
+pub fn table_path(run: &Path, out: &str, shard: Option<Shard>) -> PathBuf {
     match shard {
-        None => run.join(FILE),
-        Some(s) => run.join(format!("ablation-{}-of-{}.parquet", s.index, s.count)),
+        None => run.join(out),
+        Some(s) => run.join(format!("{}-{}-of-{}.parquet", stem(out), s.index, s.count)),
     }
+}
+
+/// The table name without `.parquet`.
+fn stem(out: &str) -> &str {
+    out.strip_suffix(".parquet").unwrap_or(out)
 }
 
 /// The run-folder locks a sweep holds: the whole folder, or for a shard the folder shared with
 /// the other shards and the shard's own table exclusively (see [`crate::run::lock`]).
-fn lock_run(run: &Path, shard: Option<Shard>) -> Result<Vec<RunLock>> {
+fn lock_run(run: &Path, out: &str, shard: Option<Shard>) -> Result<Vec<RunLock>> {
     match shard {
         None => Ok(vec![RunLock::acquire(run, "ablate", Access::Exclusive)?]),
         Some(s) => {
             let stage = format!("ablate --shard {}/{}", s.index, s.count);
             let shared = RunLock::acquire(run, &stage, Access::Shared)?;
-            let own =
-                RunLock::acquire_named(run, &format!(".lock-ablation-{}-of-{}", s.index, s.count), &stage)?;
+            let name = format!(".lock-{}-{}-of-{}", stem(out), s.index, s.count);
+            let own = RunLock::acquire_named(run, &name, &stage)?;
             Ok(vec![shared, own])
         }
     }
 }
 
-/// The shard tables present in `run`.
-fn shard_tables(run: &Path) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
+/// The shard tables of the table `out` present in `run`: exactly `STEM-i-of-n.parquet`, so the
+/// shards of `ablation.parquet` are not confused with those of `ablation-fps.parquet`.
+fn shard_tables(run: &Path, out: &str) -> Result<Vec<PathBuf>> {
+    let prefix = format!("{}-", stem(out));
+    let is_shard = |name: &str| {
+        let Some(rest) = name.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".parquet")) else {
+            return false;
+        };
+        let number = |x: &str| !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit());
+        rest.split_once("-of-").is_some_and(|(i, n)| number(i) && number(n))
+    };
+    let mut found = Vec::new();
     let entries = std::fs::read_dir(run).map_err(|e| Error::io(run, e))?;
     for entry in entries {
         let path = entry.map_err(|e| Error::io(run, e))?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        if name.starts_with("ablation-") && name.ends_with(".parquet") && name.contains("-of-") {
-            out.push(path);
+        if path.file_name().and_then(|n| n.to_str()).is_some_and(is_shard) {
+            found.push(path);
         }
     }
-    out.sort();
-    Ok(out)
+    found.sort();
+    Ok(found)
 }
 
 /// Metadata key of the `--set` overrides a sweep ran with (a JSON list of `key=value`).
@@ -266,6 +280,8 @@ pub struct AblateOptions {
     pub overrides: Vec<String>,
     /// The checkpoint's episode (`--checkpoint N`; the latest when `None`).
     pub checkpoint: Option<u64>,
+    /// The table's file name in the run folder (`--out`; [`FILE`] when `None`).
+    pub out: Option<String>,
 }
 
 /// Config keys each cell of the grid sets itself.
@@ -282,23 +298,25 @@ pub fn ablate(
     mut on_cell: impl FnMut(&AblationRow),
 ) -> Result<AblationReport> {
     grid.validate()?;
-    let AblateOptions { shard, episodes, ref overrides, checkpoint } = *options;
+    let AblateOptions { shard, episodes, ref overrides, checkpoint, ref out } = *options;
+    let out = out.as_deref().unwrap_or(FILE);
+    super::check_table_name(out)?;
     if let Some(raw) = overrides.iter().find(|raw| GRID_KEYS.contains(&super::override_key(raw))) {
         return Err(Error::input(format!(
             "ablate --set {raw}: the grid sets this key (--taus, --landmarks, --samplers)"
         )));
     }
     let config = super::stage_config(run, "ablate", overrides)?;
-    let _locks = lock_run(run, shard)?;
+    let _locks = lock_run(run, out, shard)?;
     let learner = Learner::open(run, config, checkpoint)?;
     let n = episodes.unwrap_or(learner.config.train.eval_episodes);
     if n == 0 {
         return Err(Error::input("--episodes must be at least 1"));
     }
-    let path = table_path(run, shard);
+    let path = table_path(run, out, shard);
     let mut sources = vec![path.clone()];
     if shard.is_none() {
-        sources.extend(shard_tables(run)?);
+        sources.extend(shard_tables(run, out)?);
     }
     let mut done: Vec<AblationRow> = Vec::new();
     for source in sources.iter().filter(|p| p.exists()) {

@@ -285,16 +285,8 @@ fn eval_config(run: &Path, options: &EvalOptions) -> Result<ExperimentConfig> {
             )));
         }
     }
-    check_out(&options.out)?;
+    super::check_table_name(&options.out)?;
     super::stage_config(run, "evaluate", &options.overrides)
-}
-
-/// `--out` must name a table in the run folder itself.
-fn check_out(out: &str) -> Result<()> {
-    if out.contains('/') || !out.ends_with(".parquet") || out.starts_with('.') {
-        return Err(Error::input(format!("--out {out}: expected a file name ending in .parquet")));
-    }
-    Ok(())
 }
 
 /// Fail with [`Error::Input`] unless `RUN/map/` was built from the checkpoint `learner` (the
@@ -336,7 +328,7 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
 /// exclusively, so no two write the same table (the name does not end in `.parquet`, so nothing
 /// that gathers a run's tables takes it for one).
 pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
-    check_out(out)?;
+    super::check_table_name(out)?;
     let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
     let stem = out.trim_end_matches(".parquet");
     let own = RunLock::acquire_named(run, &format!(".lock-{stem}"), &format!("evaluate --out {out}"))?;

@@ -19,6 +19,14 @@ pub mod train;
 pub const PLANNING_KEYS: &[&str] =
     &["planner.", "distance", "train.escape_stuck", "train.eval_episodes", "train.threads"];
 
+/// A stage's `--out`: the name of a table in the run folder itself.
+pub fn check_table_name(out: &str) -> Result<()> {
+    if out.contains('/') || !out.ends_with(".parquet") || out.starts_with('.') {
+        return Err(Error::input(format!("--out {out}: expected a file name ending in .parquet")));
+    }
+    Ok(())
+}
+
 /// Whether `--set` key `key` is one of [`PLANNING_KEYS`] (a key ending in `.` covers its table).
 pub fn is_planning_key(key: &str) -> bool {
     PLANNING_KEYS.iter().any(|k| if k.ends_with('.') { key.starts_with(k) } else { key == *k })
