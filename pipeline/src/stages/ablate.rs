@@ -144,13 +144,8 @@ pub struct AblationRow {
 pub fn table_path(run: &Path, out: &str, shard: Option<Shard>) -> PathBuf {
     match shard {
         None => run.join(out),
-        Some(s) => run.join(format!("{}-{}-of-{}.parquet", stem(out), s.index, s.count)),
+        Some(s) => run.join(format!("{}-{}-of-{}.parquet", super::table_stem(out), s.index, s.count)),
     }
-}
-
-/// The table name without `.parquet`.
-fn stem(out: &str) -> &str {
-    out.strip_suffix(".parquet").unwrap_or(out)
 }
 
 /// The run-folder locks a sweep holds: the whole folder, or for a shard the folder shared with
@@ -161,7 +156,7 @@ fn lock_run(run: &Path, out: &str, shard: Option<Shard>) -> Result<Vec<RunLock>>
         Some(s) => {
             let stage = format!("ablate --shard {}/{}", s.index, s.count);
             let shared = RunLock::acquire(run, &stage, Access::Shared)?;
-            let name = format!(".lock-{}-{}-of-{}", stem(out), s.index, s.count);
+            let name = format!(".lock-{}-{}-of-{}", super::table_stem(out), s.index, s.count);
             let own = RunLock::acquire_named(run, &name, &stage)?;
             Ok(vec![shared, own])
         }
@@ -171,7 +166,7 @@ fn lock_run(run: &Path, out: &str, shard: Option<Shard>) -> Result<Vec<RunLock>>
 /// The shard tables of the table `out` present in `run`: exactly `STEM-i-of-n.parquet`, so the
 /// shards of `ablation.parquet` are not confused with those of `ablation-fps.parquet`.
 fn shard_tables(run: &Path, out: &str) -> Result<Vec<PathBuf>> {
-    let prefix = format!("{}-", stem(out));
+    let prefix = format!("{}-", super::table_stem(out));
     let is_shard = |name: &str| {
         let Some(rest) = name.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".parquet")) else {
             return false;

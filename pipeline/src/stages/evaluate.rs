@@ -330,8 +330,8 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
 pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
     super::check_table_name(out)?;
     let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
-    let stem = out.trim_end_matches(".parquet");
-    let own = RunLock::acquire_named(run, &format!(".lock-{stem}"), &format!("evaluate --out {out}"))?;
+    let name = format!(".lock-{}", super::table_stem(out));
+    let own = RunLock::acquire_named(run, &name, &format!("evaluate --out {out}"))?;
     Ok([shared, own])
 }
 

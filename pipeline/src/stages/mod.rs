@@ -27,6 +27,11 @@ pub fn check_table_name(out: &str) -> Result<()> {
     Ok(())
 }
 
+/// A table name without `.parquet` (the stem of its shards' and locks' names).
+pub fn table_stem(out: &str) -> &str {
+    out.strip_suffix(".parquet").unwrap_or(out)
+}
+
 /// Whether `--set` key `key` is one of [`PLANNING_KEYS`] (a key ending in `.` covers its table).
 pub fn is_planning_key(key: &str) -> bool {
     PLANNING_KEYS.iter().any(|k| if k.ends_with('.') { key.starts_with(k) } else { key == *k })
