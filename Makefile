@@ -24,13 +24,15 @@ reproduce: build
 	@ENGINE=$(ENGINE) bash scripts/reproduce.sh $(PROFILE)
 
 # The committed results (README, "Results kept in the repository"): copy the small tables of
-# the runs under RUNS into results/paper, and render them as report/paper/index.md.
+# the runs under RUNS into results/paper, and render results/paper and results/quick as
+# report/paper/index.md and report/quick/index.md.
 RUNS ?= runs/paper
 results:
 	@bash scripts/keep-results.sh $(RUNS) results/paper
 
 report-results: build
 	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/paper --out report/paper
+	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/quick --out report/quick
 
 # Benchmarks (see BENCHMARKS.md), built with the optimised dev profile (`cargo bench` would
 # build a second, release profile). bench-python installs a full torch (2.7 GB) in .venv-bench:
