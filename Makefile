@@ -25,14 +25,14 @@ reproduce: build
 
 # The committed results (README, "Results kept in the repository"): copy the small tables of
 # the runs under RUNS into results/paper, and render results/paper and results/quick as
-# report/paper/index.md and report/quick/index.md.
+# report/paper/index.md and report/results-quick/index.md (report/quick is make reproduce's own).
 RUNS ?= runs/paper
 results:
 	@bash scripts/keep-results.sh $(RUNS) results/paper
 
 report-results: build
 	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/paper --out report/paper
-	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/quick --out report/quick
+	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/quick --out report/results-quick
 
 # Benchmarks (see BENCHMARKS.md), built with the optimised dev profile (`cargo bench` would
 # build a second, release profile). bench-python installs a full torch (2.7 GB) in .venv-bench:
