@@ -60,21 +60,24 @@ variant_sets() {
   esac
 }
 
+# The run's learner with the planner off, as variant $1 (`her` on a -her run, `agent` otherwise).
+unplanned() {
+  "$bin/evaluate" --run "$run" --planner off "${pairs[@]}" --out "eval-rule-$1-$name.parquet" |
+    sed -n "1s|^|$run $1 $name: |p"
+}
+
 for run in "$@"; do
   [ -f "$run/config.toml" ] || { echo "rule-ablation: $run holds no run" >&2; exit 2; }
   for name in $splits; do
     seed=$(pairs_seed "$name")
     pairs=(--pairs "far:$n" --pairs-seed "$seed")
     if grep -q '^enabled = false' <(sed -n '/^\[planner\]/,/^\[/p' "$run/config.toml"); then
-      "$bin/evaluate" --run "$run" --planner off "${pairs[@]}" --out "eval-rule-her-$name.parquet" |
-        sed -n "1s|^|$run her $name: |p"
+      unplanned her
       continue
     fi
     for variant in $variants; do
       if [ "$variant" = agent ]; then
-        # The planner run's own agent with the planner off.
-        "$bin/evaluate" --run "$run" --planner off "${pairs[@]}" --out "eval-rule-agent-$name.parquet" |
-          sed -n "1s|^|$run agent $name: |p"
+        unplanned agent
         continue
       fi
       # shellcheck disable=SC2046 # the variant's flags split into words on purpose

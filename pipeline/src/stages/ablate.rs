@@ -142,9 +142,14 @@ pub struct AblationRow {
 
 /// Where a sweep into the table `out` (or one shard of it) writes.
 pub fn table_path(run: &Path, out: &str, shard: Option<Shard>) -> PathBuf {
+    run.join(table_name(out, shard))
+}
+
+/// The file name of the table `out`, or of one shard of it: `STEM-i-of-n.parquet`.
+fn table_name(out: &str, shard: Option<Shard>) -> String {
     match shard {
-        None => run.join(out),
-        Some(s) => run.join(format!("{}-{}-of-{}.parquet", super::table_stem(out), s.index, s.count)),
+        None => out.to_string(),
+        Some(s) => format!("{}-{}-of-{}.parquet", super::table_stem(out), s.index, s.count),
     }
 }
 
@@ -156,9 +161,7 @@ fn lock_run(run: &Path, out: &str, shard: Option<Shard>) -> Result<Vec<RunLock>>
         Some(s) => {
             let stage = format!("ablate --shard {}/{}", s.index, s.count);
             let shared = RunLock::acquire(run, &stage, Access::Shared)?;
-            let name = format!(".lock-{}-{}-of-{}", super::table_stem(out), s.index, s.count);
-            let own = RunLock::acquire_named(run, &name, &stage)?;
-            Ok(vec![shared, own])
+            Ok(vec![shared, super::table_lock(run, &table_name(out, shard), &stage)?])
         }
     }
 }

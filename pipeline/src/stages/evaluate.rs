@@ -324,14 +324,12 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
 
 /// The locks an evaluation holds: the run folder shared, so evaluations of one run into different
 /// tables go side by side (e.g. the splits of a rule ablation on two cores) but never beside a
-/// stage that rewrites its checkpoints or map; and `RUN/.lock-<out without .parquet>`
-/// exclusively, so no two write the same table (the name does not end in `.parquet`, so nothing
-/// that gathers a run's tables takes it for one).
+/// stage that rewrites its checkpoints or map; and the table's own lock
+/// ([`super::table_lock`]) exclusively, so no two write the same table.
 pub fn eval_locks(run: &Path, out: &str) -> Result<[RunLock; 2]> {
     super::check_table_name(out)?;
     let shared = RunLock::acquire(run, "evaluate", Access::Shared)?;
-    let name = format!(".lock-{}", super::table_stem(out));
-    let own = RunLock::acquire_named(run, &name, &format!("evaluate --out {out}"))?;
+    let own = super::table_lock(run, out, &format!("evaluate --out {out}"))?;
     Ok([shared, own])
 }
 

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::config::ExperimentConfig;
 use crate::error::{Error, Result};
+use crate::run::lock::RunLock;
 
 pub mod ablate;
 pub mod build_map;
@@ -30,6 +31,12 @@ pub fn check_table_name(out: &str) -> Result<()> {
 /// A table name without `.parquet` (the stem of its shards' and locks' names).
 pub fn table_stem(out: &str) -> &str {
     out.strip_suffix(".parquet").unwrap_or(out)
+}
+
+/// The exclusive lock of one table a stage writes: `RUN/.lock-<table stem>`, a name that does not
+/// end in `.parquet`, so nothing that gathers a run's tables takes it for one.
+pub fn table_lock(run: &Path, table: &str, stage: &str) -> Result<RunLock> {
+    RunLock::acquire_named(run, &format!(".lock-{}", table_stem(table)), stage)
 }
 
 /// Whether `--set` key `key` is one of [`PLANNING_KEYS`] (a key ending in `.` covers its table).
