@@ -3,7 +3,8 @@
 # runs/<profile>/<experiment>/seed-<n>/, then writes the report (report/<profile>/index.md).
 #
 # Per run: train (resuming a run that stopped), build the landmark map, evaluate with and
-# without the planner, and the experiment's extra step (multi-level evaluation, ablation sweep).
+# without the planner, and the experiment's extra step (multi-level evaluation, ablation sweep,
+# or AntMaze's sweeps over its kept checkpoints: scripts/checkpoint-sweeps.sh).
 # Experiments with a planner also run as `<name>-her`, the same config with the planner off
 # (the HER baseline). A run whose last step is done is skipped, so re-running resumes.
 #
@@ -50,7 +51,7 @@ experiments=(
   "fourroom|fourroom|1 2 3||"
   "push2d|push2d|1 2|her|"
   "pointmaze|pointmaze|1|her|"
-  "antmaze|antmaze|1|her|"
+  "antmaze|antmaze|1|her|checkpoints"
   "antmaze-complex|antmaze-complex|1|her|"
   "acrobot|acrobot|1|her|"
   "fetch-reach-blocked|fetch-reach-blocked|1|her|"
@@ -92,7 +93,10 @@ run_dir() { echo "$root/$1/seed-$2"; }
 run_done() {
   local run=$1 extra=$2
   [ -f "$run/eval.parquet" ] || return 1
-  case "$extra" in samplers | heatmap) [ -f "$run/ablation.parquet" ] ;; esac
+  case "$extra" in
+    samplers | heatmap) [ -f "$run/ablation.parquet" ] ;;
+    checkpoints) [ -f "$run/ablation-heatmap.parquet" ] ;;
+  esac
 }
 
 # Train, map and evaluate one run; every step is skipped when its output exists. With
@@ -123,6 +127,9 @@ run_chain() {
     if [ "$with_sweep" = yes ] && [ -n "$(sweep "$extra")" ]; then
       # shellcheck disable=SC2046 # the sweep's flags split into words on purpose
       "$bin/ablate" --run "$run" $(sweep "$extra")
+    fi
+    if [ "$with_sweep" = yes ] && [ "$extra" = checkpoints ]; then
+      bash scripts/checkpoint-sweeps.sh "$profile" "$run"
     fi
   } >> "$run/log.txt" 2>&1
 }
@@ -200,8 +207,17 @@ if [ "$engine" = slurm ]; then
   done
   for index in "${pending[@]}"; do
     IFS='|' read -r name config seed extra planner <<< "${queue[$index]}"
-    [ -n "$(sweep "$extra")" ] || continue
     run=$(run_dir "$name" "$seed")
+    if [ "$extra" = checkpoints ]; then
+      sweeps_job=$(sbatch "${common[@]}" --job-name="landmark-$profile-checkpoints" \
+        --dependency="afterok:${task_job[$index]}_$index" --requeue --export="ALL,$env_vars" \
+        --wrap "bash scripts/checkpoint-sweeps.sh $profile $run >> $run/log.txt 2>&1")
+      sweeps_job=${sweeps_job%%;*}
+      echo "reproduce: submitted the checkpoint sweeps of $run (job $sweeps_job)"
+      deps+=("$sweeps_job")
+      continue
+    fi
+    [ -n "$(sweep "$extra")" ] || continue
     # The sweep's shards after the run's chain, then the merge (an unsharded ablate call gathers
     # the shard files and runs any cell still missing).
     shard_job=$(sbatch "${common[@]}" --job-name="landmark-$profile-sweep" --array="1-$shards" \

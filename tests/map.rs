@@ -297,6 +297,13 @@ fn ablate_resumes_and_shards_partition_the_grid() {
     assert_eq!(cells, grid.cells());
     assert!(full.rows.iter().all(|r| r.episodes == 2 && (0.0..=1.0).contains(&r.success_rate)));
     assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap(), (full.rows.clone(), Vec::new()));
+    // The two τ of one draw share its map: two distance calls (one per sampler), not four, and
+    // the second τ's rows equal those of a sweep that builds its map for that τ alone.
+    assert_eq!(full.maps_built, 2);
+    let alone = AblateOptions { out: Some("ablation-tau6.parquet".into()), ..two.clone() };
+    let tau6 = ablate::ablate(&run, &Grid { taus: vec![6.0], ..grid.clone() }, &alone, |_| {}).unwrap();
+    assert_eq!(tau6.maps_built, 2);
+    assert_eq!(tau6.rows, full.rows.iter().filter(|r| r.cell.tau == 6.0).cloned().collect::<Vec<_>>());
 
     // Run again: nothing is redone.
     let again = ablate::ablate(&run, &grid, &two, |_| panic!("a done cell ran again")).unwrap();

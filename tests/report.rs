@@ -27,8 +27,12 @@ fn report_writes_and_links_every_file() {
         "levels.csv",
         "fps-vs-uniform.png",
         "fps-vs-uniform.csv",
-        "tau-landmarks.png",
-        "tau-landmarks.csv",
+        "fps-vs-uniform-checkpoints.png",
+        "fps-vs-uniform-checkpoints.csv",
+        "tau-landmarks-reach2d-heatmap.png",
+        "tau-landmarks-reach2d-heatmap.csv",
+        "tau-landmarks-antmaze.png",
+        "tau-landmarks-antmaze.csv",
         "fourroom-mde.png",
         "fourroom-max-distance.png",
         "map-reach2d-seed-1-final.png",
@@ -58,6 +62,14 @@ fn report_writes_and_links_every_file() {
         "{index}"
     );
     assert!(index.contains("| 0.20 | 0.30 | 0.40 | — | — | — | — |"), "{index}");
+    // AntMaze's checkpoint sweeps: FPS vs uniform by the checkpoints' env steps (the shard not
+    // counted), and the heatmap of its checkpoint.
+    assert!(index.contains("| fps | 100000 | 1 | 0.300 | 70.0 |"), "{index}");
+    assert!(index.contains("| uniform | 200000 | 1 | 0.300 | 70.0 |"), "{index}");
+    assert!(
+        index.contains("| 48 | 0.50 | 1.00 |") && index.contains("trained for 200000 env steps"),
+        "{index}"
+    );
     // Stage maps in episode order (numeric: 20 before 100), then the final map.
     let at = |name: &str| index.find(&format!("({name})")).unwrap_or_else(|| panic!("{name} not linked"));
     assert!(at("map-reach2d-seed-1-ckpt-20.png") < at("map-reach2d-seed-1-ckpt-100.png"));

@@ -3,6 +3,7 @@
 //! resumes every such run (`train --resume`, then its map and evaluation) and exits 0; a third
 //! run does nothing again. `scripts/keep-results.sh` copies a run tree's small tables only.
 //! `scripts/rule-ablation.sh` evaluates each variant on both splits, or the part asked for.
+//! `scripts/checkpoint-sweeps.sh` sweeps every kept checkpoint and the heatmap's nearest one.
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -11,6 +12,8 @@ out=""; resume=0
 while [ $# -gt 0 ]; do case $1 in --out) out=$2; shift;; --resume) resume=1;; esac; shift; done
 echo "train resume=$resume $out" >> "$CALLS"
 if [ $resume = 0 ]; then echo x > "$out/config.toml"; kill -SEGV $$; fi
+mkdir -p "$out/checkpoints/ckpt-00000010"
+printf '{\n  "episode": 10,\n  "env_steps": 2000\n}\n' > "$out/checkpoints/ckpt-00000010/trainer.json"
 "#;
 const EVALUATE: &str = "#!/bin/bash\necho \"evaluate $2\" >> \"$CALLS\"\ntouch \"$2/eval.parquet\"\n";
 const OTHER: &str = "#!/bin/bash\necho \"$(basename $0) $2\" >> \"$CALLS\"\n";
@@ -53,7 +56,7 @@ fn a_crashed_run_is_failed_and_resumed_by_the_next_reproduce() {
             ("train", TRAIN),
             ("evaluate", EVALUATE),
             ("build-map", OTHER),
-            ("ablate", OTHER),
+            ("ablate", LOGGED),
             ("report", OTHER),
         ],
     );
@@ -73,6 +76,16 @@ fn a_crashed_run_is_failed_and_resumed_by_the_next_reproduce() {
     assert_eq!(second.status.code(), Some(0), "{}", String::from_utf8_lossy(&second.stderr));
     assert_eq!((calls(dir, "train resume=0"), calls(dir, "train resume=1")), (runs, runs));
     assert_eq!(calls(dir, "evaluate"), runs);
+    // AntMaze's checkpoint sweeps after its run: FPS vs uniform, then the heatmap.
+    let antmaze = dir.join("runs/antmaze/seed-1");
+    let logged = std::fs::read_to_string(dir.join("calls.txt")).unwrap();
+    let logged: Vec<String> = logged.lines().map(str::to_string).collect();
+    let run = format!("--run {} --checkpoint 10", antmaze.display());
+    assert!(
+        has(&logged, &[&run, "--samplers fps,uniform", "--out ablation-samplers-10.parquet"]),
+        "{logged:#?}"
+    );
+    assert!(has(&logged, &[&run, "--samplers fps", "--out ablation-heatmap.parquet"]), "{logged:#?}");
 
     let third = reproduce(dir);
     assert_eq!(third.status.code(), Some(0));
@@ -94,6 +107,9 @@ fn keep_results_copies_the_small_tables_and_nothing_else() {
     write("pointmaze/seed-1/replay/part-00000.parquet", "big");
     write("pointmaze/seed-1/checkpoints/ckpt-00000050/config.toml", "c");
     write("pointmaze/seed-1/map/landmarks.parquet", "l");
+    write("pointmaze/seed-1/ablation-heatmap.parquet", "h");
+    write("pointmaze/seed-1/ablation-samplers-500.parquet", "s");
+    write("pointmaze/seed-1/ablation-samplers-500-1-of-4.parquet", "shard");
     write("pointmaze-her/seed-2/config.toml", "b");
     write("pointmaze-her/seed-2/metrics.parquet", "m2");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/keep-results.sh");
@@ -108,6 +124,8 @@ fn keep_results_copies_the_small_tables_and_nothing_else() {
         [
             "pointmaze-her/seed-2/config.toml",
             "pointmaze-her/seed-2/metrics.parquet",
+            "pointmaze/seed-1/ablation-heatmap.parquet",
+            "pointmaze/seed-1/ablation-samplers-500.parquet",
             "pointmaze/seed-1/config.toml",
             "pointmaze/seed-1/eval.parquet",
             "pointmaze/seed-1/metrics.parquet",
@@ -121,6 +139,59 @@ fn keep_results_copies_the_small_tables_and_nothing_else() {
     let missing =
         Command::new("bash").arg(&script).arg(tmp.path().join("nowhere")).arg(&dest).output().unwrap();
     assert_eq!(missing.status.code(), Some(2));
+}
+
+/// A stand-in stage that logs all its arguments.
+const LOGGED: &str = "#!/bin/bash\necho \"$(basename $0) $*\" >> \"$CALLS\"\n";
+
+#[test]
+fn checkpoint_sweeps_cover_every_kept_checkpoint_and_the_heatmap_nearest_its_mark() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    stand_ins(dir, &[("ablate", LOGGED)]);
+    let run = dir.join("run");
+    for (episode, steps) in [(500u64, 100_000u64), (2500, 500_000), (4000, 800_000), (4050, 810_000)] {
+        let ckpt = run.join(format!("checkpoints/ckpt-{episode:08}"));
+        std::fs::create_dir_all(&ckpt).unwrap();
+        let json =
+            format!("{{\n  \"episode\": {episode},\n  \"env_steps\": {steps},\n  \"updates\": 1\n}}\n");
+        std::fs::write(ckpt.join("trainer.json"), json).unwrap();
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/checkpoint-sweeps.sh");
+    let sweep = |args: &[&str], env: &[(&str, &str)]| -> (Output, Vec<String>) {
+        let _ = std::fs::remove_file(dir.join("calls.txt"));
+        let o = Command::new("bash")
+            .arg(&script)
+            .args(args)
+            .env("CARGO_TARGET_DIR", dir.join("target"))
+            .env("CALLS", dir.join("calls.txt"))
+            .envs(env.iter().copied())
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
+        (o, text.lines().map(str::to_string).collect())
+    };
+    let r = run.to_str().unwrap();
+    let (o, calls) = sweep(&["paper", r], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(calls.len(), 5, "four checkpoints and the heatmap: {calls:#?}");
+    for episode in [500, 2500, 4000, 4050] {
+        let (at, out) =
+            (format!("--checkpoint {episode} "), format!("--out ablation-samplers-{episode}.parquet"));
+        assert!(has(&calls, &[&at, "--samplers fps,uniform --taus 48 --landmarks 400", &out]), "{calls:#?}");
+    }
+    // The heatmap goes last, on the checkpoint nearest 0.8M env steps.
+    assert!(calls[4].contains("--checkpoint 4000 --samplers fps --taus 12,24,48,96,192"), "{calls:#?}");
+    assert!(calls[4].ends_with("--out ablation-heatmap.parquet"), "{calls:#?}");
+    let (_, calls) = sweep(&["smoke", r], &[("HEATMAP_STEPS", "250000")]);
+    assert!(calls[4].contains("--checkpoint 500 --samplers fps --taus 24,48"), "{calls:#?}");
+    // Bad input exits 2 before any sweep.
+    std::fs::create_dir_all(dir.join("bare")).unwrap();
+    for args in [vec!["fast", r], vec!["paper"], vec!["paper", dir.join("bare").to_str().unwrap()]] {
+        let (o, calls) = sweep(&args, &[]);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(calls.is_empty(), "{args:?}: {calls:#?}");
+    }
 }
 
 /// A stand-in `evaluate` that logs its arguments and prints what the real one prints.

@@ -296,8 +296,12 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     success_curves(&mut w, &metrics)?;
     large_antmaze(&mut w, &metrics)?;
     multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
-    fps_vs_uniform(&mut w, by_exp.get("antmaze-fps").map(Vec::as_slice).unwrap_or(&[]))?;
-    heatmap(&mut w, by_exp.get("reach2d-heatmap").map(Vec::as_slice).unwrap_or(&[]))?;
+    let runs_of = |name: &str| by_exp.get(name).map(Vec::as_slice).unwrap_or(&[]);
+    fps_vs_uniform(&mut w, runs_of("antmaze-fps"))?;
+    fps_over_checkpoints(&mut w, runs_of("antmaze"))?;
+    for source in HEATMAPS {
+        heatmap(&mut w, source, runs_of(source.experiment))?;
+    }
     fourroom(&mut w, metrics.get("fourroom").map(Vec::as_slice).unwrap_or(&[]))?;
     rule_ablation(&mut w, &by_exp)?;
     maps(&mut w, &all)?;
@@ -562,71 +566,94 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
     Ok(())
 }
 
-/// Concatenated ablation tables of the runs (with the runs' seed labels for the caption).
-fn load_ablation(runs: &[Run]) -> Result<Option<(DataFrame, PathBuf, Vec<&Run>)>> {
-    let mut frames: Vec<DataFrame> = Vec::new();
+/// Whether `name` is a shard of a sharded sweep (`NAME-i-of-n.parquet`), which the unsharded
+/// table it merges into already holds.
+fn is_shard(name: &str) -> bool {
+    let parts: Vec<&str> = name.trim_end_matches(".parquet").rsplitn(4, '-').collect();
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    parts.len() == 4 && digits(parts[0]) && parts[1] == "of" && digits(parts[2])
+}
+
+/// The ablation tables of the runs whose file name `wanted` accepts (shards left out), stacked,
+/// with the runs they came from (for the caption). `None` when no run has one.
+fn load_ablation<'r>(
+    runs: &'r [Run],
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Option<(DataFrame, PathBuf, Vec<&'r Run>)>> {
+    let cols: Vec<&str> = tables::ABLATION.iter().map(|c| c.0).collect();
+    let mut df: Option<DataFrame> = None;
     let mut used = Vec::new();
     let mut first = None;
     for run in runs {
-        let path = run.file("ablation.parquet");
-        if path.is_file() {
-            let df = tables::read(&path, tables::ABLATION)?;
-            let cols: Vec<&str> = tables::ABLATION.iter().map(|c| c.0).collect();
-            frames.push(df.select(cols).map_err(polars_error(&path))?);
-            used.push(run);
+        let entries = std::fs::read_dir(&run.dir).map_err(|e| Error::io(&run.dir, e))?;
+        let mut names: Vec<String> = entries
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
+            .filter(|n| n.ends_with(".parquet") && !is_shard(n) && wanted(n))
+            .collect();
+        names.sort();
+        for name in &names {
+            let path = run.file(name);
+            let table =
+                tables::read(&path, tables::ABLATION)?.select(cols.clone()).map_err(polars_error(&path))?;
+            match df.as_mut() {
+                Some(all) => {
+                    all.vstack_mut(&table).map_err(polars_error(&path))?;
+                }
+                None => df = Some(table),
+            }
             first.get_or_insert(path);
         }
+        if !names.is_empty() {
+            used.push(run);
+        }
     }
-    let Some(path) = first else { return Ok(None) };
-    let mut df = frames[0].clone();
-    for f in &frames[1..] {
-        df.vstack_mut(f).map_err(polars_error(&path))?;
+    Ok(df.zip(first).map(|(df, path)| (df, path, used)))
+}
+
+/// A success line per sampler over `rows`' key (landmarks or env steps), with its table.
+fn sampler_figure(
+    w: &mut Writer,
+    rows: &[summary::SamplerRow],
+    key: &str,
+    file: &str,
+    axes: &Axes,
+) -> Result<()> {
+    let mut t = TextTable::new(["sampler", key, "rows", "success rate", "mean steps"]);
+    let mut lines: Vec<Line> = Vec::new();
+    for r in rows {
+        t.push([
+            r.sampler.clone(),
+            r.key.to_string(),
+            r.rows.to_string(),
+            format!("{:.3}", r.success_rate),
+            format!("{:.1}", r.mean_steps),
+        ]);
+        if !lines.iter().any(|l| l.label == r.sampler) {
+            let band = Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 };
+            lines.push(Line { label: r.sampler.clone(), band });
+        }
+        let b = &mut lines.iter_mut().find(|l| l.label == r.sampler).expect("pushed").band;
+        b.x.push(r.key as f64);
+        b.mean.push(r.success_rate);
+        b.lo.push(r.success_rate);
+        b.hi.push(r.success_rate);
     }
-    Ok(Some((df, path, used)))
+    plot::line_chart(&w.file(&format!("{file}.png")), axes, &lines)?;
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    w.csv(&format!("{file}.csv"), &t)
 }
 
 fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
     w.section("FPS vs uniform landmark sampling (paper Fig. 6b)");
-    let Some((df, path, used)) = load_ablation(runs)? else {
+    let Some((df, path, used)) = load_ablation(runs, &|n| n == "ablation.parquet")? else {
         w.missing(
             &format!("`{}/antmaze-fps/seed-*/ablation.parquet`", w.root),
             &format!("{} (its `ablate --samplers fps,uniform` step)", w.reproduce("antmaze-fps")),
         );
         return Ok(());
     };
-    let rows = summary::sampler_comparison(&df, &path)?;
-    let mut t = TextTable::new(["sampler", "landmarks", "rows", "success rate", "mean steps"]);
-    let mut lines: Vec<Line> = Vec::new();
-    for r in &rows {
-        t.push([
-            r.sampler.clone(),
-            r.n_landmarks.to_string(),
-            r.rows.to_string(),
-            format!("{:.3}", r.success_rate),
-            format!("{:.1}", r.mean_steps),
-        ]);
-        let label = r.sampler.clone();
-        if !lines.iter().any(|l| l.label == label) {
-            lines.push(Line {
-                label: label.clone(),
-                band: Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 },
-            });
-        }
-        let b = &mut lines.iter_mut().find(|l| l.label == label).expect("pushed").band;
-        b.x.push(r.n_landmarks as f64);
-        b.mean.push(r.success_rate);
-        b.lo.push(r.success_rate);
-        b.hi.push(r.success_rate);
-    }
-    let file = "fps-vs-uniform.png";
-    let path = w.file(file);
-    let axes = Axes {
-        title: "FPS vs uniform sampling".into(),
-        x: "landmarks".into(),
-        y: "success rate".into(),
-        y_range: Some((0.0, 1.0)),
-    };
-    plot::line_chart(&path, &axes, &lines)?;
+    let rows = summary::sampler_comparison(&df, &path, "n_landmarks")?;
     let map_seeds = f64s_range(&df, "seed")?;
     let caption = vec![
         format!(
@@ -635,11 +662,47 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
         ),
         paper::reference("antmaze-fps").unwrap_or_default().to_string(),
     ];
-    w.figure(file, "FPS vs uniform", &caption);
-    w.md.push_str(&t.to_markdown());
-    w.md.push('\n');
-    w.csv("fps-vs-uniform.csv", &t)?;
-    Ok(())
+    w.figure("fps-vs-uniform.png", "FPS vs uniform", &caption);
+    let axes = Axes {
+        title: "FPS vs uniform sampling".into(),
+        x: "landmarks".into(),
+        y: "success rate".into(),
+        y_range: Some((0.0, 1.0)),
+    };
+    sampler_figure(w, &rows, "landmarks", "fps-vs-uniform", &axes)
+}
+
+/// FPS against uniform landmarks on the AntMaze agent's kept checkpoints
+/// (`scripts/checkpoint-sweeps.sh`: `ablation-samplers-<episode>.parquet`).
+fn fps_over_checkpoints(w: &mut Writer, runs: &[Run]) -> Result<()> {
+    w.section("FPS vs uniform over the AntMaze agent's checkpoints (paper Fig. 6b)");
+    let Some((df, path, used)) = load_ablation(runs, &|n| n.starts_with("ablation-samplers-"))? else {
+        w.missing(
+            &format!("`{}/antmaze/seed-*/ablation-samplers-*.parquet`", w.root),
+            &format!("{} (its `scripts/checkpoint-sweeps.sh` step)", w.reproduce("antmaze")),
+        );
+        return Ok(());
+    };
+    let rows = summary::sampler_comparison(&df, &path, "trained_env_steps")?;
+    let caption = vec![
+        format!(
+            "Test success of each checkpoint's planner with landmarks from FPS or drawn uniformly (τ {}, landmarks {}, map seeds {}; {}), mean over the ablation rows; no band.",
+            f64s_range(&df, "tau")?,
+            f64s_range(&df, "n_landmarks")?,
+            f64s_range(&df, "seed")?,
+            seeds(&used)
+        ),
+        "The agent was trained with FPS landmarks from random starts; both samplers plan over its checkpoints. The paper instead trains one fixed-start agent per sampler, so its figure also shows what FPS does for exploration (see the fixed-start section above).".to_string(),
+        paper::reference("antmaze-fps").unwrap_or_default().to_string(),
+    ];
+    w.figure("fps-vs-uniform-checkpoints.png", "FPS vs uniform over checkpoints", &caption);
+    let axes = Axes {
+        title: "AntMaze: FPS vs uniform over training".into(),
+        x: "env steps of the checkpoint".into(),
+        y: "success rate".into(),
+        y_range: Some((0.0, 1.0)),
+    };
+    sampler_figure(w, &rows, "env steps", "fps-vs-uniform-checkpoints", &axes)
 }
 
 /// Planner variants of `scripts/rule-ablation.sh`, in table order (the paper's rule first).
@@ -790,12 +853,38 @@ fn f64s_range(df: &DataFrame, column: &str) -> Result<String> {
     Ok(v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", "))
 }
 
-fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
-    w.section("τ × landmarks: mean success (paper Fig. 6a)");
-    let Some((df, path, used)) = load_ablation(runs)? else {
+/// Where a τ × landmarks sweep is read from and how it is produced.
+struct HeatmapSource<'a> {
+    /// The experiment whose runs hold it.
+    experiment: &'a str,
+    /// The table's file name in each run folder.
+    table: &'a str,
+    /// The step of `make reproduce` that writes it.
+    step: &'a str,
+}
+
+/// The τ × landmarks sweeps: AntMaze's on its checkpoint near 0.8M steps (the paper's setting),
+/// then the 2DReach sweep.
+const HEATMAPS: &[HeatmapSource] = &[
+    HeatmapSource {
+        experiment: "antmaze",
+        table: "ablation-heatmap.parquet",
+        step: "`scripts/checkpoint-sweeps.sh`",
+    },
+    HeatmapSource {
+        experiment: "reach2d-heatmap",
+        table: "ablation.parquet",
+        step: "`ablate --taus ... --landmarks ...`",
+    },
+];
+
+fn heatmap(w: &mut Writer, source: &HeatmapSource, runs: &[Run]) -> Result<()> {
+    let name = source.experiment;
+    w.section(&format!("τ × landmarks: mean success, {name} (paper Fig. 6a)"));
+    let Some((df, path, used)) = load_ablation(runs, &|n| n == source.table)? else {
         w.missing(
-            &format!("`{}/reach2d-heatmap/seed-*/ablation.parquet`", w.root),
-            &format!("{} (its `ablate --taus ... --landmarks ...` step)", w.reproduce("reach2d-heatmap")),
+            &format!("`{}/{name}/seed-*/{}`", w.root, source.table),
+            &format!("{} (its {} step)", w.reproduce(name), source.step),
         );
         return Ok(());
     };
@@ -808,23 +897,21 @@ fn heatmap(w: &mut Writer, runs: &[Run]) -> Result<()> {
         cells.extend(row.iter().map(|c| num(*c, 2)));
         t.push(cells);
     }
-    let file = "tau-landmarks.png";
-    let path = w.file(file);
-    plot::heatmap(&path, "reach2d: mean success by τ and landmarks", &grid)?;
+    let file = format!("tau-landmarks-{name}.png");
+    plot::heatmap(&w.file(&file), &format!("{name}: mean success by τ and landmarks"), &grid)?;
     let trained = f64s_range(&df, "trained_env_steps")?;
     let caption = vec![
         format!(
-            "Mean success rate over map seeds and runs ({}); models trained for {} env steps.",
+            "Mean success rate over map seeds and runs ({}); models trained for {} env steps; τ in steps.",
             seeds(&used),
             if trained.is_empty() { "?".into() } else { trained }
         ),
         paper::reference("reach2d-heatmap").unwrap_or_default().to_string(),
     ];
-    w.figure(file, "tau x landmarks heatmap", &caption);
+    w.figure(&file, "tau x landmarks heatmap", &caption);
     w.md.push_str(&t.to_markdown());
     w.md.push('\n');
-    w.csv("tau-landmarks.csv", &t)?;
-    Ok(())
+    w.csv(&format!("tau-landmarks-{name}.csv"), &t)
 }
 
 fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {

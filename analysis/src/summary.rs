@@ -172,8 +172,9 @@ pub fn value_at(points: &[(f64, f64)], reached: f64, mark: f64) -> Option<f64> {
 pub struct SamplerRow {
     /// `fps` or `uniform`.
     pub sampler: String,
-    /// Number of landmarks.
-    pub n_landmarks: u64,
+    /// The value of the column grouped by: landmarks (`n_landmarks`) or the checkpoint's env
+    /// steps (`trained_env_steps`).
+    pub key: u64,
     /// Ablation rows (map seeds × runs) averaged.
     pub rows: u64,
     /// Mean success rate.
@@ -182,29 +183,30 @@ pub struct SamplerRow {
     pub mean_steps: f64,
 }
 
-/// Mean success and steps grouped by sampler × number of landmarks, sorted by both.
-pub fn sampler_comparison(ablation: &DataFrame, path: &Path) -> Result<Vec<SamplerRow>> {
+/// Mean success and steps grouped by sampler × `by` (`n_landmarks` or `trained_env_steps`),
+/// sorted by both.
+pub fn sampler_comparison(ablation: &DataFrame, path: &Path, by: &str) -> Result<Vec<SamplerRow>> {
     let df = ablation
         .clone()
         .lazy()
-        .group_by([col("sampler"), col("n_landmarks")])
+        .group_by([col("sampler"), col(by)])
         .agg([
             len().alias("rows"),
             col("success_rate").mean().alias("success_rate"),
             col("mean_steps").mean().alias("mean_steps"),
         ])
-        .sort(["sampler", "n_landmarks"], SortMultipleOptions::default())
+        .sort(["sampler", by], SortMultipleOptions::default())
         .collect()
         .map_err(polars_error(path))?;
     let sampler = strings(&df, "sampler")?;
-    let n = f64s(&df, "n_landmarks")?;
+    let key = f64s(&df, by)?;
     let rows = f64s(&df, "rows")?;
     let success = f64s(&df, "success_rate")?;
     let steps = f64s(&df, "mean_steps")?;
     Ok((0..df.height())
         .map(|i| SamplerRow {
             sampler: sampler[i].clone(),
-            n_landmarks: n[i].unwrap_or(0.0) as u64,
+            key: key[i].unwrap_or(0.0) as u64,
             rows: rows[i].unwrap_or(0.0) as u64,
             success_rate: success[i].unwrap_or(f64::NAN),
             mean_steps: steps[i].unwrap_or(f64::NAN),

@@ -95,13 +95,27 @@ fn tau_landmarks_pivot_shape_and_values() {
 
 #[test]
 fn sampler_comparison_groups_by_sampler_and_landmarks() {
-    let rows = sampler_comparison(&ablation(), Path::new(P)).unwrap();
-    let key: Vec<(&str, u64, u64)> =
-        rows.iter().map(|r| (r.sampler.as_str(), r.n_landmarks, r.rows)).collect();
+    let rows = sampler_comparison(&ablation(), Path::new(P), "n_landmarks").unwrap();
+    let key: Vec<(&str, u64, u64)> = rows.iter().map(|r| (r.sampler.as_str(), r.key, r.rows)).collect();
     assert_eq!(key, vec![("fps", 10, 3), ("fps", 20, 2), ("uniform", 10, 1)]);
     assert!((rows[0].success_rate - 0.4).abs() < 1e-12);
     assert!((rows[1].mean_steps - 30.0).abs() < 1e-12);
     assert_eq!(rows[2].success_rate, 0.0);
+}
+
+#[test]
+fn sampler_comparison_over_checkpoints_groups_by_env_steps() {
+    // Two checkpoints' sweeps stacked: the same cells at 100 and at 500 env steps.
+    let mut later = ablation();
+    later.with_column(Series::new("trained_env_steps".into(), [500u64; 6])).unwrap();
+    later.with_column(Series::new("success_rate".into(), [1.0f64; 6])).unwrap();
+    let both = ablation().vstack(&later).unwrap();
+    let rows = sampler_comparison(&both, Path::new(P), "trained_env_steps").unwrap();
+    let key: Vec<(&str, u64, u64)> = rows.iter().map(|r| (r.sampler.as_str(), r.key, r.rows)).collect();
+    assert_eq!(key, vec![("fps", 100, 5), ("fps", 500, 5), ("uniform", 100, 1), ("uniform", 500, 1)]);
+    // fps at 100: landmark counts pooled, mean of 0.2, 0.4, 0.6, 0.8, 0.4.
+    assert!((rows[0].success_rate - 0.48).abs() < 1e-12);
+    assert_eq!((rows[1].success_rate, rows[3].success_rate), (1.0, 1.0));
 }
 
 #[test]

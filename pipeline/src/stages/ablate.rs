@@ -2,9 +2,12 @@
 //! planner settings (τ × landmarks × sampler × seed), without retraining, into
 //! `RUN/ablation.parquet` (docs/DESIGN.md §7, schema `ablation/1`).
 //!
-//! Each cell builds its own map from the run's replay (landmark draws from the cell's seed) and
+//! Each cell plans over a map of the run's replay (landmark draws from the cell's seed) and
 //! runs test-mode episodes whose resets depend on the seed only, so every setting of one seed
-//! faces the same starts and goals. Cells are written as they finish, so an interrupted sweep
+//! faces the same starts and goals. Landmarks and their distance estimates do not depend on τ,
+//! so cells that differ only in τ share one map's estimates and redo only the clip and the
+//! shortest paths: a τ axis costs one distance call per (landmarks, sampler, seed), not one per
+//! cell, and gives the same rows as building each cell's map afresh. Cells are written as they finish, so an interrupted sweep
 //! resumes where it stopped; `--shard i/n` takes every n-th cell, writing
 //! `RUN/ablation-i-of-n.parquet`, and a later unsharded call merges the shard files it finds
 //! (cells already done are never redone). `--out NAME.parquet` keeps a sweep in a table of its
@@ -17,7 +20,7 @@ use arrow::datatypes::{DataType, Float32Type, Float64Type, UInt32Type, UInt64Typ
 use crate::error::{Error, Result};
 use crate::eval::planned::planned_test_outcome;
 use crate::map::Sampler;
-use crate::map::planner::{Planner, build_map};
+use crate::map::planner::{LandmarkMap, Planner, build_map, connect};
 use crate::map::tables::{parse_sampler, sampler_name};
 use crate::rng::rng;
 use crate::run::load::Learner;
@@ -262,6 +265,8 @@ pub struct AblationReport {
     pub rows: Vec<AblationRow>,
     /// Cells run by this call.
     pub ran: usize,
+    /// Maps built (distance calls) by this call: one per (landmarks, sampler, seed) it ran.
+    pub maps_built: usize,
     /// The table written.
     pub path: PathBuf,
 }
@@ -330,6 +335,8 @@ pub fn ablate(
     let Learner { config, mut env, agent, progress } = learner;
     let mut rows = Vec::new();
     let mut ran = 0;
+    // Maps by (landmarks, sampler, seed): the estimates a later τ of the same draw reuses.
+    let mut maps: Vec<((u32, Sampler, u64), LandmarkMap)> = Vec::new();
     let metric = env.goal_metric();
     for (i, cell) in grid.cells().into_iter().enumerate() {
         if shard.is_some_and(|s| !s.holds(i)) {
@@ -344,14 +351,25 @@ pub fn ablate(
         cfg.landmarks = cell.landmarks as usize;
         cfg.candidates = cfg.candidates.max(cfg.landmarks);
         cfg.sampler = cell.sampler;
-        let map = build_map(
-            &store,
-            agent.as_ref(),
-            &cfg,
-            config.distance,
-            &metric,
-            &mut rng(cell.seed, STREAM_ABLATE_MAP),
-        )?;
+        let draw = (cell.landmarks, cell.sampler, cell.seed);
+        let map = match maps.iter().find(|(key, _)| *key == draw) {
+            Some((_, built)) => {
+                let (kept, paths) = connect(&built.estimates, &cfg)?;
+                LandmarkMap { kept, paths, ..built.clone() }
+            }
+            None => {
+                let built = build_map(
+                    &store,
+                    agent.as_ref(),
+                    &cfg,
+                    config.distance,
+                    &metric,
+                    &mut rng(cell.seed, STREAM_ABLATE_MAP),
+                )?;
+                maps.push((draw, built.clone()));
+                built
+            }
+        };
         let mut planner = Planner::new(map, &cfg, config.distance, metric.clone(), env.spec().delta);
         let escape = config.train.escape_stuck;
         let (mut successes, mut steps) = (0u32, 0u64);
@@ -374,7 +392,7 @@ pub fn ablate(
         write_rows(&path, &config.env, overrides, &rows)?;
     }
     write_rows(&path, &config.env, overrides, &rows)?;
-    Ok(AblationReport { rows, ran, path })
+    Ok(AblationReport { rows, ran, maps_built: maps.len(), path })
 }
 
 #[cfg(test)]
