@@ -162,7 +162,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         distance: DistanceKind::default(),
         ddpg: Some(DdpgConfig::default()),
         dqn: Some(DqnConfig::default()),
-        her: HerConfig::default(),
+        her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
         planner: PlannerConfig::default(),
     };
@@ -374,6 +374,13 @@ impl ExperimentConfig {
     fn check_reward_meaning(&self) -> Check {
         if self.env_config.reward != env::RewardKind::Dense {
             return Ok(());
+        }
+        if self.her.reward_delta.is_some() {
+            return Err(Invalid::across(
+                &["her.reward_delta", "env_config.reward"],
+                "`her.reward_delta` with `env_config.reward` = \"dense\": it is the sparse reward's \
+                 radius, and the dense reward −‖ag − g‖ has none; remove it",
+            ));
         }
         let (clip, table) = match self.algo {
             Algo::Ddpg => (self.ddpg().clip_target, "ddpg"),
@@ -841,6 +848,11 @@ episodes = 30
         // The combination with a meaning loads; the sparse reward keeps both defaults.
         let dense = &["env_config.reward=dense", "ddpg.clip_target=false", "distance=neg-v"];
         assert_eq!(load(CONTINUOUS, "quick", dense).unwrap().distance, DistanceKind::NegV);
+        // The sparse reward's radius has no meaning under the dense reward.
+        let msg = load_err(CONTINUOUS, "quick", &[dense.as_slice(), &["her.reward_delta=0.1"]].concat());
+        assert!(msg.contains("`her.reward_delta`") && msg.contains("dense"), "{msg}");
+        let sparse = load(CONTINUOUS, "quick", &["her.reward_delta=0.1"]).unwrap();
+        assert_eq!(sparse.her.reward_delta, Some(0.1));
         let sparse = load(CONTINUOUS, "quick", &[]).unwrap();
         assert_eq!((sparse.distance, sparse.ddpg().clip_target), (DistanceKind::DiscountInverse, true));
     }
@@ -855,6 +867,16 @@ episodes = 30
         }
         let dense = ExperimentConfig::load(&experiment("antmaze-large-dense"), "paper", &[]).unwrap();
         assert_eq!((dense.distance, dense.ddpg().clip_target), (DistanceKind::NegV, false));
+    }
+
+    #[test]
+    fn the_sparse_antmazes_reward_within_the_authors_radius() {
+        for name in ["antmaze", "antmaze-large", "antmaze-complex", "antmaze-fps", "antmaze-levels"] {
+            let c = ExperimentConfig::load(&experiment(name), "paper", &[]).unwrap();
+            assert_eq!(c.her.reward_delta, Some(0.1), "{name}");
+        }
+        let dense = ExperimentConfig::load(&experiment("antmaze-large-dense"), "paper", &[]).unwrap();
+        assert_eq!(dense.her.reward_delta, None);
     }
 
     #[test]
@@ -997,6 +1019,7 @@ episodes = 30
             ("her.relabel_prob=1.5", "`her.relabel_prob` = 1.5 is out of range [0, 1]"),
             ("her.future_window=0", "`her.future_window` = 0 is out of range"),
             ("her.moved_share=2", "`her.moved_share` = 2.0 is out of range [0, 1]"),
+            ("her.reward_delta=0", "`her.reward_delta` = 0.0 is out of range (0, ∞)"),
             ("planner.landmarks=1", "`planner.landmarks` = 1 is out of range; it must be at least 2"),
             (
                 "planner.candidates=10",

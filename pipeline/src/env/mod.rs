@@ -250,10 +250,10 @@ impl fmt::Debug for GoalMetric {
 }
 
 /// The reward of a transition whose achieved goal is `distance` from the desired one: 0 within
-/// δ and −1 beyond (sparse), or `−distance` (dense).
-fn reward_at(spec: &EnvSpec, distance: f32) -> f32 {
-    match spec.reward {
-        RewardKind::Sparse if distance <= spec.delta => 0.0,
+/// `delta` and −1 beyond (sparse), or `−distance` (dense).
+fn reward_at(kind: RewardKind, delta: f32, distance: f32) -> f32 {
+    match kind {
+        RewardKind::Sparse if distance <= delta => 0.0,
         RewardKind::Sparse => -1.0,
         RewardKind::Dense => -distance,
     }
@@ -302,19 +302,26 @@ pub trait GoalEnv: Send {
 
     /// Reward for reaching `achieved` when the goal is `desired`.
     fn compute_reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
-        reward_at(self.spec(), self.goal_distance(achieved, desired))
+        let spec = self.spec();
+        reward_at(spec.reward, spec.delta, self.goal_distance(achieved, desired))
     }
 
     /// Vectorised [`GoalEnv::compute_reward`]: `achieved` and `desired` hold `out.len()` goals
     /// each, row after row.
     fn compute_rewards(&self, achieved: &[f32], desired: &[f32], out: &mut [f32]) {
-        let g = self.spec().goal_dim();
+        self.compute_rewards_within(achieved, desired, self.spec().delta, out);
+    }
+
+    /// [`GoalEnv::compute_rewards`] with the sparse reward's "reached" radius `delta` in place of
+    /// the env's δ (the learner's own threshold, `her.reward_delta`); the dense reward ignores it.
+    fn compute_rewards_within(&self, achieved: &[f32], desired: &[f32], delta: f32, out: &mut [f32]) {
+        let (g, kind) = (self.spec().goal_dim(), self.spec().reward);
         assert_eq!(achieved.len(), out.len() * g, "achieved goals do not match the output length");
         assert_eq!(desired.len(), out.len() * g, "desired goals do not match the output length");
         // One metric for the whole batch (HER relabels whole batches through here).
         let metric = self.goal_metric();
         for ((r, a), d) in out.iter_mut().zip(achieved.chunks_exact(g)).zip(desired.chunks_exact(g)) {
-            *r = reward_at(self.spec(), metric.distance(a, d));
+            *r = reward_at(kind, delta, metric.distance(a, d));
         }
     }
 

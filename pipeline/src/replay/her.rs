@@ -26,21 +26,32 @@ pub struct HerConfig {
     /// resting place, already achieved: they teach nothing about moving it. Rows are found by
     /// rejection, up to 64 draws each, else any transition is taken.
     pub moved_share: f64,
+    /// The radius within which the learner's sparse reward counts a goal as reached, for stored
+    /// and relabeled rows alike; unset, the env's success δ. The authors' code rewards within
+    /// 0.1 in every maze (their `--distance`) and keeps δ for success only. Where the agent's
+    /// exploration moves less than δ within the relabel window (the ant: 0.2–0.6% of hindsight
+    /// goals lie beyond δ = 2.5), rewarding within δ makes nearly every relabeled goal already
+    /// reached, and the critic learns nothing about moving.
+    pub reward_delta: Option<f64>,
 }
 
 impl Default for HerConfig {
     fn default() -> Self {
-        HerConfig { relabel_prob: 0.8, future_window: 80, moved_share: 0.0 }
+        HerConfig { relabel_prob: 0.8, future_window: 80, moved_share: 0.0, reward_delta: None }
     }
 }
 
 impl HerConfig {
     /// Check every `[her]` value: `relabel_prob` and `moved_share` in `[0, 1]`,
-    /// `future_window ≥ 1`.
+    /// `future_window ≥ 1`, `reward_delta` positive where set.
     pub fn check(&self) -> Check {
         in_range("her.relabel_prob", self.relabel_prob, Interval::Probability)?;
         at_least("her.future_window", self.future_window.into(), 1)?;
-        in_range("her.moved_share", self.moved_share, Interval::Probability)
+        in_range("her.moved_share", self.moved_share, Interval::Probability)?;
+        match self.reward_delta {
+            Some(d) => in_range("her.reward_delta", d, Interval::Positive),
+            None => Ok(()),
+        }
     }
 }
 
@@ -170,8 +181,9 @@ impl HerSampler {
     /// Fill `out` (reusing its buffers) with `batch_size` transitions drawn uniformly over the
     /// store. Each row's goal is, with probability `relabel_prob`, the achieved goal at an index
     /// `f` uniform in `[t + 1, min(T, t + future_window)]` of the same episode, else the desired
-    /// goal. Every row's reward is then recomputed by one `env.compute_rewards(next_achieved_goal,
-    /// goal)` call, so the env's reward kind applies to stored and relabeled rows alike.
+    /// goal. Every row's reward is then recomputed by one `env.compute_rewards_within(
+    /// next_achieved_goal, goal, reward_delta)` call, so the env's reward kind and the learner's
+    /// radius apply to stored and relabeled rows alike.
     ///
     /// The draws per row are: transition, relabel coin, future index (if relabeled); the batch
     /// is a function of the store contents and the RNG state.
@@ -233,7 +245,8 @@ impl HerSampler {
             out.relabeled.push(relabel);
         }
         out.reward.resize(batch_size, 0.0);
-        env.compute_rewards(&out.next_achieved_goal, &out.goal, &mut out.reward);
+        let reached = self.config.reward_delta.map_or(delta, |d| d as f32);
+        env.compute_rewards_within(&out.next_achieved_goal, &out.goal, reached, &mut out.reward);
         Ok(())
     }
 
@@ -277,7 +290,7 @@ mod tests {
     }
 
     fn sampler(relabel_prob: f64, future_window: u32) -> HerSampler {
-        HerSampler::new(HerConfig { relabel_prob, future_window, moved_share: 0.0 }).unwrap()
+        HerSampler::new(HerConfig { relabel_prob, future_window, ..HerConfig::default() }).unwrap()
     }
 
     #[test]
@@ -375,6 +388,24 @@ mod tests {
         assert!(hits > 0);
     }
 
+    #[test]
+    fn the_reward_radius_replaces_delta_for_the_learner() {
+        let s = store(&[10, 20]);
+        // Codes of different indices differ by ≥ 1: within a radius of 1e6 every row is reached,
+        // where δ = 0.5 reaches only f = t + 1 (the test above).
+        let wide = HerConfig { relabel_prob: 0.8, future_window: 3, reward_delta: Some(1e6), ..HerConfig::default() };
+        let b = HerSampler::new(wide.clone()).unwrap().sample(&s, &Line::new(), 3000, &mut rng(5, 1)).unwrap();
+        assert!(b.reward.iter().all(|&r| r == 0.0));
+        let tight = HerConfig { reward_delta: Some(1e-3), ..wide.clone() };
+        let b = HerSampler::new(tight).unwrap().sample(&s, &Line::new(), 3000, &mut rng(5, 1)).unwrap();
+        for k in 0..b.len() {
+            assert_eq!(b.reward[k], if b.goal[k] == b.next_achieved_goal[k] { 0.0 } else { -1.0 }, "row {k}");
+        }
+        assert!(b.reward.iter().any(|&r| r == -1.0) && b.reward.iter().any(|&r| r == 0.0));
+        assert!(HerConfig { reward_delta: Some(0.0), ..HerConfig::default() }.check().is_err());
+        assert!(HerConfig { reward_delta: Some(f64::NAN), ..HerConfig::default() }.check().is_err());
+    }
+
     /// A continuous 1-D env with a dense reward, to check the env's reward kind is used.
     struct DenseLine(EnvSpec);
 
@@ -436,17 +467,17 @@ mod tests {
     #[test]
     fn config_validation_and_serde() {
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: 1.5, future_window: 3, moved_share: 0.0 }).is_err()
+            HerSampler::new(HerConfig { relabel_prob: 1.5, future_window: 3, moved_share: 0.0, reward_delta: None }).is_err()
         );
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: f64::NAN, future_window: 3, moved_share: 0.0 })
+            HerSampler::new(HerConfig { relabel_prob: f64::NAN, future_window: 3, moved_share: 0.0, reward_delta: None })
                 .is_err()
         );
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: 0.5, future_window: 0, moved_share: 0.0 }).is_err()
+            HerSampler::new(HerConfig { relabel_prob: 0.5, future_window: 0, moved_share: 0.0, reward_delta: None }).is_err()
         );
         let c: HerConfig = toml::from_str("future_window = 200").unwrap();
-        assert_eq!(c, HerConfig { relabel_prob: 0.8, future_window: 200, moved_share: 0.0 });
+        assert_eq!(c, HerConfig { relabel_prob: 0.8, future_window: 200, moved_share: 0.0, reward_delta: None });
         assert!(toml::from_str::<HerConfig>("future_windw = 2").is_err());
         let empty = crate::replay::ReplayStore::new(line_spec(), 10).unwrap();
         assert!(sampler(0.5, 2).sample(&empty, &Line::new(), 4, &mut rng(0, 0)).is_err());
