@@ -157,20 +157,7 @@ fn checkpoint_sweeps_cover_every_kept_checkpoint_and_the_heatmap_nearest_its_mar
             format!("{{\n  \"episode\": {episode},\n  \"env_steps\": {steps},\n  \"updates\": 1\n}}\n");
         std::fs::write(ckpt.join("trainer.json"), json).unwrap();
     }
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/checkpoint-sweeps.sh");
-    let sweep = |args: &[&str], env: &[(&str, &str)]| -> (Output, Vec<String>) {
-        let _ = std::fs::remove_file(dir.join("calls.txt"));
-        let o = Command::new("bash")
-            .arg(&script)
-            .args(args)
-            .env("CARGO_TARGET_DIR", dir.join("target"))
-            .env("CALLS", dir.join("calls.txt"))
-            .envs(env.iter().copied())
-            .output()
-            .unwrap();
-        let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
-        (o, text.lines().map(str::to_string).collect())
-    };
+    let sweep = |args: &[&str], env: &[(&str, &str)]| script_calls(dir, "checkpoint-sweeps.sh", args, env);
     let r = run.to_str().unwrap();
     let (o, calls) = sweep(&["paper", r], &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -209,20 +196,8 @@ fn rule_ablation_evaluates_every_variant_on_both_splits_or_the_part_asked_for() 
         std::fs::create_dir_all(run).unwrap();
         std::fs::write(run.join("config.toml"), format!("[planner]\nenabled = {enabled}\n")).unwrap();
     }
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/rule-ablation.sh");
-    let ablate = |env: &[(&str, &str)]| -> (Output, Vec<String>) {
-        let _ = std::fs::remove_file(dir.join("calls.txt"));
-        let o = Command::new("bash")
-            .arg(&script)
-            .args([&planner, &her])
-            .env("CARGO_TARGET_DIR", dir.join("target"))
-            .env("CALLS", dir.join("calls.txt"))
-            .envs(env.iter().copied())
-            .output()
-            .unwrap();
-        let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
-        (o, text.lines().map(str::to_string).collect())
-    };
+    let runs = [planner.to_str().unwrap(), her.to_str().unwrap()];
+    let ablate = |env: &[(&str, &str)]| script_calls(dir, "rule-ablation.sh", &runs, env);
     let (o, calls) = ablate(&[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The planner run: the agent alone, the paper's rule, ours and 5 additions, on 2 splits; HER: 2.
@@ -261,6 +236,22 @@ fn rule_ablation_evaluates_every_variant_on_both_splits_or_the_part_asked_for() 
         assert!(calls.is_empty(), "{env:?}: {calls:#?}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("rule-ablation: unknown"), "{env:?}");
     }
+}
+
+/// Runs `scripts/NAME ARGS...` with `env` over the stand-ins in `dir`: its output and the calls
+/// the stand-ins logged (afresh for each run).
+fn script_calls(dir: &Path, name: &str, args: &[&str], env: &[(&str, &str)]) -> (Output, Vec<String>) {
+    let _ = std::fs::remove_file(dir.join("calls.txt"));
+    let o = Command::new("bash")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts").join(name))
+        .args(args)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .env("CALLS", dir.join("calls.txt"))
+        .envs(env.iter().copied())
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(dir.join("calls.txt")).unwrap_or_default();
+    (o, text.lines().map(str::to_string).collect())
 }
 
 /// Whether one of the logged calls holds every piece of `want`.

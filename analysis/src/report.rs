@@ -610,14 +610,17 @@ fn load_ablation<'r>(
     Ok(df.zip(first).map(|(df, path)| (df, path, used)))
 }
 
-/// A success line per sampler over `rows`' key (landmarks or env steps), with its table.
+/// A success line per sampler over `rows`' key (landmarks or env steps, the x axis), drawn as
+/// `file.png` under `title`, with its table (`file.csv`).
 fn sampler_figure(
     w: &mut Writer,
     rows: &[summary::SamplerRow],
     key: &str,
     file: &str,
-    axes: &Axes,
+    title: &str,
 ) -> Result<()> {
+    let axes =
+        Axes { title: title.into(), x: key.into(), y: "success rate".into(), y_range: Some((0.0, 1.0)) };
     let mut t = TextTable::new(["sampler", key, "rows", "success rate", "mean steps"]);
     let mut lines: Vec<Line> = Vec::new();
     for r in rows {
@@ -638,7 +641,7 @@ fn sampler_figure(
         b.lo.push(r.success_rate);
         b.hi.push(r.success_rate);
     }
-    plot::line_chart(&w.file(&format!("{file}.png")), axes, &lines)?;
+    plot::line_chart(&w.file(&format!("{file}.png")), &axes, &lines)?;
     w.md.push_str(&t.to_markdown());
     w.md.push('\n');
     w.csv(&format!("{file}.csv"), &t)
@@ -663,13 +666,7 @@ fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
         paper::reference("antmaze-fps").unwrap_or_default().to_string(),
     ];
     w.figure("fps-vs-uniform.png", "FPS vs uniform", &caption);
-    let axes = Axes {
-        title: "FPS vs uniform sampling".into(),
-        x: "landmarks".into(),
-        y: "success rate".into(),
-        y_range: Some((0.0, 1.0)),
-    };
-    sampler_figure(w, &rows, "landmarks", "fps-vs-uniform", &axes)
+    sampler_figure(w, &rows, "landmarks", "fps-vs-uniform", "FPS vs uniform sampling")
 }
 
 /// FPS against uniform landmarks on the AntMaze agent's kept checkpoints
@@ -696,13 +693,13 @@ fn fps_over_checkpoints(w: &mut Writer, runs: &[Run]) -> Result<()> {
         paper::reference("antmaze-fps").unwrap_or_default().to_string(),
     ];
     w.figure("fps-vs-uniform-checkpoints.png", "FPS vs uniform over checkpoints", &caption);
-    let axes = Axes {
-        title: "AntMaze: FPS vs uniform over training".into(),
-        x: "env steps of the checkpoint".into(),
-        y: "success rate".into(),
-        y_range: Some((0.0, 1.0)),
-    };
-    sampler_figure(w, &rows, "env steps", "fps-vs-uniform-checkpoints", &axes)
+    sampler_figure(
+        w,
+        &rows,
+        "env steps",
+        "fps-vs-uniform-checkpoints",
+        "AntMaze: FPS vs uniform over training",
+    )
 }
 
 /// Planner variants of `scripts/rule-ablation.sh`, in table order (the paper's rule first).

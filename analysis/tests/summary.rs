@@ -107,8 +107,8 @@ fn sampler_comparison_groups_by_sampler_and_landmarks() {
 fn sampler_comparison_over_checkpoints_groups_by_env_steps() {
     // Two checkpoints' sweeps stacked: the same cells at 100 and at 500 env steps.
     let mut later = ablation();
-    later.with_column(Series::new("trained_env_steps".into(), [500u64; 6])).unwrap();
-    later.with_column(Series::new("success_rate".into(), [1.0f64; 6])).unwrap();
+    later.with_column(Column::new("trained_env_steps".into(), [500u64; 6])).unwrap();
+    later.with_column(Column::new("success_rate".into(), [1.0f64; 6])).unwrap();
     let both = ablation().vstack(&later).unwrap();
     let rows = sampler_comparison(&both, Path::new(P), "trained_env_steps").unwrap();
     let key: Vec<(&str, u64, u64)> = rows.iter().map(|r| (r.sampler.as_str(), r.key, r.rows)).collect();

@@ -393,15 +393,21 @@ mod tests {
         let s = store(&[10, 20]);
         // Codes of different indices differ by ≥ 1: within a radius of 1e6 every row is reached,
         // where δ = 0.5 reaches only f = t + 1 (the test above).
-        let wide = HerConfig { relabel_prob: 0.8, future_window: 3, reward_delta: Some(1e6), ..HerConfig::default() };
-        let b = HerSampler::new(wide.clone()).unwrap().sample(&s, &Line::new(), 3000, &mut rng(5, 1)).unwrap();
+        let wide = HerConfig {
+            relabel_prob: 0.8,
+            future_window: 3,
+            reward_delta: Some(1e6),
+            ..HerConfig::default()
+        };
+        let b =
+            HerSampler::new(wide.clone()).unwrap().sample(&s, &Line::new(), 3000, &mut rng(5, 1)).unwrap();
         assert!(b.reward.iter().all(|&r| r == 0.0));
         let tight = HerConfig { reward_delta: Some(1e-3), ..wide.clone() };
         let b = HerSampler::new(tight).unwrap().sample(&s, &Line::new(), 3000, &mut rng(5, 1)).unwrap();
         for k in 0..b.len() {
             assert_eq!(b.reward[k], if b.goal[k] == b.next_achieved_goal[k] { 0.0 } else { -1.0 }, "row {k}");
         }
-        assert!(b.reward.iter().any(|&r| r == -1.0) && b.reward.iter().any(|&r| r == 0.0));
+        assert!(b.reward.contains(&-1.0) && b.reward.contains(&0.0));
         assert!(HerConfig { reward_delta: Some(0.0), ..HerConfig::default() }.check().is_err());
         assert!(HerConfig { reward_delta: Some(f64::NAN), ..HerConfig::default() }.check().is_err());
     }
@@ -467,17 +473,37 @@ mod tests {
     #[test]
     fn config_validation_and_serde() {
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: 1.5, future_window: 3, moved_share: 0.0, reward_delta: None }).is_err()
+            HerSampler::new(HerConfig {
+                relabel_prob: 1.5,
+                future_window: 3,
+                moved_share: 0.0,
+                reward_delta: None
+            })
+            .is_err()
         );
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: f64::NAN, future_window: 3, moved_share: 0.0, reward_delta: None })
-                .is_err()
+            HerSampler::new(HerConfig {
+                relabel_prob: f64::NAN,
+                future_window: 3,
+                moved_share: 0.0,
+                reward_delta: None
+            })
+            .is_err()
         );
         assert!(
-            HerSampler::new(HerConfig { relabel_prob: 0.5, future_window: 0, moved_share: 0.0, reward_delta: None }).is_err()
+            HerSampler::new(HerConfig {
+                relabel_prob: 0.5,
+                future_window: 0,
+                moved_share: 0.0,
+                reward_delta: None
+            })
+            .is_err()
         );
         let c: HerConfig = toml::from_str("future_window = 200").unwrap();
-        assert_eq!(c, HerConfig { relabel_prob: 0.8, future_window: 200, moved_share: 0.0, reward_delta: None });
+        assert_eq!(
+            c,
+            HerConfig { relabel_prob: 0.8, future_window: 200, moved_share: 0.0, reward_delta: None }
+        );
         assert!(toml::from_str::<HerConfig>("future_windw = 2").is_err());
         let empty = crate::replay::ReplayStore::new(line_spec(), 10).unwrap();
         assert!(sampler(0.5, 2).sample(&empty, &Line::new(), 4, &mut rng(0, 0)).is_err());

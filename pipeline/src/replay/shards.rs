@@ -500,8 +500,13 @@ mod tests {
         w.write(&episodes[4..]).unwrap();
         let (back_spec, back) = read_replay(dir.path()).unwrap();
         let loaded = ReplayStore::from_episodes(back_spec, 1000, back).unwrap();
-        let her =
-            HerSampler::new(HerConfig { relabel_prob: 0.8, future_window: 4, moved_share: 0.0, reward_delta: None }).unwrap();
+        let her = HerSampler::new(HerConfig {
+            relabel_prob: 0.8,
+            future_window: 4,
+            moved_share: 0.0,
+            reward_delta: None,
+        })
+        .unwrap();
         let a = her.sample(&original, &Line::new(), 512, &mut rng(9, 2)).unwrap();
         let b = her.sample(&loaded, &Line::new(), 512, &mut rng(9, 2)).unwrap();
         assert_eq!(a, b);
