@@ -566,16 +566,9 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
     Ok(())
 }
 
-/// Whether `name` is a shard of a sharded sweep (`NAME-i-of-n.parquet`), which the unsharded
-/// table it merges into already holds.
-fn is_shard(name: &str) -> bool {
-    let parts: Vec<&str> = name.trim_end_matches(".parquet").rsplitn(4, '-').collect();
-    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    parts.len() == 4 && digits(parts[0]) && parts[1] == "of" && digits(parts[2])
-}
-
-/// The ablation tables of the runs whose file name `wanted` accepts (shards left out), stacked,
-/// with the runs they came from (for the caption). `None` when no run has one.
+/// The ablation tables of the runs whose file name `wanted` accepts, stacked, with the runs they
+/// came from (for the caption); `None` when no run has one. Shards are left out: the unsharded
+/// table they merge into holds their rows.
 fn load_ablation<'r>(
     runs: &'r [Run],
     wanted: &dyn Fn(&str) -> bool,
@@ -588,7 +581,7 @@ fn load_ablation<'r>(
         let entries = std::fs::read_dir(&run.dir).map_err(|e| Error::io(&run.dir, e))?;
         let mut names: Vec<String> = entries
             .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
-            .filter(|n| n.ends_with(".parquet") && !is_shard(n) && wanted(n))
+            .filter(|n| n.ends_with(".parquet") && landmark_core::table::shard_of(n).is_none() && wanted(n))
             .collect();
         names.sort();
         for name in &names {

@@ -211,6 +211,16 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// The stem and part `(i, n)` of a shard's file name `STEM-i-of-n.parquet` (what `ablate --shard
+/// i/n` writes for the table `STEM.parquet`); `None` for any other name.
+pub fn shard_of(name: &str) -> Option<(&str, u32, u32)> {
+    let (rest, n) = name.strip_suffix(".parquet")?.rsplit_once("-of-")?;
+    let (stem, i) = rest.rsplit_once('-')?;
+    let number =
+        |x: &str| if !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit()) { x.parse().ok() } else { None };
+    Some((stem, number(i)?, number(n)?))
+}
+
 /// The temporary name a table is written under before the rename: `<path>.tmp`.
 pub fn tmp_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
@@ -798,5 +808,20 @@ mod tests {
         assert_eq!(write(&[2, 2, 2]).vectors("v", 2).unwrap(), vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
         let msg = write(&[2, 3]).vectors("v", 2).err().unwrap().to_string();
         assert!(msg.contains("column `v` row 1 holds 3 values, expected 2"), "{msg}");
+    }
+
+    #[test]
+    fn shard_names_parse_to_their_table_and_part() {
+        assert_eq!(shard_of("ablation-1-of-4.parquet"), Some(("ablation", 1, 4)));
+        assert_eq!(shard_of("ablation-samplers-500-2-of-3.parquet"), Some(("ablation-samplers-500", 2, 3)));
+        for other in [
+            "ablation.parquet",
+            "ablation-samplers-500.parquet",
+            "a-x-of-2.parquet",
+            "a-1-of-.parquet",
+            "a-1-of-2.csv",
+        ] {
+            assert_eq!(shard_of(other), None, "{other}");
+        }
     }
 }

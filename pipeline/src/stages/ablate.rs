@@ -7,8 +7,8 @@
 //! faces the same starts and goals. Landmarks and their distance estimates do not depend on τ,
 //! so cells that differ only in τ share one map's estimates and redo only the clip and the
 //! shortest paths: a τ axis costs one distance call per (landmarks, sampler, seed), not one per
-//! cell, and gives the same rows as building each cell's map afresh. Cells are written as they finish, so an interrupted sweep
-//! resumes where it stopped; `--shard i/n` takes every n-th cell, writing
+//! cell, and gives the same rows as building each cell's map afresh. Cells are written as they
+//! finish, so an interrupted sweep resumes where it stopped; `--shard i/n` takes every n-th cell, writing
 //! `RUN/ablation-i-of-n.parquet`, and a later unsharded call merges the shard files it finds
 //! (cells already done are never redone). `--out NAME.parquet` keeps a sweep in a table of its
 //! own (shards `NAME-i-of-n.parquet`), so one run can hold several, e.g. one per checkpoint.
@@ -172,14 +172,8 @@ fn lock_run(run: &Path, out: &str, shard: Option<Shard>) -> Result<Vec<RunLock>>
 /// The shard tables of the table `out` present in `run`: exactly `STEM-i-of-n.parquet`, so the
 /// shards of `ablation.parquet` are not confused with those of `ablation-fps.parquet`.
 fn shard_tables(run: &Path, out: &str) -> Result<Vec<PathBuf>> {
-    let prefix = format!("{}-", super::table_stem(out));
-    let is_shard = |name: &str| {
-        let Some(rest) = name.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".parquet")) else {
-            return false;
-        };
-        let number = |x: &str| !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit());
-        rest.split_once("-of-").is_some_and(|(i, n)| number(i) && number(n))
-    };
+    let stem = super::table_stem(out);
+    let is_shard = |name: &str| table::shard_of(name).is_some_and(|(of, ..)| of == stem);
     let mut found = Vec::new();
     let entries = std::fs::read_dir(run).map_err(|e| Error::io(run, e))?;
     for entry in entries {
