@@ -158,7 +158,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         env: env::NAMES[0].to_string(),
         algo: Algo::Ddpg,
         seeds: default_seeds(),
-        env_config: EnvConfig::default(),
+        env_config: EnvConfig { ant: Some(env::AntModel::default()), ..EnvConfig::default() },
         distance: DistanceKind::default(),
         ddpg: Some(DdpgConfig::default()),
         dqn: Some(DqnConfig::default()),
@@ -877,6 +877,32 @@ episodes = 30
         }
         let dense = ExperimentConfig::load(&experiment("antmaze-large-dense"), "paper", &[]).unwrap();
         assert_eq!(dense.her.reward_delta, None);
+    }
+
+    #[test]
+    fn the_antmazes_run_hiros_ant_and_the_key_is_checked() {
+        for name in [
+            "antmaze",
+            "antmaze-large",
+            "antmaze-large-dense",
+            "antmaze-complex",
+            "antmaze-fps",
+            "antmaze-levels",
+        ] {
+            let c = ExperimentConfig::load(&experiment(name), "paper", &[]).unwrap();
+            assert_eq!(c.env_config.ant, Some(env::AntModel::Hiro), "{name}");
+        }
+        let antmaze = experiment("antmaze");
+        let gym = ExperimentConfig::load(&antmaze, "paper", &["env_config.ant=gymnasium".into()]).unwrap();
+        assert_eq!(gym.env_config.ant, Some(env::AntModel::Gymnasium));
+        let msg = ExperimentConfig::load(&antmaze, "paper", &["env_config.ant=mujoco".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("env_config.ant"), "{msg}");
+        let msg = ExperimentConfig::load(&experiment("pointmaze"), "paper", &["env_config.ant=hiro".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("AntMaze envs"), "{msg}");
     }
 
     #[test]

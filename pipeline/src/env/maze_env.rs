@@ -18,7 +18,9 @@ use rand_distr::StandardNormal;
 use super::geometry::{Arena, Point};
 use super::maze::{LEVELS, Maze};
 use super::sim::{Assets, Clock, Sim, clipped_action, compile_xml, object_id};
-use super::{ActionSpace, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step};
+use super::{
+    ActionSpace, AntModel, BoxSpace, DistanceOracle, EnvConfig, EnvSpec, GoalEnv, Mode, Observation, Step,
+};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 use mujoco_rs::prelude::*;
@@ -96,7 +98,7 @@ impl PointMaze {
 impl AntMaze {
     /// The ant in `task`'s maze, with the ant model from `assets`.
     pub fn with_assets(task: MazeTask, assets: &Assets, config: &EnvConfig) -> Result<Self> {
-        let agent = AntAgent::new(&task.maze, assets)?;
+        let agent = AntAgent::new(&task.maze, assets, config.ant.unwrap_or_default())?;
         Ok(MazeEnv::new(task, agent, config))
     }
 }
@@ -367,9 +369,9 @@ pub const ANT_FRAME_SKIP: usize = 5;
 /// Scale of the ant's reset noise (gymnasium's and HIRO's `reset_noise_scale`).
 pub const ANT_RESET_NOISE: f64 = 0.1;
 
-/// The gymnasium `ant.xml` agent with the maze's walls added to its world. Actions are the 8
-/// motor controls in the asset's control range; each env step holds them for
-/// [`ANT_FRAME_SKIP`] physics steps. Reset: the model's reference pose with uniform noise of
+/// The gymnasium `ant.xml` agent with the maze's walls added to its world, its motors and physics
+/// step as [`AntModel`] says (HIRO's by default). Actions are the 8 motor controls in the asset's
+/// control range `[−1, 1]`; each env step holds them for [`ANT_FRAME_SKIP`] physics steps. Reset: the model's reference pose with uniform noise of
 /// ±0.1 on every joint coordinate but the centre's `(x, y)`, Gaussian velocity noise of scale 0.1
 /// (as gymnasium and HIRO). Observation: `qpos (15) + qvel (14)`. Walls stop the ant through
 /// physics contacts.
@@ -378,14 +380,16 @@ pub struct AntAgent {
 }
 
 impl AntAgent {
-    /// The ant of `assets` in `maze`.
-    pub fn new(maze: &Maze, assets: &Assets) -> Result<Self> {
-        let ant = assets.read(ANT_ASSET)?;
-        if ant.matches("</worldbody>").count() != 1 {
-            return Err(Error::runtime(format!("{ANT_ASSET} does not have exactly one </worldbody>")));
+    /// The ant of `assets` in `maze`, as `model`.
+    pub fn new(maze: &Maze, assets: &Assets, model: AntModel) -> Result<Self> {
+        let mut xml = assets.read(ANT_ASSET)?;
+        let walls = format!("{}</worldbody>", maze.walls_mjcf(0.5 * maze.scale()));
+        xml = replace_exactly(&xml, "</worldbody>", &walls, 1)?;
+        if model == AntModel::Hiro {
+            // HIRO's ant: twice gymnasium's physics step, a fifth of its motor strength.
+            xml = replace_exactly(&xml, r#"timestep="0.01""#, r#"timestep="0.02""#, 1)?;
+            xml = replace_exactly(&xml, r#"gear="150""#, r#"gear="30""#, 8)?;
         }
-        let xml =
-            ant.replacen("</worldbody>", &format!("{}</worldbody>", maze.walls_mjcf(0.5 * maze.scale())), 1);
         let sim = compile_xml(&xml, "ant maze")?;
         let m = sim.model();
         object_id(m, MjtObjBase::mjOBJ_BODY, "torso")?;
@@ -397,6 +401,16 @@ impl AntAgent {
         }
         Ok(AntAgent { sim })
     }
+}
+
+/// `xml` with each of the `count` occurrences of `from` replaced by `to`; an asset of another
+/// shape (another count) is an error rather than a silently different model.
+fn replace_exactly(xml: &str, from: &str, to: &str, count: usize) -> Result<String> {
+    let found = xml.matches(from).count();
+    if found != count {
+        return Err(Error::runtime(format!("{ANT_ASSET}: expected {from} {count} time(s), found {found}")));
+    }
+    Ok(xml.replace(from, to))
 }
 
 impl MazeAgent for AntAgent {
@@ -508,6 +522,10 @@ mod tests {
             assert_eq!(o.achieved_goal, vec![0.0, 0.0], "{name}");
         }
         assert_eq!(make("pointmaze", &EnvConfig::default()).unwrap().spec().name, "pointmaze");
+        // The ant model is a key of the AntMaze envs only.
+        let gymnasium = EnvConfig { ant: Some(AntModel::Gymnasium), ..Default::default() };
+        assert!(matches!(make("pointmaze", &gymnasium), Err(Error::Input(_))));
+        assert!(make("antmaze-large", &gymnasium).is_ok());
     }
 
     #[test]
@@ -666,6 +684,51 @@ mod tests {
                 assert!(wall_gap(env.maze(), [o.obs[0], o.obs[1]]) > 0.15);
             }
         }
+    }
+
+    fn ant_as(model: AntModel) -> AntMaze {
+        let config = EnvConfig { ant: Some(model), ..Default::default() };
+        AntMaze::with_assets(MazeTask::antmaze(), &Assets::from_env().unwrap(), &config).unwrap()
+    }
+
+    #[test]
+    fn the_ant_models_differ_in_motors_and_physics_step() {
+        for (model, timestep, gear) in [(AntModel::Hiro, 0.02, 30.0), (AntModel::Gymnasium, 0.01, 150.0)] {
+            let env = ant_as(model);
+            let m = env.agent.sim.model();
+            assert_eq!(m.opt().timestep, timestep, "{model:?}");
+            assert_eq!(m.actuator_gear().len(), 8);
+            assert!(m.actuator_gear().iter().all(|g| g[0] == gear), "{model:?}");
+            // Controls stay in [−1, 1] for both: only the torque per unit of control differs.
+            assert_eq!(env.spec().action, ActionSpace::Continuous(BoxSpace::uniform(8, -1.0, 1.0)));
+        }
+        // Unset means HIRO's, the paper's ant.
+        assert_eq!(ant(MazeTask::antmaze()).agent.sim.model().opt().timestep, 0.02);
+    }
+
+    /// How many of `episodes` 500-step episodes of uniformly random controls, from random train
+    /// starts, put the ant on its back (torso up-axis pointing down) at some step.
+    fn flipped_episodes(model: AntModel, episodes: usize) -> usize {
+        let mut env = ant_as(model);
+        let mut r = rng(11, 0);
+        (0..episodes)
+            .filter(|_| {
+                env.reset(Mode::Train, &mut r);
+                // qpos[3..7] is the torso quaternion (w, x, y, z); its up-axis z is 1 − 2(x² + y²).
+                random_actions(&mut env, &mut r, 500)
+                    .iter()
+                    .any(|o| 1.0 - 2.0 * (o.obs[4].powi(2) + o.obs[5].powi(2)) < 0.0)
+            })
+            .count()
+    }
+
+    #[test]
+    fn random_controls_flip_gymnasiums_ant_but_not_hiros() {
+        // Measured over 40 free-space episodes: HIRO's ant never flipped, gymnasium's ended on its
+        // back in 65% of them under HER's exploration and more under uniform controls.
+        assert_eq!(flipped_episodes(AntModel::Hiro, 10), 0);
+        let gymnasium = flipped_episodes(AntModel::Gymnasium, 10);
+        assert!(gymnasium >= 3, "gymnasium's ant flipped in only {gymnasium} of 10 episodes");
     }
 
     #[test]

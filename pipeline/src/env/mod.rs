@@ -46,6 +46,21 @@ pub enum RewardKind {
     Dense,
 }
 
+/// Which ant the AntMaze envs simulate. Both are gymnasium's `ant.xml` body (the only ant model
+/// on this project's package index); they differ in motor strength and physics step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AntModel {
+    /// The ant of HIRO's AntMaze, which the paper's code uses: physics step 0.02 s, motor torque
+    /// at most 30 (gear 30 on controls in `[−1, 1]`), so an env step of 5 physics steps is 0.1 s.
+    #[default]
+    Hiro,
+    /// gymnasium's `ant.xml` as shipped: physics step 0.01 s, gear 150. Under HER's exploration
+    /// it flips onto its back in a quarter of 200-step episodes and rarely rights itself
+    /// (BENCHMARKS, "AntMaze: the ant that flipped").
+    Gymnasium,
+}
+
 /// A box in ℝⁿ: per-dimension lower and upper bounds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoxSpace {
@@ -362,6 +377,9 @@ pub struct EnvConfig {
     /// Train from the test start towards the test goal too (the paper's fixed-start AntMaze of
     /// the FPS-vs-uniform ablation). Maze envs only.
     pub fixed_start: bool,
+    /// The ant's motors and physics step (AntMaze envs only; unset: [`AntModel::Hiro`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ant: Option<AntModel>,
 }
 
 /// Names accepted by [`make`].
@@ -384,6 +402,9 @@ pub const NAMES: &[&str] = &[
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
     if config.fixed_start && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
         return Err(Error::input(format!("`env_config.fixed_start` is for the maze envs, not `{name}`")));
+    }
+    if config.ant.is_some() && !name.starts_with("antmaze") {
+        return Err(Error::input(format!("`env_config.ant` is for the AntMaze envs, not `{name}`")));
     }
     match name {
         "fourroom" => Ok(Box::new(fourroom::FourRoom::new(config))),
