@@ -37,14 +37,16 @@ pub fn workspace_root() -> PathBuf {
 }
 
 /// Register the figure font once per process. Looks in `LANDMARK_FONT` (a TTF file), then the
-/// `.venv` of the current folder, then the `.venv` of the workspace this crate was built in.
+/// `.venv` of the current folder or the nearest folder above it that has one (tests run in a
+/// member crate's folder), then the `.venv` of the workspace this crate was built in (which is
+/// another checkout where two share one build folder).
 pub fn register_font() -> Result<()> {
     if FONT_PATH.get().is_some() {
         return Ok(());
     }
     let candidates = [
         std::env::var_os("LANDMARK_FONT").map(PathBuf::from).filter(|p| p.is_file()),
-        std::env::current_dir().ok().and_then(|d| find_font(&d)),
+        std::env::current_dir().ok().and_then(|d| d.ancestors().find_map(find_font)),
         find_font(&workspace_root()),
     ];
     let path = candidates.into_iter().flatten().next().ok_or_else(|| {
