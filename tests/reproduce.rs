@@ -4,6 +4,7 @@
 //! run does nothing again. `scripts/keep-results.sh` copies a run tree's small tables only.
 //! `scripts/rule-ablation.sh` evaluates each variant on both splits, or the part asked for.
 //! `scripts/checkpoint-sweeps.sh` sweeps every kept checkpoint and the heatmap's nearest one.
+//! `scripts/eval-snapshot.sh` evaluates a checkpoint on a copy holding the replay it saw.
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -267,4 +268,50 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
         if path.is_dir() { files.extend(walk(&path)) } else { files.push(path) }
     }
     files
+}
+
+#[test]
+fn eval_snapshot_evaluates_a_checkpoint_on_a_copy_with_the_replay_it_saw() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    stand_ins(dir, &[("evaluate", LOGGED)]);
+    let run = dir.join("run");
+    let ckpt = run.join("checkpoints/ckpt-00000020");
+    std::fs::create_dir_all(&ckpt).unwrap();
+    let json =
+        "{\n  \"episode\": 20,\n  \"env_steps\": 400,\n  \"replay_shards\": 2,\n  \"wall_s\": 1.5\n}\n";
+    std::fs::write(ckpt.join("trainer.json"), json).unwrap();
+    std::fs::write(run.join("config.toml"), "env = \"reach2d\"\n").unwrap();
+    std::fs::create_dir_all(run.join("replay")).unwrap();
+    // A third shard, written after the checkpoint, must stay behind.
+    for i in 0..3 {
+        std::fs::write(run.join(format!("replay/part-{i:05}.parquet")), i.to_string()).unwrap();
+    }
+    let (r, snap) = (run.to_str().unwrap(), dir.join("snap"));
+    let s = snap.to_str().unwrap();
+    let (o, calls) = script_calls(dir, "eval-snapshot.sh", &[r, "20", s, "--planner", "off"], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(calls, vec![format!("evaluate --run {s} --checkpoint 20 --planner off")]);
+    let mut shards: Vec<String> = std::fs::read_dir(snap.join("replay"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    shards.sort();
+    assert_eq!(shards, ["part-00000.parquet", "part-00001.parquet"]);
+    assert_eq!(std::fs::read_to_string(snap.join("checkpoints/ckpt-00000020/trainer.json")).unwrap(), json);
+    assert!(snap.join("config.toml").is_file());
+    // Bad input exits 2 and evaluates nothing: a snapshot folder in use, a checkpoint the run does
+    // not have, a replay shard the checkpoint counts but the run lacks, a bad episode, no SNAP.
+    let fresh = dir.join("fresh");
+    let f = fresh.to_str().unwrap();
+    let cases: [Vec<&str>; 4] = [vec![r, "20", s], vec![r, "30", f], vec![r, "x", f], vec![r, "20"]];
+    for args in &cases {
+        let (o, calls) = script_calls(dir, "eval-snapshot.sh", args, &[]);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(calls.is_empty(), "{args:?}: {calls:#?}");
+    }
+    std::fs::remove_file(run.join("replay/part-00001.parquet")).unwrap();
+    let (o, calls) = script_calls(dir, "eval-snapshot.sh", &[r, "20", f], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(calls.is_empty() && String::from_utf8_lossy(&o.stderr).contains("part-00001"), "{calls:#?}");
 }
