@@ -371,9 +371,9 @@ pub const ANT_RESET_NOISE: f64 = 0.1;
 
 /// The gymnasium `ant.xml` agent with the maze's walls added to its world, its motors and physics
 /// step as [`AntModel`] says (HIRO's by default). Actions are the 8 motor controls in the asset's
-/// control range `[−1, 1]`; each env step holds them for [`ANT_FRAME_SKIP`] physics steps. Reset: the model's reference pose with uniform noise of
-/// ±0.1 on every joint coordinate but the centre's `(x, y)`, Gaussian velocity noise of scale 0.1
-/// (as gymnasium and HIRO). Observation: `qpos (15) + qvel (14)`. Walls stop the ant through
+/// control range `[−1, 1]`; each env step holds them for [`ANT_FRAME_SKIP`] physics steps.
+/// Reset: the model's reference pose with uniform noise of ±0.1 on every joint coordinate but the
+/// centre's `(x, y)`, Gaussian velocity noise of scale 0.1 (as gymnasium and HIRO). Observation: `qpos (15) + qvel (14)`. Walls stop the ant through
 /// physics contacts.
 pub struct AntAgent {
     sim: Sim,
