@@ -3,6 +3,8 @@
 //! last checkpoint, bad configs are rejected by name, and small instances learn.
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
@@ -10,6 +12,7 @@ use landmark::agent::Precision;
 use landmark::agent::{self, Agent, tensors};
 use landmark::config::ExperimentConfig;
 use landmark::env::{self, Mode};
+use landmark::error::Error;
 use landmark::metrics::MetricsLog;
 use landmark::replay::{self, Episode};
 use landmark::rng::rng;
@@ -208,6 +211,50 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn a_run_stopped_on_request_between_evaluations_resumes_exactly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, split) = (tmp.path().join("whole"), tmp.path().join("split"));
+    let cfg = small_reach(&[]);
+    let mut a = Trainer::open(&cfg, &whole, false).unwrap();
+    a.run(None, &ProgressBar::hidden()).unwrap();
+
+    // Evaluations and checkpoints fall on multiples of 4. Stopped at 6, the run holds two train
+    // episodes and their losses that only the evaluation at 8 records.
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut b = Trainer::open(&cfg, &split, false).unwrap();
+    b.stop_on(Arc::clone(&stop));
+    b.run(Some(6), &ProgressBar::hidden()).unwrap();
+    stop.store(true, Ordering::SeqCst);
+    for _ in 0..2 {
+        // Asked again at once, it writes nothing new and says the same.
+        let err = b.run(None, &ProgressBar::hidden()).unwrap_err();
+        assert!(matches!(err, Error::Interrupted(_)), "{err}");
+        assert_eq!(err.exit_code(), 130);
+        assert!(err.to_string().contains("after episode 6") && err.to_string().contains("--resume"), "{err}");
+        assert_eq!(b.progress().episode, 6);
+    }
+    drop(b);
+    let (episode, ckpt) = train::latest_checkpoint(&split).unwrap();
+    assert_eq!(episode, 6);
+    let window = train::read_progress(&ckpt).unwrap().window;
+    assert_eq!((window.episodes, window.critic.1), (2, 20), "{window:?}");
+
+    let mut c = Trainer::open(&cfg, &split, true).unwrap();
+    assert_eq!(c.progress().episode, 6);
+    c.run(None, &ProgressBar::hidden()).unwrap();
+    assert_eq!(replay_of(&split), replay_of(&whole), "replay contents");
+    assert_eq!(metrics_of(&split), metrics_of(&whole), "metrics");
+    assert_same_learner(a.agent(), c.agent(), "reach2d");
+
+    // A fresh run stopped before its first episode has nothing to keep and writes nothing.
+    let early = tmp.path().join("early");
+    let mut d = Trainer::open(&cfg, &early, false).unwrap();
+    d.stop_on(stop);
+    assert!(matches!(d.run(None, &ProgressBar::hidden()), Err(Error::Interrupted(_))));
+    assert!(train::checkpoints(&early).unwrap().is_empty());
+}
+
+#[test]
 fn step_times_account_for_the_run_part_by_part() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = small_reach(&["planner.warmup_episodes=2", "planner.plan_prob=1.0", "planner.candidates=200"]);
@@ -244,71 +291,98 @@ fn a_finished_run_resumed_reports_its_recorded_last_evaluation() {
     assert_eq!((partial.success_rate, partial.success_rate_train_mode), (None, None));
 }
 
+/// `train` flags for reach2d in `out` with `sets` overrides.
+fn reach_args(out: &Path, resume: bool, sets: &[&str]) -> Vec<String> {
+    let mut v = vec!["--config".to_string(), experiment("reach2d").to_str().unwrap().into()];
+    v.extend(["--out".into(), out.to_str().unwrap().into()]);
+    for s in sets {
+        v.extend(["--set".into(), s.to_string()]);
+    }
+    if resume {
+        v.push("--resume".into());
+    }
+    v
+}
+
+/// Run `train` with `args` to its end.
+fn train_with(args: &[String]) -> Output {
+    train_bin(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// Start `train` with `args` in the background, quiet, and wait until `run` holds `n`
+/// checkpoints (or the process ends, or two minutes pass).
+fn spawn_until_checkpoints(args: &[String], run: &Path, n: usize) -> std::process::Child {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_train"))
+        .env_clear()
+        .env("LANDMARK_LOG", "warn")
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while train::checkpoints(run).unwrap().len() < n
+        && Instant::now() < deadline
+        && child.try_wait().unwrap().is_none()
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+/// The run in `a` ended where the one in `b` did, with the same replay and metrics.
+fn assert_same_run(a: &Path, b: &Path) {
+    assert_eq!(replay_of(a), replay_of(b));
+    assert_eq!(metrics_of(a), metrics_of(b));
+    let (pa, pb) = (
+        train::read_progress(&train::latest_checkpoint(a).unwrap().1).unwrap(),
+        train::read_progress(&train::latest_checkpoint(b).unwrap().1).unwrap(),
+    );
+    assert_eq!((pa.episode, pa.env_steps, pa.updates), (pb.episode, pb.env_steps, pb.updates));
+}
+
+const KILLED_RUN: [&str; 5] = [
+    "train.episodes=40",
+    "train.updates_per_episode=20",
+    "train.checkpoint_every=5",
+    "train.eval_every=10",
+    "train.eval_episodes=2",
+];
+
 #[test]
 fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let (whole, killed) = (tmp.path().join("whole"), tmp.path().join("killed"));
-    let cfg = experiment("reach2d");
-    let sets = [
-        "train.episodes=40",
-        "train.updates_per_episode=20",
-        "train.checkpoint_every=5",
-        "train.eval_every=10",
-        "train.eval_episodes=2",
-    ];
-    let args = |out: &Path, resume: bool| {
-        let mut v = vec![
-            "--config".to_string(),
-            cfg.to_str().unwrap().to_string(),
-            "--out".into(),
-            out.to_str().unwrap().into(),
-        ];
-        for s in sets {
-            v.push("--set".into());
-            v.push(s.into());
-        }
-        if resume {
-            v.push("--resume".into());
-        }
-        v
-    };
-    let run = |out: &Path, resume: bool| {
-        let a = args(out, resume);
-        let a: Vec<&str> = a.iter().map(String::as_str).collect();
-        train_bin(&a)
-    };
-    let out = run(&whole, false);
+    let out = train_with(&reach_args(&whole, false, &KILLED_RUN));
     assert!(out.status.success(), "{}", stderr(&out));
 
-    let a = args(&killed, false);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_train"))
-        .env_clear()
-        .env("LANDMARK_LOG", "warn")
-        .args(&a)
-        .spawn()
-        .unwrap();
     // Kill -9 once the second checkpoint exists and before the run ends.
-    let deadline = Instant::now() + Duration::from_secs(120);
-    loop {
-        if train::checkpoints(&killed).unwrap().len() >= 2 || Instant::now() > deadline {
-            break;
-        }
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut child = spawn_until_checkpoints(&reach_args(&killed, false, &KILLED_RUN), &killed, 2);
     let _ = child.kill();
     let _ = child.wait();
-    let out = run(&killed, true);
+    let out = train_with(&reach_args(&killed, true, &KILLED_RUN));
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(replay_of(&killed), replay_of(&whole));
-    assert_eq!(metrics_of(&killed), metrics_of(&whole));
-    let (pk, pw) = (
-        train::read_progress(&train::latest_checkpoint(&killed).unwrap().1).unwrap(),
-        train::read_progress(&train::latest_checkpoint(&whole).unwrap().1).unwrap(),
-    );
-    assert_eq!((pk.episode, pk.env_steps, pk.updates), (pw.episode, pw.env_steps, pw.updates));
+    assert_same_run(&killed, &whole);
+}
+
+#[test]
+fn sigterm_checkpoints_the_episode_under_way_exits_130_and_resumes_exactly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, stopped) = (tmp.path().join("whole"), tmp.path().join("stopped"));
+    let out = train_with(&reach_args(&whole, false, &KILLED_RUN));
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let child = spawn_until_checkpoints(&reach_args(&stopped, false, &KILLED_RUN), &stopped, 1);
+    // SAFETY: kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--resume"), "{}", stderr(&out));
+    let (episode, _) = train::latest_checkpoint(&stopped).unwrap();
+    assert!((5..40).contains(&episode), "stopped at episode {episode}");
+
+    let out = train_with(&reach_args(&stopped, true, &KILLED_RUN));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_same_run(&stopped, &whole);
 }
 
 #[test]

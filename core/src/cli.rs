@@ -1,11 +1,13 @@
 //! What every stage binary shares: parsing flags, logging, progress bars, and ending the
 //! process with an exit code.
 use std::io::{IsTerminal, Write};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// Log to stderr through `tracing`; the filter comes from `LANDMARK_LOG` (default `info`).
 pub fn init_tracing() {
@@ -20,8 +22,21 @@ pub fn init_tracing() {
         .try_init();
 }
 
+/// A flag that SIGINT or SIGTERM sets, for a long stage to stop at a point it can resume from.
+/// A second signal ends the process at once (exit 1), for a user who will not wait.
+pub fn stop_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // The shutdown hook comes first: it fires only when the flag is already set.
+        signal_hook::flag::register_conditional_shutdown(signal, 1, Arc::clone(&flag))
+            .and_then(|_| signal_hook::flag::register(signal, Arc::clone(&flag)))
+            .map_err(|e| Error::caused("cannot install the signal handlers", e))?;
+    }
+    Ok(flag)
+}
+
 /// Run a stage's body: set up logging, print any error as `error: ...` and end the process
-/// with its exit code (0 success, 2 bad input, 1 anything else) through [`exit`].
+/// with its exit code (0 success, 2 bad input, 130 stopped on request, 1 anything else) through [`exit`].
 pub fn run(body: impl FnOnce() -> Result<()>) -> ! {
     init_tracing();
     match body() {

@@ -1,6 +1,7 @@
 //! The crate's error type. Every error knows the exit code a stage binary reports for it:
 //! 2 for bad input (config, flags, tables, data), 1 for a failure at run time (a diverged
-//! learner, an I/O error, a failure of ours or of a dependency); 0 is success.
+//! learner, an I/O error, a failure of ours or of a dependency), 130 for a run stopped on
+//! request after its checkpoint; 0 is success.
 use std::path::{Path, PathBuf};
 
 /// Errors raised by the library. Binaries print the message and exit with [`Error::exit_code`].
@@ -24,6 +25,9 @@ pub enum Error {
     /// The message names the last good checkpoint where the trainer knows it.
     #[error("diverged: {0}")]
     Diverged(String),
+    /// A run stopped on request (SIGINT, SIGTERM) after writing a checkpoint it resumes from.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
     /// An operating-system error on a file that should have been usable.
     #[error("{path}: {source}")]
     Io {
@@ -50,6 +54,8 @@ impl Error {
         match self {
             Error::Input(_) | Error::Table { .. } | Error::NonFinite(_) => 2,
             Error::Diverged(_) | Error::Io { .. } | Error::Runtime { .. } => 1,
+            // 128 + SIGINT, as shells report a process stopped by Ctrl-C.
+            Error::Interrupted(_) => 130,
         }
     }
 

@@ -176,6 +176,28 @@ impl Ddpg {
         self.state.updates
     }
 
+    /// [`Agent::values`] in chunks of `chunk_rows` rows instead of [`CHUNK_ROWS`]: the values
+    /// are the same, the speed is not (`cargo test --bench value_chunks`).
+    pub fn values_in_chunks(
+        &self,
+        obs: &[f32],
+        goals: &[f32],
+        precision: Precision,
+        chunk_rows: usize,
+    ) -> Result<Vec<f32>> {
+        match precision.on_this_cpu() {
+            Precision::Bf16 => self.bf16.with(
+                || {
+                    let (od, gd, ad) = (self.obs_dim as i64, self.goal_dim as i64, self.action_dim as i64);
+                    let actor = bf16_copy(&self.actor_vs, od + gd, &self.cfg.hidden, ad)?;
+                    Ok(vec![actor, bf16_copy(&self.critic_vs, od + gd + ad, &self.cfg.hidden, 1)?])
+                },
+                |nets| self.value_rows(obs, goals, nets[0], nets[1], Kind::BFloat16, chunk_rows),
+            ),
+            _ => Ok(self.value_rows(obs, goals, &self.actor, &self.critic, Kind::Float, chunk_rows)),
+        }
+    }
+
     /// `[obs, goal]` rows, normalised when configured, as a tensor.
     fn inputs(&self, obs: &[f32], goals: &[f32]) -> Tensor {
         let (mut o, mut g) = (obs.to_vec(), goals.to_vec());
@@ -186,7 +208,8 @@ impl Ddpg {
         Tensor::cat(&[rows(&o, self.obs_dim, self.device), rows(&g, self.goal_dim, self.device)], 1)
     }
 
-    /// `Q(s, π(s, g), g)` of `actor` and `critic`, whose weights are of `kind`, chunked.
+    /// `Q(s, π(s, g), g)` of `actor` and `critic`, whose weights are of `kind`, in chunks of
+    /// `chunk_rows` rows.
     fn value_rows(
         &self,
         obs: &[f32],
@@ -194,9 +217,11 @@ impl Ddpg {
         actor: &nn::Sequential,
         critic: &nn::Sequential,
         kind: Kind,
+        chunk_rows: usize,
     ) -> Vec<f32> {
         let mut out = Vec::with_capacity(obs.len() / self.obs_dim.max(1));
-        for (o, g) in obs.chunks(CHUNK_ROWS * self.obs_dim).zip(goals.chunks(CHUNK_ROWS * self.goal_dim)) {
+        let chunk_rows = chunk_rows.max(1);
+        for (o, g) in obs.chunks(chunk_rows * self.obs_dim).zip(goals.chunks(chunk_rows * self.goal_dim)) {
             let q = tch::no_grad(|| {
                 let x = self.inputs(o, g).to_kind(kind);
                 let pi = actor.forward(&x).tanh();
@@ -315,17 +340,7 @@ impl Agent for Ddpg {
     }
 
     fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
-        match precision.on_this_cpu() {
-            Precision::Bf16 => self.bf16.with(
-                || {
-                    let (od, gd, ad) = (self.obs_dim as i64, self.goal_dim as i64, self.action_dim as i64);
-                    let actor = bf16_copy(&self.actor_vs, od + gd, &self.cfg.hidden, ad)?;
-                    Ok(vec![actor, bf16_copy(&self.critic_vs, od + gd + ad, &self.cfg.hidden, 1)?])
-                },
-                |nets| self.value_rows(obs, goals, nets[0], nets[1], Kind::BFloat16),
-            ),
-            _ => Ok(self.value_rows(obs, goals, &self.actor, &self.critic, Kind::Float)),
-        }
+        self.values_in_chunks(obs, goals, precision, CHUNK_ROWS)
     }
 
     fn gamma(&self) -> f64 {

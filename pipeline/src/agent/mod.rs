@@ -124,8 +124,11 @@ pub struct Losses {
     pub actor: Option<f64>,
 }
 
-/// Rows of network input are processed in chunks of this many, to bound memory.
-pub const CHUNK_ROWS: usize = 16_384;
+/// Rows of network input are processed in chunks of this many. Small enough that a chunk's
+/// activations (1,024 × 256 floats, 1 MiB a layer) stay in cache: a 400-landmark AntMaze map
+/// refresh (160,000 rows) took 3.2 s in chunks of 16,384 and 1.2 s in chunks of 1,024 on one
+/// Zen 3 core, with bit-equal values (`cargo test --bench value_chunks`, BENCHMARKS.md).
+pub const CHUNK_ROWS: usize = 1_024;
 
 /// What the training loop, the planner and evaluation need from a learner.
 pub trait Agent: Send {

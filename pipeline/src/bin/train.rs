@@ -6,7 +6,8 @@ use landmark::cli::ConfigFlags;
 use landmark::config::ExperimentConfig;
 use landmark::stages::train::Trainer;
 
-/// Train a HER learner; checkpoints and metrics go to the run folder.
+/// Train a HER learner; checkpoints and metrics go to the run folder. SIGINT or SIGTERM stops it
+/// after the episode under way, with a checkpoint there (exit code 130); a second one ends it at once.
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
@@ -33,6 +34,7 @@ fn main() {
         let config = ExperimentConfig::load(&args.config, &args.profile, &args.config_flags.overrides())?;
         landmark::cli::set_threads(config.train.threads);
         let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
+        trainer.stop_on(landmark::cli::stop_flag()?);
         let bar = landmark::cli::progress(config.train.episodes, "episodes");
         let s = trainer.run(None, &bar)?;
         let last = match (s.success_rate, s.success_rate_train_mode) {

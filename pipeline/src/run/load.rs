@@ -26,6 +26,24 @@ pub struct Progress {
     pub replay_shards: u32,
     /// Training wall-clock seconds so far, across resumes.
     pub wall_s: f64,
+    /// Train-episode successes and losses since the last evaluation. Empty in a checkpoint
+    /// taken at an evaluation (the regular ones, and those written before this field existed);
+    /// kept so that a checkpoint between evaluations (a run stopped by a signal) resumes exactly.
+    #[serde(default)]
+    pub window: Window,
+}
+
+/// What the trainer sums between two evaluations, for the train-phase metrics it records then.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    /// Training episodes since the last evaluation.
+    pub episodes: u64,
+    /// How many of them reached their goal.
+    pub successes: u64,
+    /// Sum and count of critic losses.
+    pub critic: (f64, u64),
+    /// Sum and count of actor losses.
+    pub actor: (f64, u64),
 }
 
 impl Progress {

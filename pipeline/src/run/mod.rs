@@ -18,4 +18,4 @@ pub mod load;
 pub mod lock;
 
 pub use landmark_core::layout::*;
-pub use load::{Learner, Progress, load_agent, load_replay, push_warm_start, read_progress};
+pub use load::{Learner, Progress, Window, load_agent, load_replay, push_warm_start, read_progress};

@@ -5,6 +5,8 @@
 //! number, evaluation index), never from a long-lived generator. A checkpoint therefore only
 //! needs the counters to restore every RNG, and a resumed run replays the same draws.
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use indicatif::ProgressBar;
@@ -128,8 +130,6 @@ pub struct Trainer {
     pending: Vec<Episode>,
     metrics: MetricsLog,
     progress: Progress,
-    /// Train-episode successes and losses since the last evaluation.
-    window: Window,
     /// Test-mode and train-mode success of the run's last evaluation, from its metrics on
     /// resume, so a finished run reopened reports what it measured.
     last_eval: Option<(f64, f64)>,
@@ -137,6 +137,10 @@ pub struct Trainer {
     last_losses: (f64, f64),
     /// The exploration planner and the episode its map was built at.
     planner: Option<(Planner, u64)>,
+    /// Set from outside (a signal handler) to stop at the next episode boundary.
+    stop: Option<Arc<AtomicBool>>,
+    /// The episode of the run's latest checkpoint, if it has one.
+    checkpointed: Option<u64>,
     /// Planner timings since the last evaluation: (refresh ms, per-goal ms, per-step ms) sums
     /// and counts.
     timings: PlanTimings,
@@ -160,14 +164,6 @@ fn timed<T>(total: &mut f64, f: impl FnOnce() -> T) -> T {
     let out = f();
     *total += secs(t);
     out
-}
-
-#[derive(Default)]
-struct Window {
-    episodes: u64,
-    successes: u64,
-    critic: (f64, u64),
-    actor: (f64, u64),
 }
 
 impl Trainer {
@@ -248,10 +244,11 @@ impl Trainer {
             pending: Vec::new(),
             last_eval: last_evaluation(&metrics),
             metrics,
+            checkpointed: ckpt.is_some().then_some(progress.episode),
             progress,
-            window: Window::default(),
             last_losses: (f64::NAN, f64::NAN),
             planner: None,
+            stop: None,
             timings: PlanTimings::default(),
             times: StepTimes::default(),
             _lock: lock,
@@ -283,8 +280,16 @@ impl Trainer {
         &self.times
     }
 
+    /// Stop [`Trainer::run`] once `flag` is set: after the episode under way, with a
+    /// checkpoint there, so `--resume` loses nothing.
+    pub fn stop_on(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
     /// Train until `config.train.episodes` episodes are done, or `stop_after` more episodes
-    /// (for tests that interrupt a run). `progress` counts episodes.
+    /// (for tests that interrupt a run), or the flag of [`Trainer::stop_on`] is set: then the
+    /// trainer checkpoints at the episode boundary and returns [`Error::Interrupted`].
+    /// `progress` counts episodes.
     pub fn run(&mut self, stop_after: Option<u64>, bar: &ProgressBar) -> Result<TrainSummary> {
         let total = self.config.train.episodes;
         let until = stop_after.map_or(total, |n| (self.progress.episode + n).min(total));
@@ -293,6 +298,9 @@ impl Trainer {
         let started = Instant::now();
         let wall_before = self.progress.wall_s;
         while self.progress.episode < until {
+            if self.stop.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
+                return Err(self.interrupt());
+            }
             self.train_episode()?;
             self.progress.wall_s = wall_before + started.elapsed().as_secs_f64();
             let e = self.progress.episode;
@@ -321,6 +329,23 @@ impl Trainer {
             success_rate: self.last_eval.map(|e| e.0),
             success_rate_train_mode: self.last_eval.map(|e| e.1),
         })
+    }
+
+    /// Checkpoint at this episode unless there is one (or nothing to keep), and say how to
+    /// go on.
+    fn interrupt(&mut self) -> Error {
+        let e = self.progress.episode;
+        if e > 0
+            && self.checkpointed != Some(e)
+            && let Err(err) = self.checkpoint()
+        {
+            return err;
+        }
+        Error::Interrupted(format!(
+            "stopped on request after episode {e} ({} env steps); its checkpoint is in {}, continue with `--resume`",
+            self.progress.env_steps,
+            self.run.display()
+        ))
     }
 
     fn train_episode(&mut self) -> Result<()> {
@@ -355,8 +380,8 @@ impl Trainer {
         self.times.planner += planning;
         self.agent.observe(&episode);
         self.progress.env_steps += episode.len() as u64;
-        self.window.episodes += 1;
-        self.window.successes += u64::from(episode.is_success.iter().any(|s| *s));
+        self.progress.window.episodes += 1;
+        self.progress.window.successes += u64::from(episode.is_success.iter().any(|s| *s));
         self.store.push(episode.clone())?;
         self.pending.push(episode);
         self.progress.episode += 1;
@@ -375,11 +400,11 @@ impl Trainer {
                 let t = Instant::now();
                 let losses = self.agent.update(&batch).map_err(|e| self.stopped(e))?;
                 self.times.update += secs(t);
-                self.window.critic.0 += losses.critic;
-                self.window.critic.1 += 1;
+                self.progress.window.critic.0 += losses.critic;
+                self.progress.window.critic.1 += 1;
                 if let Some(a) = losses.actor {
-                    self.window.actor.0 += a;
-                    self.window.actor.1 += 1;
+                    self.progress.window.actor.0 += a;
+                    self.progress.window.actor.1 += 1;
                 }
                 self.progress.updates += 1;
             }
@@ -443,7 +468,8 @@ impl Trainer {
             }
             false => (None, None),
         };
-        let (p, w) = (&self.progress, &mut self.window);
+        let w = std::mem::take(&mut self.progress.window);
+        let p = &self.progress;
         let row = |m: &mut MetricsLog, phase, name: &str, value: f64| {
             m.record(p.env_steps, p.episode, p.wall_s, phase, name, value);
         };
@@ -475,7 +501,6 @@ impl Trainer {
             row(&mut self.metrics, Phase::Train, metrics::ACTOR_LOSS, w.actor.0 / w.actor.1 as f64);
         }
         self.last_losses = (mean(w.critic), mean(w.actor));
-        *w = Window::default();
         let t = std::mem::take(&mut self.timings);
         for (name, v) in [
             (metrics::PLANNER_REFRESH_MS, t.refresh),
@@ -575,6 +600,7 @@ impl Trainer {
             std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         }
         std::fs::rename(&tmp, &dir).map_err(|e| Error::io(&dir, e))?;
+        self.checkpointed = Some(self.progress.episode);
         self.metrics.write(&run::metrics_file(&self.run))?;
         let all = checkpoints(&self.run)?;
         let keep = self.config.train.keep_checkpoints.max(1) as usize;
