@@ -1,9 +1,10 @@
 //! Planned episodes: the learner acting towards the subgoals the landmark planner picks
 //! (paper §5.4), for training episodes, evaluations and the `evaluate`/`ablate` stages alike.
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use crate::agent::Agent;
-use crate::env::{ActionValue, GoalEnv, Mode, Observation};
+use crate::env::{ActionValue, GoalEnv, GoalMetric, Mode, Observation};
 use crate::error::Result;
 use crate::map::planner::Planner;
 use crate::rng::Rng;
@@ -20,6 +21,32 @@ pub struct PlanTimings {
     pub goal: (f64, u64),
     /// Subgoal choices: (ms, count).
     pub step: (f64, u64),
+}
+
+/// The achieved goals of the last `steps + 1` steps towards one subgoal, to see the greedy
+/// policy stalled (`planner.stall_steps`).
+struct Stall {
+    steps: usize,
+    radius: f32,
+    subgoal: Vec<f32>,
+    trail: VecDeque<Vec<f32>>,
+}
+
+impl Stall {
+    /// Record a step at `achieved` heading for `subgoal`; true when the last `steps` steps all
+    /// headed for it and moved the achieved goal less than `radius` under `metric`.
+    fn stalled(&mut self, achieved: &[f32], subgoal: &[f32], metric: &GoalMetric) -> bool {
+        if self.subgoal != subgoal {
+            self.subgoal = subgoal.to_vec();
+            self.trail.clear();
+        }
+        self.trail.push_back(achieved.to_vec());
+        if self.trail.len() > self.steps + 1 {
+            self.trail.pop_front();
+        }
+        self.trail.len() == self.steps + 1
+            && metric.distance(&self.trail[0], &self.trail[self.steps]) < self.radius
+    }
 }
 
 /// Milliseconds since `t`.
@@ -39,6 +66,13 @@ pub fn planned_policy<'a>(
     // The previous step's observation and subgoal, to see the greedy policy stuck.
     let mut last: Option<(Vec<f32>, Vec<f32>)> = None;
     let replan_stuck = !explore && planner.config().replan_stuck;
+    let stall_steps = planner.config().stall_steps as usize;
+    let mut stall = (!explore && stall_steps > 0).then(|| Stall {
+        steps: stall_steps,
+        radius: planner.config().stall_radius as f32,
+        subgoal: Vec::new(),
+        trail: VecDeque::new(),
+    });
     move |obs, r| {
         if goal.as_deref() != Some(obs.desired_goal.as_slice()) {
             let t = Instant::now();
@@ -47,6 +81,9 @@ pub fn planned_policy<'a>(
             timings.goal.1 += 1;
             goal = Some(obs.desired_goal.clone());
             last = None;
+            if let Some(s) = stall.as_mut() {
+                s.trail.clear();
+            }
         }
         let t = Instant::now();
         let mut sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
@@ -56,9 +93,22 @@ pub fn planned_policy<'a>(
         {
             sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
         }
+        // Stalled towards a landmark: drop it. Towards the goal itself (nothing to drop): the
+        // greedy policy holds a pose it will not leave, so act with the exploration policy
+        // until the achieved goal moves again.
+        let mut shake = false;
+        if let Some(s) = stall.as_mut()
+            && s.stalled(&obs.achieved_goal, &sub, planner.metric())
+        {
+            if planner.block(&sub)? {
+                sub = planner.subgoal(agent, &obs.obs, &obs.achieved_goal, r)?;
+            } else {
+                shake = true;
+            }
+        }
         timings.step.0 += ms(t);
         timings.step.1 += 1;
-        let action = agent.act(&obs.obs, &sub, explore, r)?.remove(0);
+        let action = agent.act(&obs.obs, &sub, explore || shake, r)?.remove(0);
         if replan_stuck {
             last = Some((obs.obs.clone(), sub));
         }
@@ -107,8 +157,13 @@ pub fn planned_test_outcome(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use crate::agent::{Losses, Precision};
     use crate::env::euclidean;
     use crate::env::plane::Reach2d;
+    use crate::replay::{Batch, Episode};
     use crate::map::PlannerConfig;
     use crate::map::planner::tests::{KnownDistance, euclidean_planner, map_of};
 
@@ -131,5 +186,101 @@ mod tests {
                     .unwrap();
             assert_eq!(outcome.success, replan_stuck, "replan_stuck = {replan_stuck}: {outcome:?}");
         }
+    }
+
+    #[test]
+    fn a_test_episode_stalled_at_a_wall_drops_the_landmark_and_plans_again() {
+        // The corner above with `replan_stuck` off: the agent pressed into the right face no
+        // longer moves, so after `stall_steps` steps within `stall_radius` P3 is dropped.
+        // Stalling counts steps towards one subgoal, so the climb to P2 (moving) never trips it.
+        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
+        for (stall_steps, stall_radius, success) in [(0, 0.5, false), (10, 0.5, true)] {
+            let cfg = PlannerConfig {
+                tau: 4.0,
+                best_incoming: false,
+                replan_stuck: false,
+                stall_steps,
+                stall_radius,
+                ..PlannerConfig::default()
+            };
+            let agent = KnownDistance(euclidean);
+            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
+            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
+            let outcome =
+                planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, &agent, &mut planner)
+                    .unwrap();
+            assert_eq!(outcome.success, success, "stall {stall_steps} steps within {stall_radius}: {outcome:?}");
+        }
+    }
+
+    /// [`KnownDistance`] whose exploration policy steps along +x at full speed, counting the
+    /// steps it was asked to explore.
+    struct Sidestep(KnownDistance, AtomicUsize);
+
+    impl Agent for Sidestep {
+        fn act(&self, obs: &[f32], goals: &[f32], explore: bool, r: &mut Rng) -> Result<Vec<ActionValue>> {
+            if !explore {
+                return self.0.act(obs, goals, false, r);
+            }
+            self.1.fetch_add(1, Ordering::SeqCst);
+            Ok(vec![ActionValue::Continuous(vec![1.0, 0.0]); obs.len() / 2])
+        }
+        fn update(&mut self, batch: &Batch) -> Result<Losses> {
+            self.0.update(batch)
+        }
+        fn observe(&mut self, episode: &Episode) {
+            self.0.observe(episode)
+        }
+        fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
+            self.0.values(obs, goals, precision)
+        }
+        fn gamma(&self) -> f64 {
+            self.0.gamma()
+        }
+        fn save(&self, dir: &Path) -> Result<()> {
+            self.0.save(dir)
+        }
+        fn load(&mut self, dir: &Path) -> Result<()> {
+            self.0.load(dir)
+        }
+    }
+
+    #[test]
+    fn a_test_episode_stalled_towards_the_goal_itself_explores_until_it_moves() {
+        // τ beyond the test pair's 10: the planner sends the agent straight for the goal, into
+        // the U's inner wall, where it stops. There is no landmark to drop, so with the stall
+        // rule on it takes exploration steps (sideways here) whenever it stalls, and only then.
+        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5];
+        for stall_steps in [0, 10] {
+            let cfg = PlannerConfig { tau: 100.0, replan_stuck: false, stall_steps, ..PlannerConfig::default() };
+            let agent = Sidestep(KnownDistance(euclidean), AtomicUsize::new(0));
+            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
+            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
+            let outcome =
+                planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, &agent, &mut planner)
+                    .unwrap();
+            let explored = agent.1.load(Ordering::SeqCst);
+            match stall_steps {
+                0 => assert_eq!((explored, outcome.success), (0, false), "{outcome:?}"),
+                _ => assert!(explored > 0 && explored < outcome.steps as usize / 2, "{explored} of {outcome:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn stalling_counts_net_progress_over_steps_towards_one_subgoal() {
+        let metric = GoalMetric::new(euclidean);
+        let mut s = Stall { steps: 4, radius: 0.5, subgoal: Vec::new(), trail: VecDeque::new() };
+        // Moving 0.2 a step: 0.8 over 4 steps is progress, however long it goes on.
+        for t in 0..10 {
+            assert!(!s.stalled(&[0.2 * t as f32, 0.0], &[9.0, 0.0], &metric), "moving, step {t}");
+        }
+        // Standing still: stalled once the last 4 steps all stayed at the spot, not before.
+        let still: Vec<bool> = (0..6).map(|_| s.stalled(&[5.0, 0.0], &[9.0, 0.0], &metric)).collect();
+        assert_eq!(still, [false, false, false, false, true, true]);
+        // A new subgoal starts the count again.
+        assert!(!s.stalled(&[5.0, 0.0], &[9.0, 9.0], &metric));
+        let again: Vec<bool> = (0..4).map(|_| s.stalled(&[5.0, 0.0], &[9.0, 9.0], &metric)).collect();
+        assert_eq!(again, [false, false, false, true]);
     }
 }

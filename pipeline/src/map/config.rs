@@ -46,7 +46,8 @@ pub enum PlannerRule {
     /// The paper's planner exactly: shortest paths over the τ-clipped graph, the landmark
     /// minimising `d(s, l) + D(l, g)` from the network's distances, straight for `g` when
     /// `d(s, g) ≤ τ`. Each addition below is off whatever its key says: `min_edge` = 0,
-    /// `best_incoming`, `replan_stuck`, `follow_route` and `nearest_fallback` false.
+    /// `best_incoming`, `replan_stuck`, `follow_route` and `nearest_fallback` false,
+    /// `stall_steps` = 0.
     Paper,
     /// The paper's planner with each addition as its own key says.
     #[default]
@@ -103,6 +104,17 @@ pub struct PlannerConfig {
     /// corner). Observations with velocities or time never repeat, so MuJoCo envs are
     /// unaffected.
     pub replan_stuck: bool,
+    /// Addition (0 = off): in test episodes, when the achieved goal has moved less than
+    /// `stall_radius` over the last `stall_steps` steps towards one subgoal, drop that landmark
+    /// and plan again; when the subgoal is the goal itself (nothing to drop), act with the
+    /// exploration policy until the achieved goal moves again. The continuous form of
+    /// `replan_stuck`, whose exact repeats never happen in MuJoCo: there the greedy ant was seen
+    /// pressed for hundreds of steps into a wall's corner towards a landmark round it, or
+    /// standing still in free space towards the goal (BENCHMARKS, AntMaze).
+    pub stall_steps: u32,
+    /// The net displacement (goal units, the env's goal metric) under which `stall_steps` steps
+    /// count as stalled.
+    pub stall_radius: f64,
     /// Addition: a landmark already within δ costs 0 to reach, and when it is the best one the
     /// planner heads for the next landmark on its route (or the goal, where the route leaves the
     /// map): under the paper's rule an agent at its subgoal keeps that subgoal.
@@ -137,6 +149,8 @@ impl Default for PlannerConfig {
             refresh_every: 1,
             eval_maps: 10,
             replan_stuck: true,
+            stall_steps: 0,
+            stall_radius: 0.5,
             follow_route: true,
             nearest_fallback: true,
             plan_prob: 0.5,
@@ -155,6 +169,7 @@ impl PlannerConfig {
                 min_edge: 0.0,
                 best_incoming: false,
                 replan_stuck: false,
+                stall_steps: 0,
                 follow_route: false,
                 nearest_fallback: false,
                 ..self.clone()
@@ -176,6 +191,7 @@ impl PlannerConfig {
         }
         in_range("planner.tau", self.tau, Interval::Positive)?;
         in_range("planner.min_edge", self.min_edge, Interval::NonNegative)?;
+        in_range("planner.stall_radius", self.stall_radius, Interval::Positive)?;
         if self.rule == PlannerRule::Ours && self.min_edge > self.tau {
             // Edges are raised to `min_edge` before the τ clip (`planner::connect`).
             return Err(Invalid::across(

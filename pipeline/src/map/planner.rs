@@ -179,6 +179,11 @@ impl Planner {
         &self.cfg
     }
 
+    /// The env's goal metric the planner measures reaching with.
+    pub fn metric(&self) -> &GoalMetric {
+        &self.metric
+    }
+
     /// The map planned over.
     pub fn map(&self) -> &LandmarkMap {
         &self.map
