@@ -163,9 +163,19 @@ mod tests {
     use crate::agent::{Losses, Precision};
     use crate::env::euclidean;
     use crate::env::plane::Reach2d;
-    use crate::replay::{Batch, Episode};
     use crate::map::PlannerConfig;
     use crate::map::planner::tests::{KnownDistance, euclidean_planner, map_of};
+    use crate::replay::{Batch, Episode};
+
+    /// The landmarks of the corner below: P1 … P6.
+    const CORNER: [f32; 12] = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
+
+    /// 2DReach's planned test episode over landmarks at `points` (Euclidean distances).
+    fn reach2d_test_outcome(points: &[f32], agent: &dyn Agent, cfg: &PlannerConfig) -> Outcome {
+        let mut planner = euclidean_planner(map_of(points, agent, cfg), cfg, 1.0);
+        let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
+        planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, agent, &mut planner).unwrap()
+    }
 
     #[test]
     fn a_test_episode_stuck_at_a_wall_drops_the_landmark_and_plans_again() {
@@ -174,16 +184,10 @@ mod tests {
         // or P4 (10.8, 10.8) a little further out, then P5 (7.2, 12.5) and P6 (4.5, 12.2) along
         // the top arm. From P2 the straight line to P3 cuts the corner: the agent stops against
         // the right face and, pressing on, never moves again.
-        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
         for replan_stuck in [false, true] {
             let cfg =
                 PlannerConfig { tau: 4.0, best_incoming: false, replan_stuck, ..PlannerConfig::default() };
-            let agent = KnownDistance(euclidean);
-            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
-            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
-            let outcome =
-                planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, &agent, &mut planner)
-                    .unwrap();
+            let outcome = reach2d_test_outcome(&CORNER, &KnownDistance(euclidean), &cfg);
             assert_eq!(outcome.success, replan_stuck, "replan_stuck = {replan_stuck}: {outcome:?}");
         }
     }
@@ -193,7 +197,6 @@ mod tests {
         // The corner above with `replan_stuck` off: the agent pressed into the right face no
         // longer moves, so after `stall_steps` steps within `stall_radius` P3 is dropped.
         // Stalling counts steps towards one subgoal, so the climb to P2 (moving) never trips it.
-        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5, 10.8, 10.8, 7.2, 12.5, 4.5, 12.2];
         for (stall_steps, stall_radius, success) in [(0, 0.5, false), (10, 0.5, true)] {
             let cfg = PlannerConfig {
                 tau: 4.0,
@@ -203,13 +206,11 @@ mod tests {
                 stall_radius,
                 ..PlannerConfig::default()
             };
-            let agent = KnownDistance(euclidean);
-            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
-            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
-            let outcome =
-                planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, &agent, &mut planner)
-                    .unwrap();
-            assert_eq!(outcome.success, success, "stall {stall_steps} steps within {stall_radius}: {outcome:?}");
+            let outcome = reach2d_test_outcome(&CORNER, &KnownDistance(euclidean), &cfg);
+            assert_eq!(
+                outcome.success, success,
+                "stall {stall_steps} steps within {stall_radius}: {outcome:?}"
+            );
         }
     }
 
@@ -250,19 +251,18 @@ mod tests {
         // τ beyond the test pair's 10: the planner sends the agent straight for the goal, into
         // the U's inner wall, where it stops. There is no landmark to drop, so with the stall
         // rule on it takes exploration steps (sideways here) whenever it stalls, and only then.
-        let points = [11.5, 3.5, 11.0, 7.0, 9.5, 10.5];
         for stall_steps in [0, 10] {
-            let cfg = PlannerConfig { tau: 100.0, replan_stuck: false, stall_steps, ..PlannerConfig::default() };
+            let cfg =
+                PlannerConfig { tau: 100.0, replan_stuck: false, stall_steps, ..PlannerConfig::default() };
             let agent = Sidestep(KnownDistance(euclidean), AtomicUsize::new(0));
-            let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, 1.0);
-            let mut env: Box<dyn GoalEnv> = Box::new(Reach2d::new(&Default::default()));
-            let outcome =
-                planned_test_outcome(env.as_mut(), &mut crate::rng::rng(1, 0), false, &agent, &mut planner)
-                    .unwrap();
+            let outcome = reach2d_test_outcome(&CORNER[..6], &agent, &cfg);
             let explored = agent.1.load(Ordering::SeqCst);
             match stall_steps {
                 0 => assert_eq!((explored, outcome.success), (0, false), "{outcome:?}"),
-                _ => assert!(explored > 0 && explored < outcome.steps as usize / 2, "{explored} of {outcome:?}"),
+                _ => assert!(
+                    explored > 0 && explored < outcome.steps as usize / 2,
+                    "{explored} of {outcome:?}"
+                ),
             }
         }
     }
