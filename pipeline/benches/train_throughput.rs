@@ -33,6 +33,8 @@ fn measure(name: &str, episodes: u64) {
         format!("train.episodes={total}"),
         format!("train.eval_every={total}"),
         format!("train.checkpoint_every={total}"),
+        // Kept checkpoints (AntMaze keeps every 500th) would not fall on the bench's cadence.
+        "train.keep_every=0".to_string(),
         "train.warmup_episodes=2".to_string(),
         format!("planner.warmup_episodes={}", WARM.min(paper.planner.warmup_episodes)),
         "train.threads=1".to_string(),
