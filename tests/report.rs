@@ -22,6 +22,7 @@ fn report_writes_and_links_every_file() {
         "success-fourroom.png",
         "success-antmaze-large.png",
         "large-antmaze.csv",
+        "evaluations.csv",
         "levels-success.png",
         "levels-steps.png",
         "levels.csv",
@@ -84,6 +85,38 @@ fn report_writes_and_links_every_file() {
     assert!(index.contains("`reach2d` (planner rule ours, escape_stuck off) mean 0.95, IQM 0.95, 95% CI [0.90, 1.00] over 2 seed(s)"), "{index}");
     assert!(index.contains("`reach2d-her` (no planner, escape_stuck off) mean 0.30"), "{index}");
     assert!(index.contains("P(planner > HER alone) = 1.00, 95% CI [1.00, 1.00]"), "{index}");
+    // Seeds of different lengths: the mean over both to the shorter seed's end, then the longer
+    // seed alone, and each seed's own last evaluation.
+    assert!(
+        index.contains(
+            "pointmaze (planner): final success 0.45 at 3k env steps, the last point all 2 seeds reached"
+        ),
+        "{index}"
+    );
+    assert!(index.contains("pointmaze (planner) after 3k"), "{index}");
+    assert!(index.contains("`pointmaze`, per seed, its own last evaluation (mean of its last evaluations): seed 1 0.60 at 5k (last 5: 0.36), seed 2 0.54 at 3k (last 3: 0.36)."), "{index}");
+    assert!(index.contains("the runs stopped at different budgets, 3k to 5k env steps"), "{index}");
+    let csv = std::fs::read_to_string(out.join("success-pointmaze.csv")).unwrap();
+    assert!(
+        csv.contains("pointmaze (planner),2,3000,0.4500")
+            && csv.contains("pointmaze (planner),4,5000,0.6000,0.6000,0.6000,1"),
+        "{csv}"
+    );
+    // `evaluate` tables ordered by checkpoint (`-5` at 500 before `-30` at 3k, though not by
+    // name), without the rule ablation's eval-rule-* tables.
+    let early = index
+        .find("| pointmaze | 1 | `eval-far50-test-5.parquet` | 500 | on | 1 | 0.00 | 50 |")
+        .expect(&index);
+    let far = index
+        .find("| pointmaze | 1 | `eval-far50-test-30.parquet` | 3k | on | 1 | 1.00 | 20 |")
+        .expect(&index);
+    let last = index.find("| pointmaze | 1 | `eval.parquet` | 5k | on | 2 | 0.50 | 20 |").expect(&index);
+    assert!(
+        early < far
+            && far < last
+            && index.contains("| pointmaze | 1 | `eval.parquet` | 5k | off | 1 | 0.00 | 30 |")
+    );
+    assert!(!index.contains("| `eval-rule-"), "{index}");
     // The rule ablation: ours wins on validation (1.00 against 0.50) and is reported on test.
     assert!(index.contains("| paper | 0.50 | 0.50 [0.50, 0.50] | 1.00 [1.00, 1.00] | 2 |"), "{index}");
     assert!(

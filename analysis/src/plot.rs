@@ -82,7 +82,8 @@ pub const PALETTE: [RGBColor; 6] = [
 pub struct Line {
     /// Legend text.
     pub label: String,
-    /// The curve and its band (drawn when it has two or more seeds).
+    /// The curve and its band (drawn where two or more seeds reached a point). Where fewer than
+    /// all seeds reached a point, the curve is drawn thin and pale.
     pub band: Band,
 }
 
@@ -142,21 +143,35 @@ pub fn line_chart(path: &Path, axes: &Axes, lines: &[Line]) -> Result<()> {
     for (i, line) in lines.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let b = &line.band;
-        if b.has_band() && !b.x.is_empty() {
-            let mut poly: Vec<(f64, f64)> = b.x.iter().copied().zip(b.hi.iter().copied()).collect();
-            poly.extend(b.x.iter().copied().zip(b.lo.iter().copied()).rev());
+        // The band needs two seeds at a point; `n` only falls along the curve.
+        let banded = b.n.iter().take_while(|&&k| k > 1).count();
+        if banded > 0 {
+            let mut poly: Vec<(f64, f64)> =
+                b.x.iter().copied().zip(b.hi.iter().copied()).take(banded).collect();
+            poly.extend(b.x.iter().copied().zip(b.lo.iter().copied()).take(banded).rev());
             chart
                 .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))
                 .map_err(|x| e(x.to_string()))?;
         }
         let pts: Vec<(f64, f64)> = b.x.iter().copied().zip(b.mean.iter().copied()).collect();
+        let full = b.full_len();
+        // Past the shortest seed: a thin, pale line over the seeds still there.
+        if full < pts.len() {
+            let faint = color.mix(0.45);
+            chart
+                .draw_series(LineSeries::new(pts[full.saturating_sub(1)..].to_vec(), faint.stroke_width(1)))
+                .map_err(|x| e(x.to_string()))?;
+            chart
+                .draw_series(pts[full..].iter().map(|&p| Circle::new(p, 1, faint.filled())))
+                .map_err(|x| e(x.to_string()))?;
+        }
         chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .draw_series(LineSeries::new(pts[..full].to_vec(), color.stroke_width(2)))
             .map_err(|x| e(x.to_string()))?
             .label(line.label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
         chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 2, color.filled())))
+            .draw_series(pts[..full].iter().map(|&p| Circle::new(p, 2, color.filled())))
             .map_err(|x| e(x.to_string()))?;
     }
     chart

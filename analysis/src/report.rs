@@ -237,18 +237,72 @@ fn final_stats(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Resul
             "; P(planner > HER alone) = {p:.2}, 95% CI [{lo:.2}, {hi:.2}] (rliable's probability of improvement, ties half; stratified percentile bootstrap over seeds, {RESAMPLES} resamples)"
         );
     }
+    let mut reached = Vec::new();
+    for m in planner.iter().chain(baseline) {
+        reached.extend(summary::max_env_steps(&m.df)?);
+    }
+    let (lo, hi) =
+        (reached.iter().copied().fold(f64::INFINITY, f64::min), reached.iter().copied().fold(0.0, f64::max));
+    if hi - lo > 0.5 {
+        let _ = write!(
+            s,
+            " (the runs stopped at different budgets, {} to {} env steps: see per seed above)",
+            steps(lo),
+            steps(hi)
+        );
+    }
     s.push('.');
     Ok(Some(s))
 }
 
 fn band_note(lines: &[Line]) -> String {
     let one: Vec<&str> = lines.iter().filter(|l| !l.band.has_band()).map(|l| l.label.as_str()).collect();
-    let mut s = "Seeds aligned by evaluation index (the i-th evaluation of every seed; x is their mean env steps; curves cut to the shortest seed); band: 95% percentile bootstrap over seeds".to_string();
+    let mut s = "Seeds aligned by evaluation index (the i-th evaluation of every seed; x is their mean env steps); band: 95% percentile bootstrap over seeds".to_string();
     let _ = write!(s, " ({RESAMPLES} resamples, fixed RNG seed {BOOTSTRAP_SEED}).");
     if !one.is_empty() {
         let _ = write!(s, " One seed only, so no band: {}.", one.join(", "));
     }
+    let partial: Vec<String> = lines
+        .iter()
+        .filter(|l| l.band.full_len() < l.band.x.len())
+        .map(|l| format!("{} after {}", l.label, steps(l.band.x[l.band.full_len().saturating_sub(1)])))
+        .collect();
+    if !partial.is_empty() {
+        let _ = write!(
+            s,
+            " Thin pale lines go on past the shortest seed over the seeds that trained further, so their mean is over fewer seeds: {}.",
+            partial.join(", ")
+        );
+    }
     s
+}
+
+/// Evaluations averaged for each seed's recent success in [`per_seed`].
+const RECENT_EVALS: usize = 10;
+
+/// "`label`, per seed: `seed-1` 1.00 at 1.00M (last 10: 0.92), …": each run's own last evaluation
+/// of `metric` and the mean of its last [`RECENT_EVALS`] evaluations, or `None` without any.
+fn per_seed(label: &str, group: &[&Metrics], metric: &str) -> Result<Option<String>> {
+    let mut parts = Vec::new();
+    for m in group {
+        let pts = summary::metric_points(&m.df, &m.path, "eval", metric)?;
+        if let Some(&(x, y)) = pts.last() {
+            let recent: Vec<f64> = pts.iter().rev().take(RECENT_EVALS).map(|p| p.1).collect();
+            parts.push(format!(
+                "seed {} {y:.2} at {} (last {}: {:.2})",
+                m.run.seed_label(),
+                steps(x),
+                recent.len(),
+                summary::mean(&recent)
+            ));
+        }
+    }
+    Ok((!parts.is_empty()).then(|| {
+        format!(
+            "`{label}`, per seed, its own last evaluation (mean of its last evaluations): {}.",
+            parts.join(", ")
+        )
+    }))
 }
 
 fn curves_csv(lines: &[Line]) -> TextTable {
@@ -263,7 +317,7 @@ fn curves_csv(lines: &[Line]) -> TextTable {
                 format!("{:.4}", b.mean[i]),
                 format!("{:.4}", b.lo[i]),
                 format!("{:.4}", b.hi[i]),
-                b.seeds.to_string(),
+                b.n[i].to_string(),
             ]);
         }
     }
@@ -303,6 +357,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
         heatmap(&mut w, source, runs_of(source.experiment))?;
     }
     fourroom(&mut w, metrics.get("fourroom").map(Vec::as_slice).unwrap_or(&[]))?;
+    evaluations(&mut w, &all)?;
     rule_ablation(&mut w, &by_exp)?;
     maps(&mut w, &all)?;
 
@@ -376,7 +431,17 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         }
         for l in &lines {
             if let Some((x, y)) = l.band.last() {
-                caption.push(format!("{}: final success {:.2} at {} env steps.", l.label, y, steps(x)));
+                let all = if l.band.seeds > 1 {
+                    format!(", the last point all {} seeds reached", l.band.seeds)
+                } else {
+                    String::new()
+                };
+                caption.push(format!("{}: final success {:.2} at {} env steps{all}.", l.label, y, steps(x)));
+            }
+        }
+        for (label, group) in [(name.as_str(), &planner), (her.as_str(), &baseline)] {
+            if let Some(line) = per_seed(label, group, "success_rate")? {
+                caption.push(line);
             }
         }
         caption.push(band_note(&lines));
@@ -525,7 +590,7 @@ fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
             md.push([
                 label.to_string(),
                 format!("{:.0}", s.x[i]),
-                s.seeds.to_string(),
+                s.n[i].to_string(),
                 episodes.to_string(),
                 format!("{:.2}", s.mean[i]),
                 format!("{:.1}", t.mean[i]),
@@ -615,7 +680,7 @@ fn sampler_figure(
     let axes =
         Axes { title: title.into(), x: key.into(), y: "success rate".into(), y_range: Some((0.0, 1.0)) };
     let mut t = TextTable::new(["sampler", key, "rows", "success rate", "mean steps"]);
-    let mut lines: Vec<Line> = Vec::new();
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for r in rows {
         t.push([
             r.sampler.clone(),
@@ -624,16 +689,13 @@ fn sampler_figure(
             format!("{:.3}", r.success_rate),
             format!("{:.1}", r.mean_steps),
         ]);
-        if !lines.iter().any(|l| l.label == r.sampler) {
-            let band = Band { x: vec![], mean: vec![], lo: vec![], hi: vec![], seeds: 1 };
-            lines.push(Line { label: r.sampler.clone(), band });
+        match series.iter_mut().find(|(label, _)| *label == r.sampler) {
+            Some((_, points)) => points.push((r.key as f64, r.success_rate)),
+            None => series.push((r.sampler.clone(), vec![(r.key as f64, r.success_rate)])),
         }
-        let b = &mut lines.iter_mut().find(|l| l.label == r.sampler).expect("pushed").band;
-        b.x.push(r.key as f64);
-        b.mean.push(r.success_rate);
-        b.lo.push(r.success_rate);
-        b.hi.push(r.success_rate);
     }
+    let lines: Vec<Line> =
+        series.into_iter().map(|(label, points)| Line { label, band: Band::points(&points, 1) }).collect();
     plot::line_chart(&w.file(&format!("{file}.png")), &axes, &lines)?;
     w.md.push_str(&t.to_markdown());
     w.md.push('\n');
@@ -705,6 +767,72 @@ const RULE_VARIANTS: &[&str] = &[
     "paper+nearest_fallback",
     "ours",
 ];
+
+/// A run's `evaluate` tables: `eval.parquet` and `eval-<name>.parquet`, but not the rule
+/// ablation's `eval-rule-*` (its own section), sorted by name.
+fn eval_tables(run: &Run) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(&run.dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            name.starts_with("eval") && name.ends_with(".parquet") && !name.starts_with("eval-rule-")
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// Every run's `evaluate` tables, a row per table and planner setting: the checkpoint's env
+/// steps, episodes and success. These are the larger, fresh-map evaluations (e.g. 20 test
+/// episodes over 5 maps, or 50 far pairs) beside the training curves' 5-episode evaluations.
+fn evaluations(w: &mut Writer, all: &[Run]) -> Result<()> {
+    w.section("Evaluations of trained checkpoints (`evaluate` tables)");
+    w.para("Each run's `eval*.parquet` written by `evaluate`, by checkpoint. The table's name says what it holds: `eval.parquet` and `eval-test20-E.parquet` the env's test setting (the latter at the checkpoint of episode E), `eval-far50-test[-E].parquet` 50 far pairs of the test draw (`--pairs far:50 --pairs-seed 2`), `eval-far50-validation-E.parquet` those of the validation draw (pairs seed 1, where rules are chosen), and a `-stallW` suffix the rule `planner.stall_steps = W`. The commands are in BENCHMARKS.md. Success is over the table's episodes (its uncertainty is binomial), not over seeds.");
+    let mut t = TextTable::new([
+        "experiment",
+        "seed",
+        "table",
+        "trained env steps",
+        "planner",
+        "episodes",
+        "success rate",
+        "mean steps",
+    ]);
+    for run in all {
+        let mut tables_of_run = Vec::new();
+        for path in eval_tables(run) {
+            let df = tables::read(&path, tables::EVAL)?;
+            let trained = summary::column_max(&df, "trained_env_steps")?;
+            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            tables_of_run.push((trained.unwrap_or(f64::NAN), name, summary::eval_by_planner(&df, &path)?));
+        }
+        tables_of_run.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+        for (trained, name, settings) in tables_of_run {
+            for (planner, episodes, rate, mean_steps) in settings {
+                t.push([
+                    run.experiment.clone(),
+                    run.seed_label(),
+                    format!("`{name}`"),
+                    if trained.is_finite() { steps(trained) } else { "—".to_string() },
+                    if planner { "on" } else { "off" }.to_string(),
+                    episodes.to_string(),
+                    format!("{rate:.2}"),
+                    format!("{mean_steps:.0}"),
+                ]);
+            }
+        }
+    }
+    if t.rows.is_empty() {
+        w.para("No run has an `evaluate` table yet (`evaluate --run RUN`).");
+        return Ok(());
+    }
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    w.csv("evaluations.csv", &t)
+}
 
 /// The reference row beside the rules: the planner run's own agent with its planner off, which
 /// separates what the planner adds at evaluation from what it changed in training.

@@ -30,7 +30,12 @@ pub fn metric_points(metrics: &DataFrame, path: &Path, phase: &str, metric: &str
 
 /// The largest `env_steps` in a metrics table (how far the run trained), if any rows.
 pub fn max_env_steps(metrics: &DataFrame) -> Result<Option<f64>> {
-    Ok(f64s(metrics, "env_steps")?.into_iter().flatten().reduce(f64::max))
+    column_max(metrics, "env_steps")
+}
+
+/// The largest value of a numeric column, if any row has one.
+pub fn column_max(df: &DataFrame, column: &str) -> Result<Option<f64>> {
+    Ok(f64s(df, column)?.into_iter().flatten().reduce(f64::max))
 }
 
 /// A mean curve across seeds with a 95% bootstrap band.
@@ -46,6 +51,9 @@ pub struct Band {
     pub hi: Vec<f64>,
     /// Number of seeds.
     pub seeds: usize,
+    /// Seeds that reached each point: `seeds` up to the shortest seed's last evaluation, fewer
+    /// after it (the curve goes on with the seeds still training).
+    pub n: Vec<usize>,
 }
 
 impl Band {
@@ -54,9 +62,21 @@ impl Band {
         self.seeds > 1
     }
 
-    /// The last point's mean, if any.
+    /// A band of single values (no spread) over `(x, value)` points of `seeds` seeds.
+    pub fn points(points: &[(f64, f64)], seeds: usize) -> Band {
+        let (x, mean): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
+        Band { lo: mean.clone(), hi: mean.clone(), n: vec![seeds; x.len()], x, mean, seeds }
+    }
+
+    /// How many leading points every seed reached.
+    pub fn full_len(&self) -> usize {
+        self.n.iter().take_while(|&&k| k == self.seeds).count()
+    }
+
+    /// The mean at the last point every seed reached, if any.
     pub fn last(&self) -> Option<(f64, f64)> {
-        Some((*self.x.last()?, *self.mean.last()?))
+        let i = self.full_len().checked_sub(1)?;
+        Some((self.x[i], self.mean[i]))
     }
 }
 
@@ -135,20 +155,27 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
 /// Mean across seeds with bootstrap bands, aligning seeds by evaluation index: point `i` is each
 /// seed's `i`-th evaluation, its x the seeds' mean env steps there. Seeds evaluate at the same
 /// episode counts, but their env steps differ (episodes end early on success), so aligning by
-/// index compares equal training episodes. Curves are cut to the shortest seed.
+/// index compares equal training episodes. Past the shortest seed the curve goes on over the
+/// seeds that reached each point; [`Band::n`] says how many, [`Band::full_len`] where all did.
 pub fn band_by_index(per_seed: &[Vec<(f64, f64)>], resamples: usize, rng_seed: u64) -> Band {
-    let len = per_seed.iter().map(Vec::len).min().unwrap_or(0);
+    let len = per_seed.iter().map(Vec::len).max().unwrap_or(0);
     let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
-    let mut band =
-        Band { x: Vec::new(), mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), seeds: per_seed.len() };
+    let mut band = Band {
+        x: Vec::new(),
+        mean: Vec::new(),
+        lo: Vec::new(),
+        hi: Vec::new(),
+        seeds: per_seed.len(),
+        n: Vec::new(),
+    };
     for i in 0..len {
-        let xs: Vec<f64> = per_seed.iter().map(|s| s[i].0).collect();
-        let ys: Vec<f64> = per_seed.iter().map(|s| s[i].1).collect();
+        let (xs, ys): (Vec<f64>, Vec<f64>) = per_seed.iter().filter_map(|s| s.get(i).copied()).unzip();
         let (lo, hi) = bootstrap_ci(&ys, resamples, &mut rng);
         band.x.push(mean(&xs));
         band.mean.push(mean(&ys));
         band.lo.push(lo);
         band.hi.push(hi);
+        band.n.push(ys.len());
     }
     band
 }

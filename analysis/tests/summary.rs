@@ -22,21 +22,29 @@ fn bootstrap_band_contains_true_mean() {
 }
 
 #[test]
-fn band_by_index_means_and_cuts_to_shortest() {
+fn band_by_index_means_and_goes_on_past_the_shortest_seed() {
     let a = vec![(100.0, 0.0), (200.0, 0.5), (300.0, 1.0)];
     let b = vec![(120.0, 0.2), (220.0, 0.7)];
     let band = band_by_index(&[a.clone(), b], 500, 1);
     assert_eq!(band.seeds, 2);
-    assert_eq!(band.x, vec![110.0, 210.0]);
+    assert_eq!(band.x, vec![110.0, 210.0, 300.0]);
+    assert_eq!(band.n, vec![2, 2, 1]);
     assert!((band.mean[0] - 0.1).abs() < 1e-12 && (band.mean[1] - 0.6).abs() < 1e-12);
     assert!(band.lo[1] >= 0.5 - 1e-12 && band.hi[1] <= 0.7 + 1e-12 && band.lo[1] <= band.hi[1]);
+    // Past the shorter seed: the longer seed alone, without spread.
+    assert_eq!((band.mean[2], band.lo[2], band.hi[2]), (1.0, 1.0, 1.0));
+    // "Final" is the last point both seeds reached, not the longer seed's last.
+    assert_eq!(band.full_len(), 2);
+    assert_eq!(band.last(), Some((210.0, band.mean[1])));
     let one = band_by_index(&[a], 500, 1);
     assert!(!one.has_band());
     assert_eq!(one.lo, one.mean);
+    assert_eq!(one.last(), Some((300.0, 1.0)));
     // Same seed, same band.
     let c = vec![(1.0, 0.1), (2.0, 0.9)];
     let d = vec![(1.0, 0.4), (2.0, 0.2)];
     assert_eq!(band_by_index(&[c.clone(), d.clone()], 300, 9), band_by_index(&[c, d], 300, 9));
+    assert_eq!(band_by_index(&[], 300, 9).last(), None);
 }
 
 #[test]
