@@ -13,11 +13,13 @@ setup:
 build: setup
 	$(CARGO) build --workspace --bins
 
-# The Slurm engine's test runs after the cargo tests (which build the stage binaries it uses): a
-# private single-node cluster, the smoke profile on both engines (scripts/test-slurm.sh; SKIPPED
-# with its reason where Slurm cannot run).
+# Then every benchmark once at its smallest size (BENCH_SMOKE=1: proves it still runs, measures
+# nothing). The Slurm engine's test runs last, after the cargo tests (which build the stage
+# binaries it uses): a private single-node cluster, the smoke profile on both engines
+# (scripts/test-slurm.sh; SKIPPED with its reason where Slurm cannot run).
 test: setup
 	$(CARGO) test --workspace
+	BENCH_SMOKE=1 $(CARGO) test --workspace --bench '*'
 	@bash scripts/test-slurm.sh
 
 reproduce: build

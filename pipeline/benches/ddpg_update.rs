@@ -10,6 +10,8 @@ use landmark::env::{ActionSpace, BoxSpace, EnvSpec, RewardKind};
 use landmark::replay::{ActionKind, Batch, BatchActions};
 use rand::Rng as _;
 
+mod common;
+
 const OBS: usize = 10;
 const GOAL: usize = 3;
 const ACT: usize = 4;
@@ -44,16 +46,17 @@ fn main() {
     batch.action = BatchActions::Continuous(noise(BATCH * ACT));
     batch.reward = noise(BATCH).iter().map(|x| if *x > -0.8 { -1.0 } else { 0.0 }).collect();
 
-    for _ in 0..WARMUP {
+    let (warmup, updates) = common::sized((WARMUP, UPDATES), (1, 2));
+    for _ in 0..warmup {
         agent.update(&batch).expect("update");
     }
     let mut best = f64::INFINITY;
     for _ in 0..3 {
         let t0 = Instant::now();
-        for _ in 0..UPDATES {
+        for _ in 0..updates {
             agent.update(&batch).expect("update");
         }
-        best = best.min(t0.elapsed().as_secs_f64() / UPDATES as f64);
+        best = best.min(t0.elapsed().as_secs_f64() / updates as f64);
     }
-    println!("rust-tch threads={threads}: {:.3} ms/update (best of 3 x {UPDATES})", best * 1e3);
+    println!("rust-tch threads={threads}: {:.3} ms/update (best of 3 x {updates})", best * 1e3);
 }

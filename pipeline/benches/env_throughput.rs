@@ -18,6 +18,8 @@ use landmark::rng::{Rng, rng};
 use landmark::rollout::run_episodes_parallel;
 use rand::Rng as _;
 
+mod common;
+
 /// Envs stepped together in the parallel measurement.
 const BATCH: usize = 8;
 /// Precomputed random actions, cycled through.
@@ -102,7 +104,8 @@ struct Row {
 }
 
 fn main() {
-    let secs: f64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(1.0);
+    let secs: f64 =
+        std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(common::sized(1.0, 0.001));
     let config = &EnvConfig::default();
     let assets = &Assets::from_env().expect("assets (run `make setup`)");
     let point = || PointMaze::pointmaze(config).expect("pointmaze");

@@ -11,6 +11,8 @@ use std::time::Instant;
 use landmark::map::{ShortestPath, Weights};
 use rand::Rng as _;
 
+mod common;
+
 const SIZES: [usize; 5] = [100, 200, 400, 1000, 2000];
 const SKIP_ABOVE_S: f64 = 30.0;
 
@@ -63,7 +65,7 @@ fn main() {
         "| N | FW 1 thread (ms) | FW 2 threads (ms) | relaxations/ns (1 thread) | naive Vec<Vec> (ms) | soft 1 thread (ms) | soft 2 threads (ms) |"
     );
     println!("|---|---|---|---|---|---|---|");
-    for n in SIZES {
+    for n in common::sized(&SIZES[..], &SIZES[..1]).iter().copied() {
         let mut r = landmark::rng::rng(n as u64, 0);
         let w = Weights::from_fn(n, |_, _| r.random_range(1.0f32..100.0)).expect("weights");
         let reps = if n <= 400 {
@@ -104,7 +106,7 @@ fn main() {
 
     // A map as the planner sees it: landmarks spread over a plane, distance ∝ Euclidean, τ
     // keeping each landmark's near neighbours only.
-    let n = 1000;
+    let n = common::sized(1000, 100);
     let mut r = landmark::rng::rng(7, 0);
     let pts: Vec<[f32; 2]> =
         (0..n).map(|_| [r.random_range(0.0f32..100.0), r.random_range(0.0f32..100.0)]).collect();
@@ -113,7 +115,7 @@ fn main() {
     })
     .expect("weights");
     let clipped = w.clip(10.0, true).expect("clip");
-    let (ms, sp) = time(3, || one.install(|| clipped.shortest_paths(ShortestPath::Exact)));
+    let (ms, sp) = time(common::sized(3, 1), || one.install(|| clipped.shortest_paths(ShortestPath::Exact)));
     let unreachable = (0..n)
         .flat_map(|i| (0..n).map(move |j| (i, j)))
         .filter(|&(i, j)| !sp.distance(i, j).is_finite())

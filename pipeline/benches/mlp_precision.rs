@@ -9,6 +9,8 @@ use std::time::Instant;
 
 use tch::{Device, Kind, Tensor};
 
+mod common;
+
 fn main() {
     tch::set_num_threads(1);
     let (batch, input, hidden) = (256i64, 40i64, 256i64);
@@ -32,10 +34,11 @@ fn main() {
                 let _ = w.grad().zero_();
             }
         };
-        for _ in 0..20 {
+        let (warm, n) = common::sized((20, 500), (1, 1));
+        for _ in 0..warm {
             step();
         }
-        let (n, t) = (500, Instant::now());
+        let t = Instant::now();
         for _ in 0..n {
             step();
         }

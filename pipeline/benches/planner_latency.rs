@@ -31,8 +31,15 @@ use landmark::rng::rng;
 use landmark::rollout::run_episode;
 use landmark::run as train;
 
+mod common;
+
 const LANDMARKS: [usize; 3] = [100, 200, 400];
 const EPISODES: u64 = 40;
+
+/// The landmark counts measured (one small count under `BENCH_SMOKE`).
+fn landmark_counts() -> &'static [usize] {
+    common::sized(&LANDMARKS[..], &[8])
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).expect("finite times"));
@@ -58,7 +65,7 @@ fn untrained_antmaze() -> Setup {
     let mut env = env::make("antmaze", &EnvConfig::default()).expect("antmaze (run `make setup`)");
     let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), 1_000_000).expect("store");
     let space = env.spec().action.clone();
-    for id in 0..EPISODES {
+    for id in 0..common::sized(EPISODES, 4) {
         let ep =
             run_episode(env.as_mut(), Mode::Train, id, &mut rng(1, id), |_, r| Ok(random_action(&space, r)))
                 .expect("episode");
@@ -85,7 +92,7 @@ fn trained(run: &Path) -> Setup {
 /// largest absolute difference in steps, and how many pairs change side of the τ clip.
 fn bf16_agreement(config: &ExperimentConfig, store: &ReplayStore, agent: &dyn Agent, metric: &GoalMetric) {
     println!("landmarks pairs mean_abs_diff max_abs_diff tau_flips");
-    for k in LANDMARKS {
+    for &k in landmark_counts() {
         let [exact, low] = [Precision::F32, Precision::Bf16].map(|precision| {
             let cfg = PlannerConfig { landmarks: k, precision, ..config.planner.clone() };
             build_map(store, agent, &cfg, config.distance, metric, &mut rng(3, k as u64)).expect("map")
@@ -120,12 +127,13 @@ fn main() {
     let settings = [1, 2].into_iter().flat_map(|t| [Precision::F32, Precision::Bf16].map(|p| (t, p)));
     for (threads, precision) in settings {
         tch::set_num_threads(threads);
-        for k in LANDMARKS {
-            let cfg = PlannerConfig { landmarks: k, candidates: 2000, precision, ..config.planner.clone() };
+        let (candidates, repeats) = common::sized((2000, 3), (50, 1));
+        for &k in landmark_counts() {
+            let cfg = PlannerConfig { landmarks: k, candidates, precision, ..config.planner.clone() };
             let mut r = rng(2, k as u64);
             let (mut refresh, mut goal, mut step) = (Vec::new(), Vec::new(), Vec::new());
             let mut planner = None;
-            for _ in 0..3 {
+            for _ in 0..repeats {
                 let t = Instant::now();
                 let map =
                     build_map(&store, agent.as_ref(), &cfg, config.distance, &env.goal_metric(), &mut r)
@@ -135,7 +143,7 @@ fn main() {
             }
             let mut planner = planner.expect("a planner");
             let mut obs = env.reset(Mode::Test, &mut r);
-            for _ in 0..20 {
+            for _ in 0..common::sized(20, 1) {
                 let t = Instant::now();
                 planner.set_goal(agent.as_ref(), &obs.desired_goal).expect("goal");
                 goal.push(ms(t));

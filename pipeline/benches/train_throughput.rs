@@ -18,6 +18,8 @@ use indicatif::ProgressBar;
 use landmark::config::ExperimentConfig;
 use landmark::stages::train::{StepTimes, Trainer};
 
+mod common;
+
 /// Episodes before the measurement: the planner drives episodes from here on.
 const WARM: u64 = 6;
 
@@ -28,24 +30,34 @@ fn per_episode(t: &StepTimes, before: &StepTimes, episodes: u64) -> Vec<(&'stati
 fn measure(name: &str, episodes: u64) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../experiments/{name}.toml"));
     let paper = ExperimentConfig::load(&path, "paper", &[]).expect("the experiment's paper config");
-    let total = WARM + episodes;
-    let sets = [
+    let warm = common::sized(WARM, 3);
+    let total = warm + episodes;
+    let mut sets = vec![
         format!("train.episodes={total}"),
         format!("train.eval_every={total}"),
         format!("train.checkpoint_every={total}"),
         // Kept checkpoints (AntMaze keeps every 500th) would not fall on the bench's cadence.
         "train.keep_every=0".to_string(),
         "train.warmup_episodes=2".to_string(),
-        format!("planner.warmup_episodes={}", WARM.min(paper.planner.warmup_episodes)),
+        format!("planner.warmup_episodes={}", warm.min(paper.planner.warmup_episodes)),
         "train.threads=1".to_string(),
     ];
+    if common::smoke() {
+        let tiny = [
+            "train.updates_per_episode=2",
+            "train.eval_episodes=1",
+            "planner.eval_maps=1",
+            "planner.landmarks=8",
+        ];
+        sets.extend(tiny.map(String::from));
+    }
     let config = ExperimentConfig::load(&path, "paper", &sets).expect("the bench overrides");
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().expect("a temporary run folder");
     let run = dir.path().join("run");
     let mut trainer = Trainer::open(&config, &run, false).expect("a trainer");
     let bar = ProgressBar::hidden();
-    trainer.run(Some(WARM), &bar).expect("warm-up episodes");
+    trainer.run(Some(warm), &bar).expect("warm-up episodes");
     let (before, steps_before) = (trainer.step_times().clone(), trainer.progress().env_steps);
     trainer.run(Some(episodes), &bar).expect("measured episodes");
     let after = trainer.step_times().clone();
@@ -82,7 +94,8 @@ fn measure(name: &str, episodes: u64) {
 fn main() {
     let names: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let names = if names.is_empty() { vec!["pointmaze".into(), "antmaze".into()] } else { names };
-    let episodes = std::env::var("BENCH_EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    let episodes =
+        std::env::var("BENCH_EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(common::sized(20, 1));
     for name in names {
         measure(&name, episodes);
     }

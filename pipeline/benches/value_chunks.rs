@@ -14,11 +14,14 @@ use landmark::config::ExperimentConfig;
 use landmark::env::{self, Mode, random_action};
 use landmark::rng::rng;
 
+mod common;
+
 const ROWS: usize = 160_000;
 const CHUNKS: [usize; 7] = [256, 512, 1_024, 2_048, 4_096, 8_192, 16_384];
 
 fn main() {
     tch::set_num_threads(1);
+    let (rows, repeats) = common::sized((ROWS, 5), (4_096, 1));
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/antmaze.toml");
     let config = ExperimentConfig::load(&path, "paper", &[]).expect("antmaze config");
     let mut env = env::make("antmaze", &config.env_config).expect("antmaze (run `make setup`)");
@@ -29,15 +32,15 @@ fn main() {
     let space = env.spec().action.clone();
     let mut r = rng(1, 0);
     let mut s = env.reset(Mode::Train, &mut r);
-    while obs.len() < ROWS * s.obs.len() {
+    while obs.len() < rows * s.obs.len() {
         obs.extend(&s.obs);
         goals.extend(&s.achieved_goal);
         s = env.step(random_action(&space, &mut r).as_action()).observation;
     }
     let reference = agent.values_in_chunks(&obs, &goals, Precision::F32, 16_384).expect("values");
-    println!("{ROWS} rows of Q(s, pi(s, g), g), one thread, f32: median of 5 (min)");
+    println!("{rows} rows of Q(s, pi(s, g), g), one thread, f32: median of {repeats} (min)");
     for chunk in CHUNKS {
-        let mut times: Vec<f64> = (0..5)
+        let mut times: Vec<f64> = (0..repeats)
             .map(|_| {
                 let t = Instant::now();
                 let v = agent.values_in_chunks(&obs, &goals, Precision::F32, chunk).expect("values");
@@ -50,6 +53,10 @@ fn main() {
             })
             .collect();
         times.sort_by(|a, b| a.partial_cmp(b).expect("finite times"));
-        println!("chunk {chunk:>6}: {:>6.0} ms ({:>6.0}), values bit-equal", times[2], times[0]);
+        println!(
+            "chunk {chunk:>6}: {:>6.0} ms ({:>6.0}), values bit-equal",
+            times[times.len() / 2],
+            times[0]
+        );
     }
 }
