@@ -2,8 +2,9 @@
 # Copies the small result tables of the runs under RUNS (default runs/paper) into the
 # repository's results folder (default results/paper), one folder per run:
 # results/paper/<experiment>/seed-<n>/{config.toml, metrics.parquet, eval*.parquet (`evaluate`'s
-# tables, the rule ablation's eval-rule-* among them), ablation*.parquet}, whichever the run has. Replay shards, checkpoints, maps
-# and the shards of a sharded sweep (NAME-i-of-n.parquet, merged into NAME.parquet) stay behind.
+# tables, the rule ablation's eval-rule-* among them), ablation*.parquet}, whichever the run has.
+# Replay shards, checkpoints, maps and the shards of a sharded sweep (NAME-i-of-n.parquet,
+# merged into NAME.parquet) stay behind.
 # Safe on runs still training: the trainer replaces metrics.parquet by rename, and each copy
 # lands under a temporary name first.
 #

@@ -137,15 +137,20 @@ fn seeds(runs: &[&Run]) -> String {
     format!("seeds: {} ({})", list.join(", "), runs.len())
 }
 
+/// The smallest and largest env steps the runs trained to (`None` when none recorded any).
+fn reached_range<'m>(metrics: impl Iterator<Item = &'m Metrics>) -> Result<Option<(f64, f64)>> {
+    let mut range: Option<(f64, f64)> = None;
+    for m in metrics {
+        if let Some(s) = summary::max_env_steps(&m.df)? {
+            range = Some(range.map_or((s, s), |(lo, hi)| (lo.min(s), hi.max(s))));
+        }
+    }
+    Ok(range)
+}
+
 /// "budget: E episodes, S env steps" with ranges over seeds.
 fn budget(metrics: &[&Metrics]) -> Result<String> {
     let episodes: Vec<u64> = metrics.iter().filter_map(|m| m.run.config.episodes).collect();
-    let mut reached = Vec::new();
-    for m in metrics {
-        if let Some(s) = summary::max_env_steps(&m.df)? {
-            reached.push(s);
-        }
-    }
     let range = |lo: f64, hi: f64, f: &dyn Fn(f64) -> String| {
         if (hi - lo).abs() < 0.5 { f(lo) } else { format!("{}–{}", f(lo), f(hi)) }
     };
@@ -153,12 +158,9 @@ fn budget(metrics: &[&Metrics]) -> Result<String> {
         (Some(&a), Some(&b)) => format!("{} episodes", range(a as f64, b as f64, &|v| format!("{v:.0}"))),
         _ => "episodes not set".to_string(),
     };
-    let st = if reached.is_empty() {
-        "no env steps recorded".to_string()
-    } else {
-        let lo = reached.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = reached.iter().copied().fold(0.0, f64::max);
-        format!("{} env steps", range(lo, hi, &|v| steps(v)))
+    let st = match reached_range(metrics.iter().copied())? {
+        None => "no env steps recorded".to_string(),
+        Some((lo, hi)) => format!("{} env steps", range(lo, hi, &|v| steps(v))),
     };
     Ok(format!("budget: {ep}, {st} (trained, per seed)"))
 }
@@ -237,13 +239,9 @@ fn final_stats(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Resul
             "; P(planner > HER alone) = {p:.2}, 95% CI [{lo:.2}, {hi:.2}] (rliable's probability of improvement, ties half; stratified percentile bootstrap over seeds, {RESAMPLES} resamples)"
         );
     }
-    let mut reached = Vec::new();
-    for m in planner.iter().chain(baseline) {
-        reached.extend(summary::max_env_steps(&m.df)?);
-    }
-    let (lo, hi) =
-        (reached.iter().copied().fold(f64::INFINITY, f64::min), reached.iter().copied().fold(0.0, f64::max));
-    if hi - lo > 0.5 {
+    if let Some((lo, hi)) = reached_range(planner.iter().chain(baseline).copied())?
+        && hi - lo > 0.5
+    {
         let _ = write!(
             s,
             " (the runs stopped at different budgets, {} to {} env steps: see per seed above)",
@@ -280,7 +278,7 @@ fn band_note(lines: &[Line]) -> String {
 /// Evaluations averaged for each seed's recent success in [`per_seed`].
 const RECENT_EVALS: usize = 10;
 
-/// "`label`, per seed: `seed-1` 1.00 at 1.00M (last 10: 0.92), …": each run's own last evaluation
+/// "`label`, per seed, …: seed 1 1.00 at 1M (last 10: 0.92), …": each run's own last evaluation
 /// of `metric` and the mean of its last [`RECENT_EVALS`] evaluations, or `None` without any.
 fn per_seed(label: &str, group: &[&Metrics], metric: &str) -> Result<Option<String>> {
     let mut parts = Vec::new();
@@ -695,7 +693,7 @@ fn sampler_figure(
         }
     }
     let lines: Vec<Line> =
-        series.into_iter().map(|(label, points)| Line { label, band: Band::points(&points, 1) }).collect();
+        series.into_iter().map(|(label, points)| Line { label, band: Band::points(&points) }).collect();
     plot::line_chart(&w.file(&format!("{file}.png")), &axes, &lines)?;
     w.md.push_str(&t.to_markdown());
     w.md.push('\n');
@@ -768,21 +766,18 @@ const RULE_VARIANTS: &[&str] = &[
     "ours",
 ];
 
-/// A run's `evaluate` tables: `eval.parquet` and `eval-<name>.parquet`, but not the rule
-/// ablation's `eval-rule-*` (its own section), sorted by name.
-fn eval_tables(run: &Run) -> Vec<PathBuf> {
-    let mut out: Vec<PathBuf> = std::fs::read_dir(&run.dir)
+/// A run's `evaluate` tables as `(file name, path)`: `eval.parquet` and `eval-<name>.parquet`,
+/// but not the rule ablation's `eval-rule-*` (its own section).
+fn eval_tables(run: &Run) -> Vec<(String, PathBuf)> {
+    std::fs::read_dir(&run.dir)
         .into_iter()
         .flatten()
         .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        .map(|e| (e.file_name().to_string_lossy().to_string(), e.path()))
+        .filter(|(name, _)| {
             name.starts_with("eval") && name.ends_with(".parquet") && !name.starts_with("eval-rule-")
         })
-        .collect();
-    out.sort();
-    out
+        .collect()
 }
 
 /// Every run's `evaluate` tables, a row per table and planner setting: the checkpoint's env
@@ -803,10 +798,9 @@ fn evaluations(w: &mut Writer, all: &[Run]) -> Result<()> {
     ]);
     for run in all {
         let mut tables_of_run = Vec::new();
-        for path in eval_tables(run) {
+        for (name, path) in eval_tables(run) {
             let df = tables::read(&path, tables::EVAL)?;
             let trained = summary::column_max(&df, "trained_env_steps")?;
-            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
             tables_of_run.push((trained.unwrap_or(f64::NAN), name, summary::eval_by_planner(&df, &path)?));
         }
         tables_of_run.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));

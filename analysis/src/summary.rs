@@ -62,10 +62,10 @@ impl Band {
         self.seeds > 1
     }
 
-    /// A band of single values (no spread) over `(x, value)` points of `seeds` seeds.
-    pub fn points(points: &[(f64, f64)], seeds: usize) -> Band {
+    /// One series of `(x, value)` points, as one seed's curve (no spread).
+    pub fn points(points: &[(f64, f64)]) -> Band {
         let (x, mean): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
-        Band { lo: mean.clone(), hi: mean.clone(), n: vec![seeds; x.len()], x, mean, seeds }
+        Band { lo: mean.clone(), hi: mean.clone(), n: vec![1; x.len()], x, mean, seeds: 1 }
     }
 
     /// How many leading points every seed reached.
