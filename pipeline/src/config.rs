@@ -43,6 +43,10 @@ pub const DEFAULT_PROFILE: &str = "quick";
 /// Name of the resolved config inside a run folder.
 pub const RESOLVED_FILE: &str = "config.toml";
 
+/// The most evaluation episodes one evaluation may have (`train.eval_episodes`): the trainer keys
+/// each one's RNG stream by a 16-bit index.
+pub const MAX_EVAL_EPISODES: u32 = 1 << 16;
+
 /// The training loop's budget and schedule (`[train]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -427,6 +431,15 @@ impl TrainConfig {
         }
         at_least("train.eval_every", self.eval_every, 1)?;
         at_least("train.eval_episodes", self.eval_episodes.into(), 1)?;
+        if self.eval_episodes > MAX_EVAL_EPISODES {
+            return Err(Invalid::new(
+                "train.eval_episodes",
+                format!(
+                    "`train.eval_episodes` = {} is out of range; it must be at most {MAX_EVAL_EPISODES}",
+                    self.eval_episodes
+                ),
+            ));
+        }
         at_least("train.checkpoint_every", self.checkpoint_every, 1)?;
         at_least("train.keep_checkpoints", self.keep_checkpoints.into(), 1)?;
         if !self.keep_every.is_multiple_of(self.checkpoint_every) {
@@ -1033,6 +1046,10 @@ episodes = 30
             ("train.replay_capacity=100", "`train.replay_capacity` = 100 is out of range"),
             ("train.eval_every=0", "`train.eval_every` = 0 is out of range"),
             ("train.eval_episodes=0", "`train.eval_episodes` = 0 is out of range"),
+            (
+                "train.eval_episodes=65537",
+                "`train.eval_episodes` = 65537 is out of range; it must be at most 65536",
+            ),
             ("train.checkpoint_every=0", "`train.checkpoint_every` = 0 is out of range"),
             ("train.keep_checkpoints=0", "`train.keep_checkpoints` = 0 is out of range"),
             ("train.keep_every=7", "`train.keep_every` = 7 is not a multiple of `train.checkpoint_every`"),

@@ -13,7 +13,7 @@ use indicatif::ProgressBar;
 use rand::Rng as _;
 
 use crate::agent::{Agent, Precision};
-use crate::config::ExperimentConfig;
+use crate::config::{ExperimentConfig, MAX_EVAL_EPISODES};
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::accuracy::{Accuracy, distance_accuracy};
@@ -41,6 +41,16 @@ const STREAM_MAP: u64 = 6 << 60;
 const STREAM_EVAL_MAP: u64 = 7 << 60;
 // 8 and 9 are build-map's and evaluate's; 10 is ablate's.
 const STREAM_ACCURACY: u64 = 11 << 60;
+
+/// The RNG of episode `i` of the evaluation after training episode `episode`, in stream family
+/// `family`. Keyed by the episode, successive evaluations draw other reset noise and other
+/// train-mode pairs instead of replaying the same few episodes on a changing agent; the planned
+/// and the plain test episode `i` of one evaluation share it, so they start alike.
+fn eval_rng(seed: u64, family: u64, episode: u64, i: u64) -> Rng {
+    // The config bounds `i` (`MAX_EVAL_EPISODES`, the low 16 bits); 2^44 episodes are out of reach.
+    debug_assert!(i < u64::from(MAX_EVAL_EPISODES) && episode < 1 << 44);
+    rng(seed, family | (episode << 16) | i)
+}
 
 /// Goals × states per goal of the distance-accuracy pairs measured at each evaluation.
 const ACCURACY_PAIRS: (usize, usize) = (20, 10);
@@ -532,7 +542,7 @@ impl Trainer {
         for j in 0..maps {
             let mut planner = self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16) | j)?;
             for i in (j * n).div_ceil(maps)..((j + 1) * n).div_ceil(maps) {
-                let mut r = rng(self.config.train.seed, STREAM_EVAL_TEST | i);
+                let mut r = eval_rng(self.config.train.seed, STREAM_EVAL_TEST, self.progress.episode, i);
                 let agent = self.agent.as_ref();
                 let o = planned_outcome(
                     self.env.as_mut(),
@@ -571,7 +581,7 @@ impl Trainer {
         let (agent, escape) = (self.agent.as_ref(), self.config.train.escape_stuck);
         (0..n)
             .map(|i| {
-                let mut r: Rng = rng(self.config.train.seed, stream | i);
+                let mut r = eval_rng(self.config.train.seed, stream, self.progress.episode, i);
                 run_until_success(self.env.as_mut(), mode, &mut r, escape, |obs, r| {
                     Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
                 })
@@ -611,5 +621,37 @@ impl Trainer {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn draws(mut r: Rng) -> [u64; 4] {
+        std::array::from_fn(|_| r.random())
+    }
+
+    #[test]
+    fn eval_streams_change_with_the_evaluation_and_pair_plain_with_planned() {
+        let base = draws(eval_rng(1, STREAM_EVAL_TEST, 50, 3));
+        // The planned and the plain test episode 3 of the same evaluation: the same stream.
+        assert_eq!(base, draws(eval_rng(1, STREAM_EVAL_TEST, 50, 3)));
+        // Another evaluation, another episode index, family or seed: other streams.
+        for other in [
+            eval_rng(1, STREAM_EVAL_TEST, 100, 3),
+            eval_rng(1, STREAM_EVAL_TEST, 50, 4),
+            eval_rng(1, STREAM_EVAL_TRAIN, 50, 3),
+            eval_rng(2, STREAM_EVAL_TEST, 50, 3),
+            eval_rng(1, STREAM_EVAL_TEST, 51, 3),
+        ] {
+            assert_ne!(base, draws(other));
+        }
+        // The largest episode index of one evaluation stays clear of the next evaluation's first.
+        let last = u64::from(MAX_EVAL_EPISODES) - 1;
+        assert_ne!(
+            draws(eval_rng(1, STREAM_EVAL_TEST, 50, last)),
+            draws(eval_rng(1, STREAM_EVAL_TEST, 51, 0))
+        );
     }
 }
