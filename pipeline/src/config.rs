@@ -162,7 +162,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         env: env::NAMES[0].to_string(),
         algo: Algo::Ddpg,
         seeds: default_seeds(),
-        env_config: EnvConfig { ant: Some(env::AntModel::default()), ..EnvConfig::default() },
+        env_config: EnvConfig { ant: Some(env::AntModel::default()), train_horizon: Some(1), ..EnvConfig::default() },
         distance: DistanceKind::default(),
         ddpg: Some(DdpgConfig::default()),
         dqn: Some(DqnConfig::default()),

@@ -107,7 +107,8 @@ impl<A: MazeAgent> MazeEnv<A> {
     /// The env of `task` with `agent` (whose simulation must hold `task`'s maze).
     pub fn new(task: MazeTask, agent: A, config: &EnvConfig) -> Self {
         let b = task.maze.bounds();
-        let horizon = task.train_horizon.max(task.test_horizon) as f32;
+        let train_horizon = config.train_horizon.unwrap_or(task.train_horizon);
+        let horizon = train_horizon.max(task.test_horizon) as f32;
         let mut obs = BoxSpace::uniform(A::OBS_DIM, f32::NEG_INFINITY, f32::INFINITY);
         // Position within the maze, time within the longest episode; the rest is unbounded.
         (obs.low[0], obs.high[0], obs.low[1], obs.high[1]) = (b.min[0], b.max[0], b.min[1], b.max[1]);
@@ -118,7 +119,7 @@ impl<A: MazeAgent> MazeEnv<A> {
             observation: obs,
             goal: BoxSpace { low: b.min.to_vec(), high: b.max.to_vec() },
             action: action.clone(),
-            train_horizon: task.train_horizon,
+            train_horizon,
             test_horizon: task.test_horizon,
             delta: task.delta,
             reward: config.reward,
@@ -526,6 +527,24 @@ mod tests {
         let gymnasium = EnvConfig { ant: Some(AntModel::Gymnasium), ..Default::default() };
         assert!(matches!(make("pointmaze", &gymnasium), Err(Error::Input(_))));
         assert!(make("antmaze-large", &gymnasium).is_ok());
+    }
+
+    #[test]
+    fn train_horizon_shortens_training_episodes_only() {
+        let short = EnvConfig { train_horizon: Some(200), ..Default::default() };
+        let mut env = make("pointmaze", &short).unwrap();
+        assert_eq!((env.spec().horizon(Mode::Train), env.spec().horizon(Mode::Test)), (200, 500));
+        // The episode ends (truncated) at the 200th training step and not before.
+        env.reset(Mode::Train, &mut rng(0, 0));
+        let ends: Vec<bool> = (0..200).map(|_| env.step(Action::Continuous(&[0.0, 0.0])).truncated).collect();
+        assert_eq!(ends.iter().position(|&e| e), Some(199));
+        let long = EnvConfig { train_horizon: Some(700), ..Default::default() };
+        let env = make("pointmaze", &long).unwrap();
+        // The time feature's bound follows the longest episode.
+        assert_eq!(env.spec().observation.high[6], 700.0 * TIME_SCALE);
+        assert!(matches!(make("reach2d", &short), Err(Error::Input(_))));
+        let zero = EnvConfig { train_horizon: Some(0), ..Default::default() };
+        assert!(matches!(make("antmaze", &zero), Err(Error::Input(_))));
     }
 
     #[test]

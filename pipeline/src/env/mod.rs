@@ -380,6 +380,10 @@ pub struct EnvConfig {
     /// The ant's motors and physics step (AntMaze envs only; unset: [`AntModel::Hiro`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ant: Option<AntModel>,
+    /// Steps of a training episode instead of the env's own train horizon (maze envs only; test
+    /// episodes keep theirs). The authors train AntMaze on 200-step episodes and test on 500.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub train_horizon: Option<u32>,
 }
 
 /// Names accepted by [`make`].
@@ -402,6 +406,12 @@ pub const NAMES: &[&str] = &[
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
     if config.fixed_start && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
         return Err(Error::input(format!("`env_config.fixed_start` is for the maze envs, not `{name}`")));
+    }
+    if config.train_horizon.is_some() && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
+        return Err(Error::input(format!("`env_config.train_horizon` is for the maze envs, not `{name}`")));
+    }
+    if config.train_horizon == Some(0) {
+        return Err(Error::input("`env_config.train_horizon` = 0 is out of range; it must be at least 1"));
     }
     if config.ant.is_some() && !name.starts_with("antmaze") {
         return Err(Error::input(format!("`env_config.ant` is for the AntMaze envs, not `{name}`")));
