@@ -162,9 +162,13 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         env: env::NAMES[0].to_string(),
         algo: Algo::Ddpg,
         seeds: default_seeds(),
-        env_config: EnvConfig { ant: Some(env::AntModel::default()), train_horizon: Some(1), ..EnvConfig::default() },
+        env_config: EnvConfig {
+            ant: Some(env::AntModel::default()),
+            train_horizon: Some(1),
+            ..EnvConfig::default()
+        },
         distance: DistanceKind::default(),
-        ddpg: Some(DdpgConfig::default()),
+        ddpg: Some(DdpgConfig { relative_goal: Some(vec![0]), ..DdpgConfig::default() }),
         dqn: Some(DqnConfig::default()),
         her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },

@@ -49,6 +49,12 @@ pub struct DdpgConfig {
     pub normalize: bool,
     /// Bound on normalised inputs.
     pub norm_clip: f32,
+    /// Observation indices of the achieved goal, one per goal dimension: when set, the networks
+    /// see the goal relative to the state, `g − obs[idx]`, instead of `g` (unset: the absolute
+    /// goal, as the paper's UVFA). In open space this makes "move towards the goal" the same
+    /// function everywhere; the observation still says where the agent is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relative_goal: Option<Vec<usize>>,
 }
 
 impl Default for DdpgConfig {
@@ -65,6 +71,7 @@ impl Default for DdpgConfig {
             clip_target: true,
             normalize: true,
             norm_clip: 5.0,
+            relative_goal: None,
         }
     }
 }
@@ -126,6 +133,14 @@ impl Ddpg {
             )));
         };
         let (obs_dim, goal_dim, action_dim) = (spec.obs_dim(), spec.goal_dim(), bounds.dim());
+        if let Some(idx) = &cfg.relative_goal
+            && (idx.len() != goal_dim || idx.iter().any(|&i| i >= obs_dim))
+        {
+            return Err(Error::input(format!(
+                "`ddpg.relative_goal` = {idx:?} must name {goal_dim} observation indices below {obs_dim} (`{}` has goal_dim {goal_dim}, obs_dim {obs_dim})",
+                spec.name
+            )));
+        }
         let (od, gd, ad) = (obs_dim as i64, goal_dim as i64, action_dim as i64);
         let net = |input: i64, output: i64| {
             let vs = nn::VarStore::new(device);
@@ -201,6 +216,9 @@ impl Ddpg {
     /// `[obs, goal]` rows, normalised when configured, as a tensor.
     fn inputs(&self, obs: &[f32], goals: &[f32]) -> Tensor {
         let (mut o, mut g) = (obs.to_vec(), goals.to_vec());
+        if let Some(idx) = &self.cfg.relative_goal {
+            relative_to(&mut g, obs, self.obs_dim, idx);
+        }
         if self.cfg.normalize {
             self.state.obs_norm.normalize(&mut o);
             self.state.goal_norm.normalize(&mut g);
@@ -335,8 +353,24 @@ impl Agent for Ddpg {
 
     fn observe(&mut self, episode: &Episode) {
         self.state.obs_norm.update(&episode.obs);
-        self.state.goal_norm.update(&episode.achieved_goal);
-        self.state.goal_norm.update(&episode.desired_goal);
+        match &self.cfg.relative_goal {
+            None => {
+                self.state.goal_norm.update(&episode.achieved_goal);
+                self.state.goal_norm.update(&episode.desired_goal);
+            }
+            // The goals the networks see: each step's desired goal and the episode's last
+            // achieved goal (a hindsight goal), both relative to the step's state.
+            Some(idx) => {
+                let (t, gd) = (episode.len(), episode.goal_dim);
+                let states = &episode.obs[..t * episode.obs_dim];
+                let mut desired = episode.desired_goal.clone();
+                relative_to(&mut desired, states, episode.obs_dim, idx);
+                let mut last = episode.achieved_goal[t * gd..].repeat(t);
+                relative_to(&mut last, states, episode.obs_dim, idx);
+                self.state.goal_norm.update(&desired);
+                self.state.goal_norm.update(&last);
+            }
+        }
     }
 
     fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
@@ -366,6 +400,15 @@ impl Agent for Ddpg {
         self.state = state;
         self.bf16.invalidate();
         Ok(())
+    }
+}
+
+/// `goals ← goals − obs[idx]` row by row (`goals` `idx.len()` wide, `obs` `obs_dim` wide).
+fn relative_to(goals: &mut [f32], obs: &[f32], obs_dim: usize, idx: &[usize]) {
+    for (g, o) in goals.chunks_exact_mut(idx.len()).zip(obs.chunks_exact(obs_dim)) {
+        for (x, &i) in g.iter_mut().zip(idx) {
+            *x -= o[i];
+        }
     }
 }
 
@@ -404,5 +447,29 @@ mod tests {
         let before = agent.values(obs, goals, Precision::F32).unwrap();
         agent.update(&batch).unwrap();
         assert_ne!(agent.values(obs, goals, Precision::F32).unwrap(), before);
+    }
+
+    #[test]
+    fn relative_goals_feed_the_networks_goal_minus_state() {
+        let spec = Reach2d::new(&Default::default()).spec().clone();
+        let (obs, goals) = ([1.0f32, 2.0, 7.5, 3.0, 14.0, 0.5], [2.5f32, 12.5, 7.0, 4.0, 1.0, 1.0]);
+        let shifted: Vec<f32> = goals.iter().zip(&obs).map(|(g, o)| g - o).collect();
+        let agent = |relative_goal: Option<Vec<usize>>| {
+            tch::manual_seed(7);
+            let cfg = DdpgConfig { normalize: false, relative_goal, ..DdpgConfig::default() };
+            Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap()
+        };
+        let (absolute, relative) = (agent(None), agent(Some(vec![0, 1])));
+        let v = relative.values(&obs, &goals, Precision::F32).unwrap();
+        assert_eq!(v, absolute.values(&obs, &shifted, Precision::F32).unwrap());
+        assert_ne!(v, absolute.values(&obs, &goals, Precision::F32).unwrap());
+        for bad in [vec![0], vec![0, 2]] {
+            let cfg = DdpgConfig { relative_goal: Some(bad), ..DdpgConfig::default() };
+            let err = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).err().unwrap();
+            assert!(
+                matches!(err, Error::Input(_)) && err.to_string().contains("ddpg.relative_goal"),
+                "{err}"
+            );
+        }
     }
 }

@@ -407,7 +407,9 @@ pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
     if config.fixed_start && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
         return Err(Error::input(format!("`env_config.fixed_start` is for the maze envs, not `{name}`")));
     }
-    if config.train_horizon.is_some() && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
+    if config.train_horizon.is_some()
+        && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex")
+    {
         return Err(Error::input(format!("`env_config.train_horizon` is for the maze envs, not `{name}`")));
     }
     if config.train_horizon == Some(0) {
