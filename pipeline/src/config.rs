@@ -888,9 +888,17 @@ episodes = 30
 
     #[test]
     fn the_sparse_antmazes_reward_within_the_authors_radius() {
-        for name in ["antmaze", "antmaze-large", "antmaze-complex", "antmaze-fps", "antmaze-levels"] {
+        // The authors' 0.1 in the 12-wide maze; twice it in the 24-wide one, whose critic could
+        // not resolve 0.1 (BENCHMARKS, Large AntMaze); the complex maze is not measured yet.
+        for (name, radius) in [
+            ("antmaze", 0.1),
+            ("antmaze-fps", 0.1),
+            ("antmaze-levels", 0.1),
+            ("antmaze-large", 0.2),
+            ("antmaze-complex", 0.1),
+        ] {
             let c = ExperimentConfig::load(&experiment(name), "paper", &[]).unwrap();
-            assert_eq!(c.her.reward_delta, Some(0.1), "{name}");
+            assert_eq!(c.her.reward_delta, Some(radius), "{name}");
         }
         let dense = ExperimentConfig::load(&experiment("antmaze-large-dense"), "paper", &[]).unwrap();
         assert_eq!(dense.her.reward_delta, None);

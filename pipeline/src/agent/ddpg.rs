@@ -454,15 +454,17 @@ mod tests {
         let spec = Reach2d::new(&Default::default()).spec().clone();
         let (obs, goals) = ([1.0f32, 2.0, 7.5, 3.0, 14.0, 0.5], [2.5f32, 12.5, 7.0, 4.0, 1.0, 1.0]);
         let shifted: Vec<f32> = goals.iter().zip(&obs).map(|(g, o)| g - o).collect();
-        let agent = |relative_goal: Option<Vec<usize>>| {
-            tch::manual_seed(7);
-            let cfg = DdpgConfig { normalize: false, relative_goal, ..DdpgConfig::default() };
-            Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap()
-        };
-        let (absolute, relative) = (agent(None), agent(Some(vec![0, 1])));
-        let v = relative.values(&obs, &goals, Precision::F32).unwrap();
-        assert_eq!(v, absolute.values(&obs, &shifted, Precision::F32).unwrap());
-        assert_ne!(v, absolute.values(&obs, &goals, Precision::F32).unwrap());
+        // One set of weights read both ways (a global tch seed would race with parallel tests).
+        let cfg = DdpgConfig { normalize: false, ..DdpgConfig::default() };
+        let mut agent = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let (on_shifted, on_goals) = (
+            agent.values(&obs, &shifted, Precision::F32).unwrap(),
+            agent.values(&obs, &goals, Precision::F32).unwrap(),
+        );
+        agent.cfg.relative_goal = Some(vec![0, 1]);
+        let v = agent.values(&obs, &goals, Precision::F32).unwrap();
+        assert_eq!(v, on_shifted);
+        assert_ne!(v, on_goals);
         for bad in [vec![0], vec![0, 2]] {
             let cfg = DdpgConfig { relative_goal: Some(bad), ..DdpgConfig::default() };
             let err = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).err().unwrap();
