@@ -404,13 +404,12 @@ pub const NAMES: &[&str] = &[
 
 /// Build the env registered under `name`.
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
-    if config.fixed_start && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex") {
-        return Err(Error::input(format!("`env_config.fixed_start` is for the maze envs, not `{name}`")));
-    }
-    if config.train_horizon.is_some()
-        && !matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex")
+    let maze = matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex");
+    for (key, set) in [("fixed_start", config.fixed_start), ("train_horizon", config.train_horizon.is_some())]
     {
-        return Err(Error::input(format!("`env_config.train_horizon` is for the maze envs, not `{name}`")));
+        if set && !maze {
+            return Err(Error::input(format!("`env_config.{key}` is for the maze envs, not `{name}`")));
+        }
     }
     if config.train_horizon == Some(0) {
         return Err(Error::input("`env_config.train_horizon` = 0 is out of range; it must be at least 1"));

@@ -47,9 +47,14 @@ const STREAM_ACCURACY: u64 = 11 << 60;
 /// train-mode pairs instead of replaying the same few episodes on a changing agent; the planned
 /// and the plain test episode `i` of one evaluation share it, so they start alike.
 fn eval_rng(seed: u64, family: u64, episode: u64, i: u64) -> Rng {
+    rng(seed, eval_stream(family, episode, i))
+}
+
+/// Stream `i` of `family` at the evaluation after training episode `episode` (episodes and maps).
+fn eval_stream(family: u64, episode: u64, i: u64) -> u64 {
     // The config bounds `i` (`MAX_EVAL_EPISODES`, the low 16 bits); 2^44 episodes are out of reach.
     debug_assert!(i < u64::from(MAX_EVAL_EPISODES) && episode < 1 << 44);
-    rng(seed, family | (episode << 16) | i)
+    family | (episode << 16) | i
 }
 
 /// Goals × states per goal of the distance-accuracy pairs measured at each evaluation.
@@ -540,7 +545,7 @@ impl Trainer {
         let mut out = Vec::new();
         let mut last = None;
         for j in 0..maps {
-            let mut planner = self.fresh_planner(STREAM_EVAL_MAP | (self.progress.episode << 16) | j)?;
+            let mut planner = self.fresh_planner(eval_stream(STREAM_EVAL_MAP, self.progress.episode, j))?;
             for i in (j * n).div_ceil(maps)..((j + 1) * n).div_ceil(maps) {
                 let mut r = eval_rng(self.config.train.seed, STREAM_EVAL_TEST, self.progress.episode, i);
                 let agent = self.agent.as_ref();
