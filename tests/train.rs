@@ -567,6 +567,60 @@ fn her_ddpg_learns_an_open_plane() {
 }
 
 #[test]
+fn a_learned_critic_puts_a_state_at_its_own_goal_and_training_episodes_move() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sets = [
+        "env=plane-open",
+        "planner.enabled=false",
+        "train.episodes=60",
+        "train.updates_per_episode=20",
+        "train.eval_every=20",
+        "train.eval_episodes=5",
+        "ddpg.hidden=[64, 64]",
+        "her.future_window=20",
+    ];
+    let cfg = config("reach2d", &sets);
+    let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
+    t.run(None, &ProgressBar::hidden()).unwrap();
+    let log = MetricsLog::read(&tmp.path().join("run/metrics.parquet")).unwrap();
+    let series = |name: &str| -> Vec<f64> {
+        log.rows().iter().filter(|r| r.metric == name).map(|r| r.value).collect()
+    };
+    let (own, moved) = (series("self_value"), series("goal_displacement"));
+    assert_eq!((own.len(), moved.len()), (3, 3), "one of each per evaluation: {own:?} {moved:?}");
+    // The same learner's −V from replay states to achieved goals more than 4δ (2.0) away. At its
+    // own goal the point can hold still (reward 0 at once); a far goal takes several steps.
+    let (store, agent) = (t.store(), t.agent());
+    let plane = env::make("plane-open", &Default::default()).unwrap();
+    let mut r = rng(7, 0);
+    let (mut obs, mut goals) = (Vec::new(), Vec::new());
+    while goals.len() < 2 * 256 {
+        let (e, i) = store.sample_index(&mut r);
+        let (f, j) = store.sample_index(&mut r);
+        let (s, g) = (store.episode(e), store.episode(f).achieved_goal(j));
+        if plane.goal_distance(s.achieved_goal(i), g) > 2.0 {
+            obs.extend_from_slice(s.obs(i));
+            goals.extend_from_slice(g);
+        }
+    }
+    let d = agent::distances(agent, &obs, &goals, agent::DistanceKind::NegV, Precision::F32).unwrap();
+    let far = mean(d.iter().map(|&x| f64::from(x)));
+    let last = *own.last().unwrap();
+    // Measured 0.43–0.53 of `far` over seeds 1–4; a draw of other goals in place of the own would
+    // be ≈ 0.85 of it.
+    assert!(last < 0.7 * far, "own goal −V {own:?}, goals beyond 4δ {far}");
+    // Each window's displacement is its 20 episodes' mean first-to-last achieved-goal distance.
+    for (w, &m) in moved.iter().enumerate() {
+        let d = (20 * w..20 * (w + 1)).map(|e| {
+            let ep = store.episode(e);
+            f64::from(plane.goal_distance(ep.achieved_goal(0), ep.achieved_goal(ep.len())))
+        });
+        let want = mean(d);
+        assert!((m - want).abs() < 1e-9 && m > 0.0, "window {w}: recorded {m}, replay {want}");
+    }
+}
+
+#[test]
 fn a_warm_start_preloads_a_collected_replay() {
     let tmp = tempfile::tempdir().unwrap();
     let demo = tmp.path().join("demo");

@@ -40,6 +40,15 @@ pub const MDE_NETWORK: &str = "mde_network";
 pub const MAX_DISTANCE: &str = "max_distance";
 /// \[eval\] Largest network distance estimate (where an oracle exists).
 pub const MAX_DISTANCE_NETWORK: &str = "max_distance_network";
+/// \[eval\] Mean `−V(s, ag(s))` over replay states: the critic's cost of a goal the state already
+/// meets (for small values ≈ steps; bounded by `1/(1−γ)` with `clip_target`, so always finite).
+/// Near 0 when it resolves `her.reward_delta`; tens when the reward radius is too fine for the
+/// goal scale (Large AntMaze at 0.1).
+pub const SELF_VALUE: &str = "self_value";
+/// \[train\] Mean distance, in the env's goal metric, between the first and the last achieved
+/// goal of the training episodes since the last evaluation: ≈ 0 while the agent does not move
+/// what the goal measures (an ant that has not learned to walk).
+pub const GOAL_DISPLACEMENT: &str = "goal_displacement";
 /// \[map\] Milliseconds to refresh the map (landmark sampling, edge weights, shortest paths).
 pub const PLANNER_REFRESH_MS: &str = "planner_refresh_ms";
 /// \[map\] Milliseconds of per-goal planner work (one batched call plus the min-plus).
@@ -58,6 +67,8 @@ pub const NAMES: &[&str] = &[
     MDE_NETWORK,
     MAX_DISTANCE,
     MAX_DISTANCE_NETWORK,
+    SELF_VALUE,
+    GOAL_DISPLACEMENT,
     PLANNER_REFRESH_MS,
     PLANNER_GOAL_MS,
     PLANNER_STEP_MS,
@@ -397,7 +408,7 @@ mod tests {
             assert_eq!(p.to_string(), p.as_str());
         }
         assert!("Train".parse::<Phase>().is_err());
-        assert_eq!(NAMES.len(), 12);
+        assert_eq!(NAMES.len(), 14);
         assert!(NAMES.iter().all(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_lowercase() || c == '_')));
     }
 }

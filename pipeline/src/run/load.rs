@@ -44,6 +44,10 @@ pub struct Window {
     pub critic: (f64, u64),
     /// Sum and count of actor losses.
     pub actor: (f64, u64),
+    /// Sum and count of the episodes' achieved-goal displacement (first to last). Absent from
+    /// checkpoints written before it existed, where it starts empty: it only feeds a diagnostic.
+    #[serde(default)]
+    pub displacement: (f64, u64),
 }
 
 impl Progress {

@@ -12,7 +12,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use rand::Rng as _;
 
-use crate::agent::{Agent, Precision};
+use crate::agent::{Agent, DistanceKind, Precision, distances};
 use crate::config::{ExperimentConfig, MAX_EVAL_EPISODES};
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
@@ -41,6 +41,7 @@ const STREAM_MAP: u64 = 6 << 60;
 const STREAM_EVAL_MAP: u64 = 7 << 60;
 // 8 and 9 are build-map's and evaluate's; 10 is ablate's.
 const STREAM_ACCURACY: u64 = 11 << 60;
+const STREAM_SELF_VALUE: u64 = 12 << 60;
 
 /// The RNG of episode `i` of the evaluation after training episode `episode`, in stream family
 /// `family`. Keyed by the episode, successive evaluations draw other reset noise and other
@@ -59,6 +60,9 @@ fn eval_stream(family: u64, episode: u64, i: u64) -> u64 {
 
 /// Goals × states per goal of the distance-accuracy pairs measured at each evaluation.
 const ACCURACY_PAIRS: (usize, usize) = (20, 10);
+
+/// Replay states whose value of their own achieved goal each evaluation measures.
+const SELF_VALUE_STATES: usize = 256;
 
 /// What a finished training reports.
 #[derive(Clone, Debug, PartialEq)]
@@ -397,6 +401,9 @@ impl Trainer {
         self.progress.env_steps += episode.len() as u64;
         self.progress.window.episodes += 1;
         self.progress.window.successes += u64::from(episode.is_success.iter().any(|s| *s));
+        let moved = self.env.goal_distance(episode.achieved_goal(0), episode.achieved_goal(episode.len()));
+        self.progress.window.displacement.0 += f64::from(moved);
+        self.progress.window.displacement.1 += 1;
         self.store.push(episode.clone())?;
         self.pending.push(episode);
         self.progress.episode += 1;
@@ -496,6 +503,8 @@ impl Trainer {
                 row(&mut self.metrics, Phase::Eval, metrics::MAX_DISTANCE, max);
             }
         }
+        let self_value = self.self_value()?;
+        row(&mut self.metrics, Phase::Eval, metrics::SELF_VALUE, self_value);
         let (plain_rate, train_rate) = (success_rate(&test), success_rate(&train));
         let test_rate = planned.as_deref().map_or(plain_rate, success_rate);
         row(&mut self.metrics, Phase::Eval, metrics::SUCCESS_RATE, test_rate);
@@ -508,6 +517,9 @@ impl Trainer {
                 metrics::SUCCESS_RATE,
                 w.successes as f64 / w.episodes as f64,
             );
+        }
+        if w.displacement.1 > 0 {
+            row(&mut self.metrics, Phase::Train, metrics::GOAL_DISPLACEMENT, mean(w.displacement));
         }
         if w.critic.1 > 0 {
             row(&mut self.metrics, Phase::Train, metrics::CRITIC_LOSS, w.critic.0 / w.critic.1 as f64);
@@ -530,9 +542,26 @@ impl Trainer {
         tracing::info!(
             episode = p.episode,
             env_steps = p.env_steps,
-            "eval: test success {test_rate:.2}, train-mode success {train_rate:.2}"
+            "eval: test success {test_rate:.2}, train-mode success {train_rate:.2}, \
+             own-goal −V {self_value:.1}"
         );
         Ok(())
+    }
+
+    /// Mean `−V(s, ag(s))` over [`SELF_VALUE_STATES`] replay states ([`metrics::SELF_VALUE`]);
+    /// the draw has its own stream, keyed by the episode.
+    fn self_value(&self) -> Result<f64> {
+        let mut r = rng(self.config.train.seed, STREAM_SELF_VALUE | self.progress.episode);
+        let (mut obs, mut goals) = (Vec::new(), Vec::new());
+        for _ in 0..SELF_VALUE_STATES {
+            let (e, t) = self.store.sample_index(&mut r);
+            let ep = self.store.episode(e);
+            obs.extend_from_slice(ep.obs(t));
+            goals.extend_from_slice(ep.achieved_goal(t));
+        }
+        let d = distances(self.agent.as_ref(), &obs, &goals, DistanceKind::NegV, Precision::F32)
+            .map_err(|e| self.stopped(e))?;
+        Ok(d.iter().map(|&x| f64::from(x)).sum::<f64>() / d.len() as f64)
     }
 
     /// Test-mode episodes driven by planners over maps built now from the whole replay (the
