@@ -42,12 +42,13 @@ pub const MAX_DISTANCE: &str = "max_distance";
 pub const MAX_DISTANCE_NETWORK: &str = "max_distance_network";
 /// \[eval\] Mean `−V(s, ag(s))` over replay states: the critic's cost of a goal the state already
 /// meets (for small values ≈ steps; bounded by `1/(1−γ)` with `clip_target`, so always finite).
-/// Near 0 when it resolves `her.reward_delta`; tens when the reward radius is too fine for the
-/// goal scale (Large AntMaze at 0.1).
+/// Small, and well below the value of far goals, when it resolves `her.reward_delta`; tens when
+/// the reward radius is too fine for the goal scale (Large AntMaze at 0.1: 17–58).
 pub const SELF_VALUE: &str = "self_value";
 /// \[train\] Mean distance, in the env's goal metric, between the first and the last achieved
-/// goal of the training episodes since the last evaluation: ≈ 0 while the agent does not move
-/// what the goal measures (an ant that has not learned to walk).
+/// goal of the training episodes since the last evaluation: what exploration noise alone gives
+/// while the agent has not learned to move what the goal measures (Large AntMaze at
+/// `reward_delta` 0.1: 1.2–3.1 per 500-step episode to 1M env steps; 4.5–6.5 once it walked).
 pub const GOAL_DISPLACEMENT: &str = "goal_displacement";
 /// \[map\] Milliseconds to refresh the map (landmark sampling, edge weights, shortest paths).
 pub const PLANNER_REFRESH_MS: &str = "planner_refresh_ms";
