@@ -34,8 +34,18 @@ pub const CURVES: &[&str] = &[
     "antmaze-large",
     "antmaze-large-dense",
 ];
-/// Experiments without a HER twin.
+/// Experiments without a HER twin; their setting variants (`<exp>-<variant>`) have none either.
 const NO_HER: &[&str] = &["fourroom", "antmaze-large", "antmaze-large-dense"];
+
+/// Whether experiment `name` has a HER-alone twin `<name>-her` to draw beside it.
+fn has_her_twin(name: &str) -> bool {
+    !NO_HER.iter().any(|b| is_variant_of(name, b))
+}
+
+/// Whether `name` is experiment `base` or one of its setting variants `<base>-<variant>`.
+fn is_variant_of(name: &str, base: &str) -> bool {
+    name.strip_prefix(base).is_some_and(|rest| rest.is_empty() || rest.starts_with('-'))
+}
 /// Experiments that only feed their own sections.
 const SPECIAL: &[&str] = &["antmaze-levels", "antmaze-fps", "reach2d-heatmap"];
 
@@ -392,7 +402,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         if let Some(b) = metric_band(&planner, "success_rate_no_planner")? {
             lines.push(Line { label: format!("{name} (same agent, no planner)"), band: b });
         }
-        if !NO_HER.contains(&name.as_str()) {
+        if has_her_twin(&name) {
             if let Some(b) = metric_band(&baseline, "success_rate")? {
                 lines.push(Line { label: format!("{her} (HER alone)"), band: b });
             } else {
@@ -463,11 +473,11 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
     header.extend(marks.iter().map(|m| format!("{}M", m / 1e6)));
     let mut t = TextTable::new(header);
     let mut any = false;
-    for (label, name) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", "antmaze-large-dense")]
-    {
-        let group: Vec<&Metrics> = metrics.get(name).map(|v| v.iter().collect()).unwrap_or_default();
+    let names: Vec<&str> = metrics.keys().map(String::as_str).collect();
+    for (label, name) in large_antmaze_rows(&names) {
+        let group: Vec<&Metrics> = metrics.get(&name).map(|v| v.iter().collect()).unwrap_or_default();
         if group.is_empty() {
-            w.missing(&format!("`{}/{name}/seed-*/metrics.parquet`", w.root), &w.reproduce(name));
+            w.missing(&format!("`{}/{name}/seed-*/metrics.parquet`", w.root), &w.reproduce(&name));
             continue;
         }
         any = true;
@@ -505,6 +515,23 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
         w.csv("large-antmaze.csv", &t)?;
     }
     Ok(())
+}
+
+/// The Large AntMaze table's rows of ours: the sparse and dense experiments, each followed by
+/// its setting variants among the experiments run (a dense run is not a sparse variant).
+fn large_antmaze_rows(names: &[&str]) -> Vec<(String, String)> {
+    const DENSE: &str = "antmaze-large-dense";
+    let mut rows = Vec::new();
+    for (label, base) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", DENSE)] {
+        rows.push((label.to_string(), base.to_string()));
+        for &name in names {
+            let variant = name != base && is_variant_of(name, base) && !name.ends_with("-her");
+            if variant && (base == DENSE || !is_variant_of(name, DENSE)) {
+                rows.push((format!("{label}, variant"), name.to_string()));
+            }
+        }
+    }
+    rows
 }
 
 fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
@@ -1153,4 +1180,40 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_of_experiments_without_her_have_no_twin() {
+        assert!(has_her_twin("antmaze") && has_her_twin("antmaze-complex") && has_her_twin("pointmaze"));
+        assert!(!has_her_twin("antmaze-large") && !has_her_twin("antmaze-large-l2-0"));
+        assert!(!has_her_twin("fourroom-small") && !has_her_twin("antmaze-large-dense"));
+        // A name that merely shares a prefix is not a variant.
+        assert!(has_her_twin("fourrooms") && has_her_twin("antmaze-larger"));
+    }
+
+    #[test]
+    fn large_antmaze_rows_list_each_experiment_then_its_variants() {
+        let names = [
+            "antmaze",
+            "antmaze-large",
+            "antmaze-large-dense-t2",
+            "antmaze-large-l2-0",
+            "antmaze-large-l2-0-her",
+        ];
+        let rows = large_antmaze_rows(&names);
+        let got: Vec<(&str, &str)> = rows.iter().map(|(l, n)| (l.as_str(), n.as_str())).collect();
+        assert_eq!(
+            got,
+            [
+                ("This repo, sparse", "antmaze-large"),
+                ("This repo, sparse, variant", "antmaze-large-l2-0"),
+                ("This repo, dense", "antmaze-large-dense"),
+                ("This repo, dense, variant", "antmaze-large-dense-t2"),
+            ]
+        );
+    }
 }
