@@ -357,6 +357,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
 
     success_curves(&mut w, &metrics)?;
     large_antmaze(&mut w, &metrics)?;
+    large_antmaze_checkpoints(&mut w, &by_exp)?;
     multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
     let runs_of = |name: &str| by_exp.get(name).map(Vec::as_slice).unwrap_or(&[]);
     fps_vs_uniform(&mut w, runs_of("antmaze-fps"))?;
@@ -532,6 +533,126 @@ fn large_antmaze_rows(names: &[&str]) -> Vec<(String, String)> {
         }
     }
     rows
+}
+
+/// A checkpoint evaluation's file name `eval-<kind>-<E><rule>.parquet` split into the checkpoint
+/// episode E and the rule suffix (`""` for the config's rule, `-off`, `-tau24-stall20`, ...).
+fn checkpoint_eval(name: &str, kind: &str) -> Option<(u64, String)> {
+    let rest = name.strip_prefix("eval-")?.strip_prefix(kind)?.strip_prefix('-')?.strip_suffix(".parquet")?;
+    let digits = rest.find(|c: char| !c.is_ascii_digit()).unwrap_or(rest.len());
+    let episode = rest[..digits].parse().ok()?;
+    Some((episode, rest[digits..].to_string()))
+}
+
+/// The three evaluations of one rule at one checkpoint, each `(success, episodes)`.
+#[derive(Default)]
+struct RuleScores {
+    trained: Option<f64>,
+    validation: Option<(f64, u64)>,
+    test_pair: Option<(f64, u64)>,
+    far_test: Option<(f64, u64)>,
+}
+
+/// The rules chosen at one checkpoint from its `(rule, scores)`: the planner rules scored on the
+/// test with the best validation success (all where tied), and `true`; where none of them was
+/// validated there, `carried` (the last validated checkpoint's choice) and `false`. Planner off
+/// and rules never scored on the test are not candidates.
+fn chosen_rules(at: &[(&String, &RuleScores)], carried: &[String]) -> (Vec<String>, bool) {
+    let tested: Vec<&(&String, &RuleScores)> =
+        at.iter().filter(|(rule, s)| *rule != "off" && s.test_pair.is_some()).collect();
+    match tested.iter().filter_map(|(_, s)| s.validation.map(|v| v.0)).reduce(f64::max) {
+        Some(best) => (
+            tested
+                .iter()
+                .filter(|(_, s)| s.validation.is_some_and(|v| v.0 == best))
+                .map(|(r, _)| (*r).clone())
+                .collect(),
+            true,
+        ),
+        None => (carried.iter().filter(|r| tested.iter().any(|(t, _)| t == r)).cloned().collect(), false),
+    }
+}
+
+/// Large AntMaze's checkpoint evaluations side by side: per run, checkpoint and rule, success on
+/// the validation far pairs (where the rule is chosen), the test pair and the far test pairs.
+/// The row with the best validation success among the planner's rules is marked as the chosen one.
+fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<()> {
+    w.section("Large AntMaze: rules chosen on validation, scored on the test pair at each checkpoint");
+    w.para("Per checkpoint E (`eval-<kind>-E<rule>.parquet`, 5 maps built afresh from the checkpoint's replay): success on 50 far validation pairs (`--pairs far:50 --pairs-seed 1`), where the rule is chosen; then, once, on the env's test pair (20 episodes) and on 50 far test pairs (`--pairs-seed 2`). `config` is the config's rule (τ and stall from `config.toml`), `off` the same agent without the planner. ✓ marks the planner rule with the best validation success among those scored on the test (all of them where tied); its test figures are the ones to quote. At a checkpoint without its own validation, `✓ (carried)` marks the rule chosen at the last validated one.");
+    let mut t = TextTable::new([
+        "experiment",
+        "seed",
+        "checkpoint",
+        "trained env steps",
+        "rule",
+        "validation far pairs",
+        "test pair",
+        "far test pairs",
+    ]);
+    for (name, runs) in by_exp.iter().filter(|(n, _)| is_variant_of(n, "antmaze-large")) {
+        for run in runs {
+            let mut scores: BTreeMap<(u64, String), RuleScores> = BTreeMap::new();
+            for (file, path) in eval_tables(run) {
+                let Some((kind, (episode, tag))) = ["far50-validation", "test20", "far50-test"]
+                    .into_iter()
+                    .find_map(|k| checkpoint_eval(&file, k).map(|c| (k, c)))
+                else {
+                    continue;
+                };
+                let df = tables::read(&path, tables::EVAL)?;
+                let trained = summary::column_max(&df, "trained_env_steps")?;
+                for (planner, episodes, rate, _) in summary::eval_by_planner(&df, &path)? {
+                    // Planner-off rows of every rule's table are the same agent alone.
+                    let rule = if !planner || tag == "-off" { "off".to_string() } else { tag.clone() };
+                    let entry = scores.entry((episode, rule)).or_default();
+                    entry.trained = entry.trained.or(trained);
+                    let slot = match kind {
+                        "far50-validation" => &mut entry.validation,
+                        "test20" => &mut entry.test_pair,
+                        _ => &mut entry.far_test,
+                    };
+                    slot.get_or_insert((rate, episodes));
+                }
+            }
+            let episodes: Vec<u64> = scores.keys().map(|k| k.0).collect();
+            let mut carried: Vec<String> = Vec::new();
+            for episode in episodes.into_iter().collect::<std::collections::BTreeSet<_>>() {
+                let at: Vec<(&String, &RuleScores)> =
+                    scores.iter().filter(|(k, _)| k.0 == episode).map(|(k, v)| (&k.1, v)).collect();
+                let (chosen, validated) = chosen_rules(&at, &carried);
+                let mark = if validated { " ✓" } else { " ✓ (carried)" };
+                if validated {
+                    carried = chosen.clone();
+                }
+                let cell =
+                    |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
+                for (rule, s) in at {
+                    let chosen = s.test_pair.is_some() && chosen.contains(rule);
+                    let label = match rule.as_str() {
+                        "" => "config".to_string(),
+                        r => r.trim_start_matches('-').to_string(),
+                    };
+                    t.push([
+                        name.clone(),
+                        run.seed_label(),
+                        episode.to_string(),
+                        s.trained.map_or("—".to_string(), steps),
+                        if chosen { format!("{label}{mark}") } else { label },
+                        cell(s.validation),
+                        cell(s.test_pair),
+                        cell(s.far_test),
+                    ]);
+                }
+            }
+        }
+    }
+    if t.rows.is_empty() {
+        w.para("No Large AntMaze run has checkpoint evaluations yet (BENCHMARKS.md gives the commands).");
+        return Ok(());
+    }
+    w.md.push_str(&t.to_markdown());
+    w.md.push('\n');
+    w.csv("large-antmaze-checkpoints.csv", &t)
 }
 
 fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
@@ -1193,6 +1314,51 @@ mod tests {
         assert!(!has_her_twin("fourroom-small") && !has_her_twin("antmaze-large-dense"));
         // A name that merely shares a prefix is not a variant.
         assert!(has_her_twin("fourrooms") && has_her_twin("antmaze-larger"));
+    }
+
+    #[test]
+    fn rules_are_chosen_on_validation_among_those_tested() {
+        let score = |val: Option<f64>, test: bool| RuleScores {
+            validation: val.map(|v| (v, 50)),
+            test_pair: test.then_some((0.0, 20)),
+            ..RuleScores::default()
+        };
+        let names = ["", "-tau24", "-tau16", "-tau12", "off"].map(String::from);
+        // tau16 validates best but was never tested; off is never a candidate; tau24 and the
+        // config's rule tie among the tested ones.
+        let scores = [
+            score(Some(0.18), true),
+            score(Some(0.18), true),
+            score(Some(0.30), false),
+            score(Some(0.04), true),
+            score(Some(0.50), true),
+        ];
+        let at: Vec<(&String, &RuleScores)> = names.iter().zip(&scores).collect();
+        assert_eq!(chosen_rules(&at, &[]), (vec![String::new(), "-tau24".to_string()], true));
+        // No validation at this checkpoint: the earlier choice carries, where it was tested.
+        let later =
+            [score(None, true), score(None, true), score(None, false), score(None, false), score(None, true)];
+        let at: Vec<(&String, &RuleScores)> = names.iter().zip(&later).collect();
+        let carried = ["-tau24".to_string(), "-tau12".to_string()];
+        assert_eq!(chosen_rules(&at, &carried), (vec!["-tau24".to_string()], false));
+    }
+
+    #[test]
+    fn checkpoint_evals_split_episode_and_rule() {
+        assert_eq!(checkpoint_eval("eval-test20-1000.parquet", "test20"), Some((1000, String::new())));
+        assert_eq!(
+            checkpoint_eval("eval-far50-validation-1500-tau24-stall20.parquet", "far50-validation"),
+            Some((1500, "-tau24-stall20".to_string()))
+        );
+        assert_eq!(
+            checkpoint_eval("eval-far50-validation-500-off.parquet", "far50-validation"),
+            Some((500, "-off".into()))
+        );
+        // Another kind, a table without a checkpoint, or another extension is not one.
+        assert_eq!(checkpoint_eval("eval-far50-test-1000.parquet", "test20"), None);
+        assert_eq!(checkpoint_eval("eval-far50-test.parquet", "far50-test"), None);
+        assert_eq!(checkpoint_eval("eval-test20-1000.csv", "test20"), None);
+        assert_eq!(checkpoint_eval("eval-test20-x.parquet", "test20"), None);
     }
 
     #[test]
