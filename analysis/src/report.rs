@@ -100,6 +100,13 @@ impl Writer<'_> {
         self.md.push('\n');
     }
 
+    /// A table inline in Markdown, with its CSV `name` beside it.
+    fn table(&mut self, name: &str, table: &TextTable) -> Result<()> {
+        self.md.push_str(&table.to_markdown());
+        self.md.push('\n');
+        self.csv(name, table)
+    }
+
     fn csv(&mut self, name: &str, table: &TextTable) -> Result<()> {
         let path = self.file(name);
         table.write_csv(&path)?;
@@ -650,9 +657,7 @@ fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>
         w.para("No Large AntMaze run has checkpoint evaluations yet (BENCHMARKS.md gives the commands).");
         return Ok(());
     }
-    w.md.push_str(&t.to_markdown());
-    w.md.push('\n');
-    w.csv("large-antmaze-checkpoints.csv", &t)
+    w.table("large-antmaze-checkpoints.csv", &t)
 }
 
 fn multi_level(w: &mut Writer, runs: &[Run]) -> Result<()> {
@@ -843,9 +848,7 @@ fn sampler_figure(
     let lines: Vec<Line> =
         series.into_iter().map(|(label, points)| Line { label, band: Band::points(&points) }).collect();
     plot::line_chart(&w.file(&format!("{file}.png")), &axes, &lines)?;
-    w.md.push_str(&t.to_markdown());
-    w.md.push('\n');
-    w.csv(&format!("{file}.csv"), &t)
+    w.table(&format!("{file}.csv"), &t)
 }
 
 fn fps_vs_uniform(w: &mut Writer, runs: &[Run]) -> Result<()> {
@@ -971,9 +974,7 @@ fn evaluations(w: &mut Writer, all: &[Run]) -> Result<()> {
         w.para("No run has an `evaluate` table yet (`evaluate --run RUN`).");
         return Ok(());
     }
-    w.md.push_str(&t.to_markdown());
-    w.md.push('\n');
-    w.csv("evaluations.csv", &t)
+    w.table("evaluations.csv", &t)
 }
 
 /// The reference row beside the rules: the planner run's own agent with its planner off, which
@@ -1169,9 +1170,7 @@ fn heatmap(w: &mut Writer, source: &HeatmapSource, runs: &[Run]) -> Result<()> {
         paper::reference("reach2d-heatmap").unwrap_or_default().to_string(),
     ];
     w.figure(&file, "tau x landmarks heatmap", &caption);
-    w.md.push_str(&t.to_markdown());
-    w.md.push('\n');
-    w.csv(&format!("tau-landmarks-{name}.csv"), &t)
+    w.table(&format!("tau-landmarks-{name}.csv"), &t)
 }
 
 fn fourroom(w: &mut Writer, metrics: &[Metrics]) -> Result<()> {
