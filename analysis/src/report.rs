@@ -475,7 +475,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
 
 fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {
     w.section("Large AntMaze: success at 0.5M–2M env steps (paper Table 1)");
-    w.para("Ours: the mean over seeds of the last evaluation at or before each mark (— where no seed trained that far; `(k/n)` where only k of n seeds did). Paper rows are Table 1 of the paper.");
+    w.para("Ours: the mean over seeds of the trainer's own last evaluation at or before each mark (a few test-pair episodes with the config's planner rule; — where no seed trained that far; `(k/n)` where only k of n seeds did). The 20-episode evaluations at the marks' checkpoints, with the rule chosen on validation, are in the next section. Paper rows are Table 1 of the paper.");
     let marks = paper::LARGE_ANTMAZE_MARKS;
     let mut header = vec!["".to_string()];
     header.extend(marks.iter().map(|m| format!("{}M", m / 1e6)));
