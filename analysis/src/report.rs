@@ -363,7 +363,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     );
 
     success_curves(&mut w, &metrics)?;
-    large_antmaze(&mut w, &metrics)?;
+    large_antmaze(&mut w, &metrics, &by_exp)?;
     large_antmaze_checkpoints(&mut w, &by_exp)?;
     multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
     let runs_of = |name: &str| by_exp.get(name).map(Vec::as_slice).unwrap_or(&[]);
@@ -473,9 +473,13 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
     Ok(())
 }
 
-fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {
+fn large_antmaze(
+    w: &mut Writer,
+    metrics: &BTreeMap<String, Vec<Metrics>>,
+    by_exp: &BTreeMap<String, Vec<Run>>,
+) -> Result<()> {
     w.section("Large AntMaze: success at 0.5M–2M env steps (paper Table 1)");
-    w.para("Ours: the mean over seeds of the trainer's own last evaluation at or before each mark (a few test-pair episodes with the config's planner rule; — where no seed trained that far; `(k/n)` where only k of n seeds did). The 20-episode evaluations at the marks' checkpoints, with the rule chosen on validation, are in the next section. Paper rows are Table 1 of the paper.");
+    w.para("Ours: the mean over seeds of the trainer's own last evaluation at or before each mark (a few test-pair episodes with the config's planner rule; — where no seed trained that far; `(k/n)` where only k of n seeds did). A `test pair ×20` row is the 20-episode evaluation at the mark's own checkpoint with the rule chosen on validation (the ✓ rows of the next section), over the seeds evaluated there. Paper rows are Table 1 of the paper.");
     let marks = paper::LARGE_ANTMAZE_MARKS;
     let mut header = vec!["".to_string()];
     header.extend(marks.iter().map(|m| format!("{}M", m / 1e6)));
@@ -496,19 +500,32 @@ fn large_antmaze(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Re
             let pts = summary::metric_points(&m.df, &m.path, "eval", "success_rate")?;
             per_seed.push((pts, summary::max_env_steps(&m.df)?.unwrap_or(0.0)));
         }
+        // The mean over seeds, with `(k/n)` where only k of the n seeds have a value.
+        let cell = |vals: Vec<f64>, n: usize| match vals.len() {
+            0 => "—".to_string(),
+            k if k < n => format!("{:.2} ({k}/{n})", summary::mean(&vals)),
+            _ => format!("{:.2}", summary::mean(&vals)),
+        };
         for &mark in &marks {
-            let vals: Vec<f64> =
+            let vals =
                 per_seed.iter().filter_map(|(p, reached)| summary::value_at(p, *reached, mark)).collect();
-            let cell = if vals.is_empty() {
-                "—".to_string()
-            } else if vals.len() < group.len() {
-                format!("{:.2} ({}/{})", summary::mean(&vals), vals.len(), group.len())
-            } else {
-                format!("{:.2}", summary::mean(&vals))
-            };
-            row.push(cell);
+            row.push(cell(vals, group.len()));
         }
         t.push(row);
+        let runs = by_exp.get(&name).map(Vec::as_slice).unwrap_or(&[]);
+        let chosen = runs.iter().map(chosen_test_pair).collect::<Result<Vec<_>>>()?;
+        if chosen.iter().any(|c| !c.is_empty()) {
+            let mut row = vec![format!("{label}, test pair ×20, rule chosen on validation (`{name}`)")];
+            for &mark in &marks {
+                // A checkpoint at the mark itself: these evaluations are not carried forward.
+                let vals = chosen
+                    .iter()
+                    .filter_map(|c| c.iter().find(|(trained, _)| (trained - mark).abs() < 0.5).map(|p| p.1))
+                    .collect();
+                row.push(cell(vals, runs.len()));
+            }
+            t.push(row);
+        }
         let _ = writeln!(w.md, "`{name}`: {}  ", budget(&group)?);
     }
     for (label, values) in paper::LARGE_ANTMAZE {
@@ -580,6 +597,72 @@ fn chosen_rules(at: &[(&String, &RuleScores)], carried: &[String]) -> (Vec<Strin
     }
 }
 
+/// A run's checkpoint evaluations (`eval-{far50-validation,test20,far50-test}-E<rule>.parquet`)
+/// by `(E, rule)`; planner-off rows of every table count as the rule `off`.
+fn checkpoint_scores(run: &Run) -> Result<BTreeMap<(u64, String), RuleScores>> {
+    let mut scores: BTreeMap<(u64, String), RuleScores> = BTreeMap::new();
+    for (file, path) in eval_tables(run) {
+        let Some((kind, (episode, tag))) = ["far50-validation", "test20", "far50-test"]
+            .into_iter()
+            .find_map(|k| checkpoint_eval(&file, k).map(|c| (k, c)))
+        else {
+            continue;
+        };
+        let df = tables::read(&path, tables::EVAL)?;
+        let trained = summary::column_max(&df, "trained_env_steps")?;
+        for (planner, episodes, rate, _) in summary::eval_by_planner(&df, &path)? {
+            // Planner-off rows of every rule's table are the same agent alone.
+            let rule = if !planner || tag == "-off" { "off".to_string() } else { tag.clone() };
+            let entry = scores.entry((episode, rule)).or_default();
+            entry.trained = entry.trained.or(trained);
+            let slot = match kind {
+                "far50-validation" => &mut entry.validation,
+                "test20" => &mut entry.test_pair,
+                _ => &mut entry.far_test,
+            };
+            slot.get_or_insert((rate, episodes));
+        }
+    }
+    Ok(scores)
+}
+
+/// The rules of checkpoint `episode` with their scores.
+fn rules_at(scores: &BTreeMap<(u64, String), RuleScores>, episode: u64) -> Vec<(&String, &RuleScores)> {
+    scores.iter().filter(|(k, _)| k.0 == episode).map(|(k, v)| (&k.1, v)).collect()
+}
+
+/// Per checkpoint, in order, the rules chosen there ([`chosen_rules`]) and whether they were
+/// validated there (else carried from the last validated checkpoint).
+fn checkpoint_choices(scores: &BTreeMap<(u64, String), RuleScores>) -> Vec<(u64, Vec<String>, bool)> {
+    let episodes: std::collections::BTreeSet<u64> = scores.keys().map(|k| k.0).collect();
+    let mut carried: Vec<String> = Vec::new();
+    let mut out = Vec::new();
+    for episode in episodes {
+        let (chosen, validated) = chosen_rules(&rules_at(scores, episode), &carried);
+        if validated {
+            carried = chosen.clone();
+        }
+        out.push((episode, chosen, validated));
+    }
+    out
+}
+
+/// Per checkpoint with a chosen rule, `(trained env steps, test-pair success)`: the mean over
+/// the chosen rules (more than one only where validation tied).
+fn chosen_test_pair(run: &Run) -> Result<Vec<(f64, f64)>> {
+    let scores = checkpoint_scores(run)?;
+    let mut out = Vec::new();
+    for (episode, chosen, _) in checkpoint_choices(&scores) {
+        let picked: Vec<&RuleScores> =
+            chosen.iter().filter_map(|r| scores.get(&(episode, r.clone()))).collect();
+        let rates: Vec<f64> = picked.iter().filter_map(|s| s.test_pair.map(|t| t.0)).collect();
+        if let (Some(trained), false) = (picked.iter().find_map(|s| s.trained), rates.is_empty()) {
+            out.push((trained, summary::mean(&rates)));
+        }
+    }
+    Ok(out)
+}
+
 /// Large AntMaze's checkpoint evaluations side by side: per run, checkpoint and rule, success on
 /// the validation far pairs (where the rule is chosen), the test pair and the far test pairs.
 /// The row with the best validation success among the planner's rules is marked as the chosen one.
@@ -598,39 +681,10 @@ fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>
     ]);
     for (name, runs) in by_exp.iter().filter(|(n, _)| is_variant_of(n, "antmaze-large")) {
         for run in runs {
-            let mut scores: BTreeMap<(u64, String), RuleScores> = BTreeMap::new();
-            for (file, path) in eval_tables(run) {
-                let Some((kind, (episode, tag))) = ["far50-validation", "test20", "far50-test"]
-                    .into_iter()
-                    .find_map(|k| checkpoint_eval(&file, k).map(|c| (k, c)))
-                else {
-                    continue;
-                };
-                let df = tables::read(&path, tables::EVAL)?;
-                let trained = summary::column_max(&df, "trained_env_steps")?;
-                for (planner, episodes, rate, _) in summary::eval_by_planner(&df, &path)? {
-                    // Planner-off rows of every rule's table are the same agent alone.
-                    let rule = if !planner || tag == "-off" { "off".to_string() } else { tag.clone() };
-                    let entry = scores.entry((episode, rule)).or_default();
-                    entry.trained = entry.trained.or(trained);
-                    let slot = match kind {
-                        "far50-validation" => &mut entry.validation,
-                        "test20" => &mut entry.test_pair,
-                        _ => &mut entry.far_test,
-                    };
-                    slot.get_or_insert((rate, episodes));
-                }
-            }
-            let episodes: Vec<u64> = scores.keys().map(|k| k.0).collect();
-            let mut carried: Vec<String> = Vec::new();
-            for episode in episodes.into_iter().collect::<std::collections::BTreeSet<_>>() {
-                let at: Vec<(&String, &RuleScores)> =
-                    scores.iter().filter(|(k, _)| k.0 == episode).map(|(k, v)| (&k.1, v)).collect();
-                let (chosen, validated) = chosen_rules(&at, &carried);
+            let scores = checkpoint_scores(run)?;
+            for (episode, chosen, validated) in checkpoint_choices(&scores) {
+                let at = rules_at(&scores, episode);
                 let mark = if validated { " ✓" } else { " ✓ (carried)" };
-                if validated {
-                    carried = chosen.clone();
-                }
                 let cell =
                     |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
                 for (rule, s) in at {
@@ -1340,6 +1394,27 @@ mod tests {
         let at: Vec<(&String, &RuleScores)> = names.iter().zip(&later).collect();
         let carried = ["-tau24".to_string(), "-tau12".to_string()];
         assert_eq!(chosen_rules(&at, &carried), (vec!["-tau24".to_string()], false));
+    }
+
+    #[test]
+    fn a_validated_choice_carries_to_later_checkpoints_without_validation() {
+        let s = |val: Option<f64>, test: Option<f64>| RuleScores {
+            validation: val.map(|v| (v, 50)),
+            test_pair: test.map(|t| (t, 20)),
+            ..RuleScores::default()
+        };
+        let mut scores = BTreeMap::new();
+        scores.insert((1000, "-tau24".to_string()), s(Some(0.2), Some(0.1)));
+        scores.insert((1000, "-tau48".to_string()), s(Some(0.1), Some(0.0)));
+        scores.insert((2000, "-tau24".to_string()), s(None, Some(0.3)));
+        scores.insert((2000, "-tau48".to_string()), s(None, Some(0.0)));
+        // Before any validation nothing is chosen.
+        scores.insert((500, String::new()), s(None, Some(0.0)));
+        let tau24 = vec!["-tau24".to_string()];
+        assert_eq!(
+            checkpoint_choices(&scores),
+            [(500, vec![], false), (1000, tau24.clone(), true), (2000, tau24, false)]
+        );
     }
 
     #[test]
