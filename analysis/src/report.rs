@@ -679,16 +679,14 @@ fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>
         "test pair",
         "far test pairs",
     ]);
+    let cell = |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
     for (name, runs) in by_exp.iter().filter(|(n, _)| is_variant_of(n, "antmaze-large")) {
         for run in runs {
             let scores = checkpoint_scores(run)?;
             for (episode, chosen, validated) in checkpoint_choices(&scores) {
-                let at = rules_at(&scores, episode);
                 let mark = if validated { " ✓" } else { " ✓ (carried)" };
-                let cell =
-                    |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
-                for (rule, s) in at {
-                    let chosen = s.test_pair.is_some() && chosen.contains(rule);
+                for (rule, s) in rules_at(&scores, episode) {
+                    let chosen = chosen.contains(rule);
                     let label = match rule.as_str() {
                         "" => "config".to_string(),
                         r => r.trim_start_matches('-').to_string(),
