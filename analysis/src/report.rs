@@ -363,8 +363,9 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     );
 
     success_curves(&mut w, &metrics)?;
-    large_antmaze(&mut w, &metrics, &by_exp)?;
-    large_antmaze_checkpoints(&mut w, &by_exp)?;
+    let checkpoints = checkpoint_index(&by_exp)?;
+    large_antmaze(&mut w, &metrics, &checkpoints)?;
+    large_antmaze_checkpoints(&mut w, &checkpoints)?;
     multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
     let runs_of = |name: &str| by_exp.get(name).map(Vec::as_slice).unwrap_or(&[]);
     fps_vs_uniform(&mut w, runs_of("antmaze-fps"))?;
@@ -476,7 +477,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
 fn large_antmaze(
     w: &mut Writer,
     metrics: &BTreeMap<String, Vec<Metrics>>,
-    by_exp: &BTreeMap<String, Vec<Run>>,
+    checkpoints: &CheckpointIndex,
 ) -> Result<()> {
     w.section("Large AntMaze: success at 0.5M–2M env steps (paper Table 1)");
     w.para("Ours: the mean over seeds of the trainer's own last evaluation at or before each mark (a few test-pair episodes with the config's planner rule; — where no seed trained that far; `(k/n)` where only k of n seeds did). A `test pair ×20` row is the 20-episode evaluation at the mark's own checkpoint with the rule chosen on validation (the ✓ rows of the next section), over the seeds evaluated there. Paper rows are Table 1 of the paper.");
@@ -512,8 +513,8 @@ fn large_antmaze(
             row.push(cell(vals, group.len()));
         }
         t.push(row);
-        let runs = by_exp.get(&name).map(Vec::as_slice).unwrap_or(&[]);
-        let chosen = runs.iter().map(chosen_test_pair).collect::<Result<Vec<_>>>()?;
+        let runs = checkpoints.get(&name).map(Vec::as_slice).unwrap_or(&[]);
+        let chosen: Vec<_> = runs.iter().map(|(_, scores)| chosen_test_pair(scores)).collect();
         if chosen.iter().any(|c| !c.is_empty()) {
             let mut row = vec![format!("{label}, test pair ×20, rule chosen on validation (`{name}`)")];
             for &mark in &marks {
@@ -597,10 +598,28 @@ fn chosen_rules(at: &[(&String, &RuleScores)], carried: &[String]) -> (Vec<Strin
     }
 }
 
+/// One run's checkpoint evaluations by `(E, rule)`.
+type CheckpointScores = BTreeMap<(u64, String), RuleScores>;
+
+/// Per Large AntMaze experiment, each run with its [`CheckpointScores`]: read once, for the
+/// Table 1 comparison and the per-checkpoint table.
+type CheckpointIndex<'a> = BTreeMap<String, Vec<(&'a Run, CheckpointScores)>>;
+
+fn checkpoint_index(by_exp: &BTreeMap<String, Vec<Run>>) -> Result<CheckpointIndex<'_>> {
+    by_exp
+        .iter()
+        .filter(|(n, _)| is_variant_of(n, "antmaze-large"))
+        .map(|(name, runs)| {
+            let scored = runs.iter().map(|run| Ok((run, checkpoint_scores(run)?))).collect::<Result<_>>()?;
+            Ok((name.clone(), scored))
+        })
+        .collect()
+}
+
 /// A run's checkpoint evaluations (`eval-{far50-validation,test20,far50-test}-E<rule>.parquet`)
 /// by `(E, rule)`; planner-off rows of every table count as the rule `off`.
-fn checkpoint_scores(run: &Run) -> Result<BTreeMap<(u64, String), RuleScores>> {
-    let mut scores: BTreeMap<(u64, String), RuleScores> = BTreeMap::new();
+fn checkpoint_scores(run: &Run) -> Result<CheckpointScores> {
+    let mut scores = CheckpointScores::new();
     for (file, path) in eval_tables(run) {
         let Some((kind, (episode, tag))) = ["far50-validation", "test20", "far50-test"]
             .into_iter()
@@ -627,13 +646,13 @@ fn checkpoint_scores(run: &Run) -> Result<BTreeMap<(u64, String), RuleScores>> {
 }
 
 /// The rules of checkpoint `episode` with their scores.
-fn rules_at(scores: &BTreeMap<(u64, String), RuleScores>, episode: u64) -> Vec<(&String, &RuleScores)> {
+fn rules_at(scores: &CheckpointScores, episode: u64) -> Vec<(&String, &RuleScores)> {
     scores.iter().filter(|(k, _)| k.0 == episode).map(|(k, v)| (&k.1, v)).collect()
 }
 
 /// Per checkpoint, in order, the rules chosen there ([`chosen_rules`]) and whether they were
 /// validated there (else carried from the last validated checkpoint).
-fn checkpoint_choices(scores: &BTreeMap<(u64, String), RuleScores>) -> Vec<(u64, Vec<String>, bool)> {
+fn checkpoint_choices(scores: &CheckpointScores) -> Vec<(u64, Vec<String>, bool)> {
     let episodes: std::collections::BTreeSet<u64> = scores.keys().map(|k| k.0).collect();
     let mut carried: Vec<String> = Vec::new();
     let mut out = Vec::new();
@@ -649,10 +668,9 @@ fn checkpoint_choices(scores: &BTreeMap<(u64, String), RuleScores>) -> Vec<(u64,
 
 /// Per checkpoint with a chosen rule, `(trained env steps, test-pair success)`: the mean over
 /// the chosen rules (more than one only where validation tied).
-fn chosen_test_pair(run: &Run) -> Result<Vec<(f64, f64)>> {
-    let scores = checkpoint_scores(run)?;
+fn chosen_test_pair(scores: &CheckpointScores) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
-    for (episode, chosen, _) in checkpoint_choices(&scores) {
+    for (episode, chosen, _) in checkpoint_choices(scores) {
         let picked: Vec<&RuleScores> =
             chosen.iter().filter_map(|r| scores.get(&(episode, r.clone()))).collect();
         let rates: Vec<f64> = picked.iter().filter_map(|s| s.test_pair.map(|t| t.0)).collect();
@@ -660,13 +678,13 @@ fn chosen_test_pair(run: &Run) -> Result<Vec<(f64, f64)>> {
             out.push((trained, summary::mean(&rates)));
         }
     }
-    Ok(out)
+    out
 }
 
 /// Large AntMaze's checkpoint evaluations side by side: per run, checkpoint and rule, success on
 /// the validation far pairs (where the rule is chosen), the test pair and the far test pairs.
 /// The row with the best validation success among the planner's rules is marked as the chosen one.
-fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<()> {
+fn large_antmaze_checkpoints(w: &mut Writer, checkpoints: &CheckpointIndex) -> Result<()> {
     w.section("Large AntMaze: rules chosen on validation, scored on the test pair at each checkpoint");
     w.para("Per checkpoint E (`eval-<kind>-E<rule>.parquet`, 5 maps built afresh from the checkpoint's replay): success on 50 far validation pairs (`--pairs far:50 --pairs-seed 1`), where the rule is chosen; then, once, on the env's test pair (20 episodes) and on 50 far test pairs (`--pairs-seed 2`). `config` is the config's rule (τ and stall from `config.toml`), `off` the same agent without the planner. ✓ marks the planner rule with the best validation success among those scored on the test (all of them where tied); its test figures are the ones to quote. At a checkpoint without its own validation, `✓ (carried)` marks the rule chosen at the last validated one.");
     let mut t = TextTable::new([
@@ -680,12 +698,11 @@ fn large_antmaze_checkpoints(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>
         "far test pairs",
     ]);
     let cell = |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
-    for (name, runs) in by_exp.iter().filter(|(n, _)| is_variant_of(n, "antmaze-large")) {
-        for run in runs {
-            let scores = checkpoint_scores(run)?;
-            for (episode, chosen, validated) in checkpoint_choices(&scores) {
+    for (name, runs) in checkpoints {
+        for (run, scores) in runs {
+            for (episode, chosen, validated) in checkpoint_choices(scores) {
                 let mark = if validated { " ✓" } else { " ✓ (carried)" };
-                for (rule, s) in rules_at(&scores, episode) {
+                for (rule, s) in rules_at(scores, episode) {
                     let chosen = chosen.contains(rule);
                     let label = match rule.as_str() {
                         "" => "config".to_string(),
