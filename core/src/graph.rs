@@ -11,6 +11,7 @@ use faer::Mat;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::floyd_warshall::{columns_mut, floyd_warshall};
 
 /// The next-hop entry for "no path".
 pub const NO_HOP: u32 = u32::MAX;
@@ -139,15 +140,18 @@ impl Weights {
         Ok(Weights { w })
     }
 
-    /// All-pairs shortest paths by `method`, using the current rayon pool (for 128 nodes and
-    /// more; smaller graphs run on the calling thread). Panics when `method` fails
+    /// All-pairs shortest paths by `method`, using the current rayon pool for large graphs
+    /// (smaller ones run on the calling thread). Panics when `method` fails
     /// [`ShortestPath::validate`] (a soft temperature that is not `> 0`).
     pub fn shortest_paths(&self, method: ShortestPath) -> ShortestPaths {
         if let Err(e) = method.validate() {
             panic!("{e}");
         }
         match method {
-            ShortestPath::Exact => floyd_warshall(&self.w),
+            ShortestPath::Exact => {
+                let (dist, next) = floyd_warshall(&self.w);
+                ShortestPaths { dist, next }
+            }
             ShortestPath::Soft { rounds, temperature } => {
                 let dist = soft_min_plus(&self.w, rounds, temperature);
                 let next = greedy_next_hops(&self.w, &dist);
@@ -411,80 +415,6 @@ fn parallel(n: usize) -> bool {
     n >= PARALLEL_MIN_NODES && rayon::current_num_threads() > 1
 }
 
-/// Mutable slices over every column of `m` (faer columns are contiguous).
-fn columns_mut<T>(m: &mut Mat<T>) -> Vec<&mut [T]> {
-    m.as_mut()
-        .col_iter_mut()
-        .map(|c| c.try_as_col_major_mut().expect("contiguous column").as_slice_mut())
-        .collect()
-}
-
-/// Floyd–Warshall with next hops. For each `k`, every destination column `j` is relaxed
-/// through `k`: `D[i][j] ← min(D[i][j], D[i][k] + D[k][j])` for all `i`, which reads column
-/// `k` and the scalar `D[k][j]`. Column `k` does not change during step `k` (`D[k][k] = 0`), so
-/// it is copied once and the columns are updated independently, in parallel for large `n`.
-fn floyd_warshall(w: &Mat<f32>) -> ShortestPaths {
-    let n = w.nrows();
-    let mut dist = w.clone();
-    let mut next = Mat::from_fn(n, n, |i, j| {
-        if i == j {
-            i as u32
-        } else if w[(i, j)].is_finite() {
-            j as u32
-        } else {
-            NO_HOP
-        }
-    });
-    let par = parallel(n);
-    let min_len = PARALLEL_MIN_WORK.div_ceil(n.max(1));
-    let mut dk = vec![0.0f32; n];
-    let mut hk = vec![0u32; n];
-    {
-        let mut dcols = columns_mut(&mut dist);
-        let mut hcols = columns_mut(&mut next);
-        for k in 0..n {
-            dk.copy_from_slice(dcols[k]);
-            hk.copy_from_slice(hcols[k]);
-            let (dk, hk) = (&dk[..], &hk[..]);
-            if par {
-                dcols
-                    .par_iter_mut()
-                    .zip(hcols.par_iter_mut())
-                    .with_min_len(min_len)
-                    .for_each(|(dj, hj)| relax_column(dj, hj, dk, hk, k));
-            } else {
-                for (dj, hj) in dcols.iter_mut().zip(hcols.iter_mut()) {
-                    relax_column(dj, hj, dk, hk, k);
-                }
-            }
-        }
-    }
-    ShortestPaths { dist, next }
-}
-
-/// One column of a Floyd–Warshall step: `dj[i] ← min(dj[i], dk[i] + dj[k])`, taking `k`'s next
-/// hop where the path through `k` is strictly shorter (strict, so zero-weight cycles never
-/// replace a hop). Out of line, like [`soft_column`], so both the serial and the rayon paths
-/// run the same vectorised loop.
-#[inline(never)]
-fn relax_column(dj: &mut [f32], hj: &mut [u32], dk: &[f32], hk: &[u32], k: usize) {
-    let s = dj[k];
-    if s == f32::INFINITY {
-        return; // nothing reaches j from k
-    }
-    let n = dj.len();
-    let (hj, dk, hk) = (&mut hj[..n], &dk[..n], &hk[..n]);
-    for i in 0..n {
-        let c = dk[i] + s;
-        let d = dj[i];
-        // An all-ones mask where the path through k wins. LLVM vectorises these bit selects;
-        // the equivalent `if better { hk[i] } else { hj[i] }` stays scalar (3× slower).
-        let better = ((c < d) as u32).wrapping_neg();
-        dj[i] = f32::from_bits((c.to_bits() & better) | (d.to_bits() & !better));
-        hj[i] = (hk[i] & better) | (hj[i] & !better);
-    }
-}
-
 /// The soft min-plus of [`ShortestPath::Soft`].
 fn soft_min_plus(w: &Mat<f32>, rounds: u32, temperature: f32) -> Mat<f32> {
     let n = w.nrows();
@@ -631,7 +561,7 @@ fn greedy_column(wcols: &[&[f32]], dj: &[f32], j: usize, hj: &mut [u32], best: &
         for i in 0..n {
             let c = wk[i] + s;
             let b = best[i];
-            // Bit selects, as in `relax_column`, to keep the loop vectorised.
+            // Bit selects, as in Floyd–Warshall's `relax`, to keep the loop vectorised.
             let better = ((c < b) as u32).wrapping_neg();
             best[i] = f32::from_bits((c.to_bits() & better) | (b.to_bits() & !better));
             hj[i] = (k as u32 & better) | (hj[i] & !better);

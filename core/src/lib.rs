@@ -14,6 +14,7 @@
 pub mod check;
 pub mod cli;
 pub mod error;
+pub mod floyd_warshall;
 pub mod geometry;
 pub mod graph;
 pub mod landmarks;

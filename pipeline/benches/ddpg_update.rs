@@ -20,6 +20,7 @@ const WARMUP: usize = 50;
 const UPDATES: usize = 500;
 
 fn main() {
+    println!("{}", common::machine());
     let threads: i32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(2);
     tch::set_num_threads(threads);
     tch::manual_seed(0);

@@ -104,6 +104,7 @@ struct Row {
 }
 
 fn main() {
+    println!("{}", common::machine());
     let secs: f64 =
         std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(common::sized(1.0, 0.001));
     let config = &EnvConfig::default();

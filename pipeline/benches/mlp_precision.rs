@@ -12,6 +12,7 @@ use tch::{Device, Kind, Tensor};
 mod common;
 
 fn main() {
+    println!("{}", common::machine());
     tch::set_num_threads(1);
     let (batch, input, hidden) = (256i64, 40i64, 256i64);
     let shapes = [(input, hidden), (hidden, hidden), (hidden, hidden), (hidden, 1)];

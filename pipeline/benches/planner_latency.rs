@@ -116,6 +116,7 @@ fn bf16_agreement(config: &ExperimentConfig, store: &ReplayStore, agent: &dyn Ag
 }
 
 fn main() {
+    println!("{}", common::machine());
     let Setup { config, mut env, store, agent } = match std::env::var_os("PLANNER_BENCH_RUN") {
         Some(run) => trained(Path::new(&run)),
         None => untrained_antmaze(),

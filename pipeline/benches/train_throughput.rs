@@ -12,7 +12,14 @@
 //! `BENCH_EPISODES` sets the measured episodes, default 20). Needs `make setup` for the models.
 //! One thread, as the paper runs are; numbers from a machine busy with other runs are not
 //! comparable.
+//!
+//! A/B in one run: `BENCH_BASELINE=<an older build's train_throughput binary>` runs that binary
+//! on each experiment right before this build's measurement (same machine, same hour) and
+//! prints both env steps/s and their ratio. Copy the old binary aside first
+//! (`target/debug/deps/train_throughput-*`); any build that prints the "steady state" line works.
+use std::ffi::OsStr;
 use std::path::Path;
+use std::process::{Command, Stdio};
 
 use indicatif::ProgressBar;
 use landmark::config::ExperimentConfig;
@@ -27,7 +34,9 @@ fn per_episode(t: &StepTimes, before: &StepTimes, episodes: u64) -> Vec<(&'stati
     t.parts().iter().zip(before.parts()).map(|((n, a), (_, b))| (*n, (a - b) / episodes as f64)).collect()
 }
 
-fn measure(name: &str, episodes: u64) {
+/// Train `name`'s paper config as the module says, print where the time goes, and return the
+/// steady-state env steps/s.
+fn measure(name: &str, episodes: u64) -> f64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../experiments/{name}.toml"));
     let paper = ExperimentConfig::load(&path, "paper", &[]).expect("the experiment's paper config");
     let warm = common::sized(WARM, 3);
@@ -89,14 +98,40 @@ fn measure(name: &str, episodes: u64) {
     }
     let hours = 1e6 / (horizon / episode_s) / 3600.0;
     println!("  1M env steps: {hours:.1} h on one core");
+    horizon / episode_s
+}
+
+/// Run the baseline binary on `name` and return its env steps/s, read from its "steady state"
+/// line (`… = N env steps/s`).
+fn baseline(binary: &OsStr, name: &str) -> f64 {
+    let out = Command::new(binary)
+        .arg(name)
+        .env_remove("BENCH_BASELINE")
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("the baseline binary runs");
+    assert!(out.status.success(), "the baseline binary failed on {name}: {}", out.status);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in text.lines() {
+        println!("  baseline | {line}");
+    }
+    text.lines()
+        .find_map(|l| l.split(" = ").nth(1)?.strip_suffix(" env steps/s")?.trim().parse().ok())
+        .expect("the baseline printed a steady-state line")
 }
 
 fn main() {
+    println!("{}", common::machine());
     let names: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let names = if names.is_empty() { vec!["pointmaze".into(), "antmaze".into()] } else { names };
     let episodes =
         std::env::var("BENCH_EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(common::sized(20, 1));
+    let base = std::env::var_os("BENCH_BASELINE");
     for name in names {
-        measure(&name, episodes);
+        let old = base.as_deref().map(|b| baseline(b, &name));
+        let new = measure(&name, episodes);
+        if let Some(old) = old {
+            println!("{name} A/B: this build {new:.0} env steps/s, baseline {old:.0}: {:.2}×", new / old);
+        }
     }
 }

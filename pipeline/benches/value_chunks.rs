@@ -20,6 +20,7 @@ const ROWS: usize = 160_000;
 const CHUNKS: [usize; 7] = [256, 512, 1_024, 2_048, 4_096, 8_192, 16_384];
 
 fn main() {
+    println!("{}", common::machine());
     tch::set_num_threads(1);
     let (rows, repeats) = common::sized((ROWS, 5), (4_096, 1));
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/antmaze.toml");
