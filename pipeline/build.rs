@@ -1,6 +1,7 @@
 //! Embeds run-time search paths for libtorch and libmujoco into every binary and test of this
 //! package, so nothing needs LD_LIBRARY_PATH. The paths come from torch-sys (`links = "tch"`
 //! exports DEP_TCH_LIBTORCH_LIB) and from MUJOCO_DYNAMIC_LINK_DIR, which .cargo/config.toml sets.
+//! Also exports `agent::mkl`'s probe from every binary.
 use std::path::{Path, PathBuf};
 
 fn rpath(dir: &str) -> PathBuf {
@@ -12,6 +13,10 @@ fn rpath(dir: &str) -> PathBuf {
 }
 
 fn main() {
+    // `agent::mkl` interposes MKL's CPU-vendor probe: keep the symbol and export it, so the
+    // dynamic linker resolves libtorch's call to ours.
+    println!("cargo:rustc-link-arg=-Wl,--undefined=mkl_serv_intel_cpu_true");
+    println!("cargo:rustc-link-arg=-Wl,--export-dynamic-symbol=mkl_serv_intel_cpu_true");
     println!("cargo:rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
     println!("cargo:rerun-if-env-changed=DEP_TCH_LIBTORCH_LIB");
     match std::env::var("DEP_TCH_LIBTORCH_LIB") {

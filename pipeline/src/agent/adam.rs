@@ -48,43 +48,37 @@ impl Adam {
         Adam { params, exp_avg, exp_avg_sq, step: 0, lr, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
     }
 
-    /// Take one step down the gradient of `loss` with respect to this optimiser's parameters.
-    ///
-    /// The gradients come from `run_backward` over these parameters only, so autograd skips
-    /// the weight gradients of every other network in the graph (the critic's, under the
-    /// actor's loss) and nothing accumulates in `.grad`, which needs no clearing.
-    pub fn backward_step(&mut self, loss: &Tensor) {
-        let grads = Tensor::run_backward(&[loss], &self.params, false, false);
-        self.step(&grads);
+    /// Clear the gradients of every parameter.
+    pub fn zero_grad(&mut self) {
+        for p in &mut self.params {
+            p.zero_grad();
+        }
     }
 
-    /// One Adam step with `grads`, one per parameter (an undefined one skips its parameter).
-    /// In place wherever PyTorch's own `Adam` allocates, with the same operations in the same
-    /// order, so the bits are PyTorch's.
-    pub fn step(&mut self, grads: &[Tensor]) {
-        assert_eq!(grads.len(), self.params.len(), "one gradient per parameter");
+    /// Backpropagate `loss` and take one step.
+    pub fn backward_step(&mut self, loss: &Tensor) {
+        self.zero_grad();
+        loss.backward();
+        self.step();
+    }
+
+    /// One Adam step from the gradients in place.
+    pub fn step(&mut self) {
         self.step += 1;
         let t = self.step as i32;
         let bias1 = 1.0 - self.beta1.powi(t);
         let bias2_sqrt = (1.0 - self.beta2.powi(t)).sqrt();
         let step_size = self.lr / bias1;
         tch::no_grad(|| {
-            for (((p, m), v), g) in
-                self.params.iter_mut().zip(&mut self.exp_avg).zip(&mut self.exp_avg_sq).zip(grads)
-            {
+            for ((p, m), v) in self.params.iter_mut().zip(&mut self.exp_avg).zip(&mut self.exp_avg_sq) {
+                let g = p.grad();
                 if !g.defined() {
                     continue;
                 }
-                let _ = m.lerp_(g, 1.0 - self.beta1);
-                let _ = v.lerp_(&(g * g), 1.0 - self.beta2);
-                // denom = sqrt(v) / bias2_sqrt + eps, then the step m / denom · step_size, all
-                // in one buffer.
-                let mut denom = v.sqrt();
-                let _ = denom.g_div_scalar_(bias2_sqrt);
-                let _ = denom.g_add_scalar_(self.eps);
-                let _ = m.div_out(&denom, &denom);
-                let _ = denom.g_mul_scalar_(step_size);
-                let _ = p.f_sub_(&denom).expect("adam parameter update");
+                let _ = m.lerp_(&g, 1.0 - self.beta1);
+                let _ = v.lerp_(&(&g * &g), 1.0 - self.beta2);
+                let denom = v.sqrt() / bias2_sqrt + self.eps;
+                let _ = p.f_sub_(&(&*m / denom * step_size)).expect("adam parameter update");
             }
         });
     }
