@@ -29,7 +29,8 @@
 use faer::Mat;
 use rayon::prelude::*;
 
-use crate::graph::NO_HOP;
+/// The next-hop entry for "no path".
+pub const NO_HOP: u32 = u32::MAX;
 
 /// Steps per block: 64 columns of snapshots (distance and hop) for 512 rows are 256 KiB.
 pub const BLOCK: usize = 64;

@@ -11,10 +11,8 @@ use faer::Mat;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+pub use crate::floyd_warshall::NO_HOP;
 use crate::floyd_warshall::{columns_mut, floyd_warshall};
-
-/// The next-hop entry for "no path".
-pub const NO_HOP: u32 = u32::MAX;
 
 /// Below this many nodes the work per `k` is too small to be worth splitting across threads.
 const PARALLEL_MIN_NODES: usize = 128;
