@@ -2,8 +2,8 @@
 //!
 //! libtorch's CPU wheels link MKL for `f32` matrix products. On an AMD processor MKL picks its
 //! generic `mkl_blas_def_sgemm_kernel_0_zen` whatever the vector units: on one Zen 5 core that
-//! kernel was 59% of a DDPG update's time, and the update took 13.6 ms where MKL's own AVX-512
-//! path takes 8.0 (`perf` and `cargo test --bench ddpg_update -- 1`, BENCHMARKS.md, "Where a
+//! kernel was 59% of a DDPG update's time, and the update took 1.7× as long as with MKL's own
+//! AVX-512 path (`perf` and `cargo test --bench ddpg_update -- 1`, BENCHMARKS.md, "Where a
 //! DDPG update's time goes"). MKL asks `mkl_serv_intel_cpu_true()` whether it runs on an Intel
 //! CPU. Every binary of this package defines that symbol and exports it (build.rs), so the
 //! dynamic linker resolves libtorch's call to this one: with `LANDMARK_MKL_INTEL_PATH=1` it
@@ -52,13 +52,13 @@ mod tests {
     fn the_probe_this_binary_exports_is_the_one_libtorch_resolves() {
         // The global lookup (what libtorch's call resolves to) finds this binary's definition,
         // not MKL's: without the exported symbol (build.rs) it would find libtorch's.
+        let _ = tch::Tensor::zeros([1], (tch::Kind::Float, tch::Device::Cpu)); // libtorch is loaded
         // SAFETY: a plain symbol lookup.
         let found = unsafe { libc::dlsym(libc::RTLD_DEFAULT, c"mkl_serv_intel_cpu_true".as_ptr()) };
         assert_eq!(found as usize, mkl_serv_intel_cpu_true as *const () as usize);
         // MKL's own definition is still there behind it, for the default answer.
         // SAFETY: as above.
         let next = unsafe { libc::dlsym(libc::RTLD_NEXT, c"mkl_serv_intel_cpu_true".as_ptr()) };
-        let _ = tch::Tensor::zeros([1], (tch::Kind::Float, tch::Device::Cpu)); // libtorch is loaded
         assert!(!next.is_null(), "libtorch's MKL probe is not behind ours");
         assert_ne!(next as usize, found as usize);
     }
