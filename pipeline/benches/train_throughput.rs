@@ -17,8 +17,11 @@
 //! on each experiment right before this build's measurement (same machine, same hour) and
 //! prints both env steps/s and their ratio. Copy the old binary aside first
 //! (`target/debug/deps/train_throughput-*`); any build that prints the "steady state" line works.
+//! Both read the experiment configs of this tree (`BENCH_EXPERIMENTS`, which this bench sets for
+//! the baseline); a binary older than that variable reads the `experiments/` folder of the tree
+//! it was built in, so that tree must still be there (or a link to this one in its place).
 use std::ffi::OsStr;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use indicatif::ProgressBar;
@@ -37,7 +40,7 @@ fn per_episode(t: &StepTimes, before: &StepTimes, episodes: u64) -> Vec<(&'stati
 /// Train `name`'s paper config as the module says, print where the time goes, and return the
 /// steady-state env steps/s.
 fn measure(name: &str, episodes: u64) -> f64 {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../experiments/{name}.toml"));
+    let path = experiments().join(format!("{name}.toml"));
     let paper = ExperimentConfig::load(&path, "paper", &[]).expect("the experiment's paper config");
     let warm = common::sized(WARM, 3);
     let total = warm + episodes;
@@ -101,12 +104,20 @@ fn measure(name: &str, episodes: u64) -> f64 {
     horizon / episode_s
 }
 
+/// The folder of experiment configs: `BENCH_EXPERIMENTS`, else this tree's `experiments/`.
+fn experiments() -> PathBuf {
+    std::env::var_os("BENCH_EXPERIMENTS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments"))
+}
+
 /// Run the baseline binary on `name` and return its env steps/s, read from its "steady state"
 /// line (`… = N env steps/s`).
 fn baseline(binary: &OsStr, name: &str) -> f64 {
     let out = Command::new(binary)
         .arg(name)
         .env_remove("BENCH_BASELINE")
+        .env("BENCH_EXPERIMENTS", experiments())
         .stderr(Stdio::inherit())
         .output()
         .expect("the baseline binary runs");
