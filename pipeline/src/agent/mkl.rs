@@ -11,7 +11,9 @@
 //! Zen 1–3); otherwise it returns MKL's own answer, so nothing changes unless asked.
 //!
 //! Opt-in because the matrix products then round differently on AMD machines (as they do on
-//! another CPU), and that the paper runs learn the same with it is not yet measured.
+//! another CPU), MKL's AVX-512 kernels can differ in the last bit between two processes
+//! computing the same product, and that the paper runs learn the same with it is not yet
+//! measured.
 use std::ffi::c_void;
 use std::sync::OnceLock;
 
