@@ -26,12 +26,24 @@ use crate::rng::Rng;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgConfig {
-    /// Hidden layer widths of actor and critic.
+    /// Hidden layer widths of the actor, and of the critic unless `critic_hidden` is set.
     pub hidden: Vec<i64>,
+    /// Hidden layer widths of the critic when they differ from the actor's (the authors' critic
+    /// is 5 × 400 beside a 4 × 400 actor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub critic_hidden: Option<Vec<i64>>,
+    /// What the critic's last layer outputs.
+    pub critic_head: CriticHead,
+    /// Weight of the authors' extra critic loss `Q(s, a, g = ag′)²`: the position the action
+    /// reached is 0 steps away (0 = off).
+    pub next_goal_loss: f64,
     /// Actor learning rate.
     pub actor_lr: f64,
     /// Critic learning rate.
     pub critic_lr: f64,
+    /// Both learning rates halve every this many updates (0 = constant), as the authors halve
+    /// theirs every 3,000 episodes.
+    pub lr_halve_every: u64,
     /// Target networks track the online ones as `target ← polyak·target + (1 − polyak)·online`.
     pub polyak: f64,
     /// Updates between target-network moves.
@@ -61,8 +73,12 @@ impl Default for DdpgConfig {
     fn default() -> Self {
         DdpgConfig {
             hidden: vec![256, 256, 256],
+            critic_hidden: None,
+            critic_head: CriticHead::Q,
+            next_goal_loss: 0.0,
             actor_lr: 1e-3,
             critic_lr: 1e-3,
+            lr_halve_every: 0,
             polyak: 0.95,
             target_update_every: 1,
             action_noise: 0.2,
@@ -77,9 +93,18 @@ impl Default for DdpgConfig {
 }
 
 impl DdpgConfig {
+    /// The critic's hidden widths: `critic_hidden`, else `hidden`.
+    pub fn critic_widths(&self) -> &[i64] {
+        self.critic_hidden.as_deref().unwrap_or(&self.hidden)
+    }
+
     /// Check every `[ddpg]` value, naming the key of a rejected one.
     pub fn check(&self) -> Check {
         hidden_widths("ddpg.hidden", &self.hidden)?;
+        if let Some(h) = &self.critic_hidden {
+            hidden_widths("ddpg.critic_hidden", h)?;
+        }
+        in_range("ddpg.next_goal_loss", self.next_goal_loss, Interval::NonNegative)?;
         in_range("ddpg.actor_lr", self.actor_lr, Interval::LearningRate)?;
         in_range("ddpg.critic_lr", self.critic_lr, Interval::LearningRate)?;
         in_range("ddpg.polyak", self.polyak, Interval::Polyak)?;
@@ -89,6 +114,19 @@ impl DdpgConfig {
         in_range("ddpg.action_l2", self.action_l2, Interval::NonNegative)?;
         in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)
     }
+}
+
+/// What the critic's last layer outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CriticHead {
+    /// `Q` itself.
+    #[default]
+    Q,
+    /// A distance `x` in steps, read as `Q = −(1 − γˣ)/(1 − γ)`: the value of `x` steps of
+    /// reward −1 (the authors' `criticWrapper`). Under `planner.distance = "discount-inverse"`
+    /// the planner's distance is then `x` itself.
+    Distance,
 }
 
 /// The actor's and critic's online and target networks with their optimisers.
@@ -149,8 +187,13 @@ impl Ddpg {
         };
         let (actor_vs, actor) = net(od + gd, ad);
         let (mut actor_target_vs, actor_target) = net(od + gd, ad);
-        let (critic_vs, critic) = net(od + gd + ad, 1);
-        let (mut critic_target_vs, critic_target) = net(od + gd + ad, 1);
+        let critic_net = || {
+            let vs = nn::VarStore::new(device);
+            let m = mlp(&vs.root(), od + gd + ad, cfg.critic_widths(), 1);
+            (vs, m)
+        };
+        let (critic_vs, critic) = critic_net();
+        let (mut critic_target_vs, critic_target) = critic_net();
         let copy_err = |e: tch::TchError| Error::caused("copying target networks", e);
         actor_target_vs.copy(&actor_vs).map_err(copy_err)?;
         critic_target_vs.copy(&critic_vs).map_err(copy_err)?;
@@ -205,7 +248,7 @@ impl Ddpg {
                 || {
                     let (od, gd, ad) = (self.obs_dim as i64, self.goal_dim as i64, self.action_dim as i64);
                     let actor = bf16_copy(&self.actor_vs, od + gd, &self.cfg.hidden, ad)?;
-                    Ok(vec![actor, bf16_copy(&self.critic_vs, od + gd + ad, &self.cfg.hidden, 1)?])
+                    Ok(vec![actor, bf16_copy(&self.critic_vs, od + gd + ad, self.cfg.critic_widths(), 1)?])
                 },
                 |nets| self.value_rows(obs, goals, nets[0], nets[1], Kind::BFloat16, chunk_rows),
             ),
@@ -243,11 +286,29 @@ impl Ddpg {
             let q = tch::no_grad(|| {
                 let x = self.inputs(o, g).to_kind(kind);
                 let pi = actor.forward(&x).tanh();
-                critic.forward(&Tensor::cat(&[&x, &pi], 1)).to_kind(Kind::Float)
+                self.q(critic, &Tensor::cat(&[&x, &pi], 1))
             });
             out.extend(tensors::to_vec(&q));
         }
         out
+    }
+
+    /// `Q` of `critic` on `[obs, goal, action]` rows, in `f32` whatever the weights' kind.
+    fn q(&self, critic: &nn::Sequential, input: &Tensor) -> Tensor {
+        let out = critic.forward(input).to_kind(Kind::Float);
+        match self.cfg.critic_head {
+            CriticHead::Q => out,
+            CriticHead::Distance => ((out * self.gamma.ln()).exp() - 1.0) / (1.0 - self.gamma),
+        }
+    }
+
+    /// Both optimisers' learning rates at the current update count.
+    fn schedule_lr(&mut self) {
+        if self.cfg.lr_halve_every > 0 {
+            let scale = 0.5f64.powf((self.state.updates / self.cfg.lr_halve_every) as f64);
+            self.actor_opt.lr = self.cfg.actor_lr * scale;
+            self.critic_opt.lr = self.cfg.critic_lr * scale;
+        }
     }
 
     /// Env action → the actor's unit box `[−1, 1]`.
@@ -318,17 +379,23 @@ impl Agent for Ddpg {
             return Err(Error::input("DDPG got a batch of discrete actions"));
         };
         self.bf16.invalidate();
+        self.schedule_lr();
         let x = self.inputs(&batch.obs, &batch.goal);
         let x_next = self.inputs(&batch.next_obs, &batch.goal);
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
         let target = tch::no_grad(|| {
             let a_next = self.actor_target.forward(&x_next).tanh();
-            let q_next = self.critic_target.forward(&Tensor::cat(&[&x_next, &a_next], 1));
+            let q_next = self.q(&self.critic_target, &Tensor::cat(&[&x_next, &a_next], 1));
             td_target(r, q_next, self.gamma, self.cfg.clip_target)
         });
-        let q = self.critic.forward(&Tensor::cat(&[&x, &a], 1));
-        let critic_loss = (q - target).square().mean(None);
+        let q = self.q(&self.critic, &Tensor::cat(&[&x, &a], 1));
+        let mut critic_loss = (q - target).square().mean(None);
+        if self.cfg.next_goal_loss > 0.0 {
+            let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
+            let q_reached = self.q(&self.critic, &Tensor::cat(&[&reached, &a], 1));
+            critic_loss = critic_loss + q_reached.square().mean(None) * self.cfg.next_goal_loss;
+        }
         let critic = finite_loss("DDPG critic", &critic_loss)?;
         // The actor's loss reads the stepped critic; should it fail, the critic's step is taken
         // back, so a failed update changes nothing (the `Agent` contract).
@@ -336,7 +403,7 @@ impl Agent for Ddpg {
         self.critic_opt.backward_step(&critic_loss);
 
         let pi = self.actor.forward(&x).tanh();
-        let q_pi = self.critic.forward(&Tensor::cat(&[&x, &pi], 1));
+        let q_pi = self.q(&self.critic, &Tensor::cat(&[&x, &pi], 1));
         let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
         let actor =
             finite_loss("DDPG actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
@@ -447,6 +514,107 @@ mod tests {
         let before = agent.values(obs, goals, Precision::F32).unwrap();
         agent.update(&batch).unwrap();
         assert_ne!(agent.values(obs, goals, Precision::F32).unwrap(), before);
+    }
+
+    /// A Reach2d env, a batch of 64 HER rows from one random episode, and the env's spec.
+    fn reach2d_batch() -> (EnvSpec, Batch) {
+        let mut env = Reach2d::new(&Default::default());
+        let spec = env.spec().clone();
+        let mut store = ReplayStore::new(ReplaySpec::from_env(&spec), 1000).unwrap();
+        let episode =
+            run_episode(&mut env, Mode::Train, 0, &mut rng(3, 0), |_, r| Ok(random_action(&spec.action, r)))
+                .unwrap();
+        store.push(episode).unwrap();
+        let batch =
+            HerSampler::new(HerConfig::default()).unwrap().sample(&store, &env, 64, &mut rng(3, 1)).unwrap();
+        (spec, batch)
+    }
+
+    /// Mean `Q(s, a, ag′)²` over `batch`: how far the critic puts the position each action reached.
+    fn next_goal_error(agent: &Ddpg, batch: &Batch) -> f64 {
+        let BatchActions::Continuous(actions) = &batch.action else { unreachable!() };
+        let x = agent.inputs(&batch.obs, &batch.next_achieved_goal);
+        let a = rows(&agent.env_to_unit(actions), agent.action_dim, agent.device);
+        tch::no_grad(|| {
+            agent.q(&agent.critic, &Tensor::cat(&[&x, &a], 1)).square().mean(None).double_value(&[])
+        })
+    }
+
+    #[test]
+    fn a_distance_head_reads_its_output_as_steps_of_reward_minus_one() {
+        let (spec, batch) = reach2d_batch();
+        let (obs, goals) = (&batch.obs, &batch.goal);
+        let gamma = 0.98;
+        let mut agent = Ddpg::new(&DdpgConfig::default(), &spec, gamma, Device::Cpu).unwrap();
+        let raw = agent.values(obs, goals, Precision::F32).unwrap();
+        agent.cfg.critic_head = CriticHead::Distance;
+        let v = agent.values(obs, goals, Precision::F32).unwrap();
+        for (x, v) in raw.iter().zip(&v) {
+            let want = -(1.0 - gamma.powf(f64::from(*x))) / (1.0 - gamma);
+            assert!((f64::from(*v) - want).abs() < 1e-5 * (1.0 + want.abs()), "x = {x}: {v} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_next_goal_loss_pulls_the_reached_position_to_zero_steps() {
+        let (spec, batch) = reach2d_batch();
+        let with =
+            DdpgConfig { critic_head: CriticHead::Distance, next_goal_loss: 10.0, ..DdpgConfig::default() };
+        // Three initialisations, each trained with and without the term from the same weights.
+        for _ in 0..3 {
+            let mut a = Ddpg::new(&with, &spec, 0.98, Device::Cpu).unwrap();
+            let without = DdpgConfig { next_goal_loss: 0.0, ..with.clone() };
+            let mut b = Ddpg::new(&without, &spec, 0.98, Device::Cpu).unwrap();
+            for (to, from) in [
+                (&mut b.actor_vs, &a.actor_vs),
+                (&mut b.actor_target_vs, &a.actor_target_vs),
+                (&mut b.critic_vs, &a.critic_vs),
+                (&mut b.critic_target_vs, &a.critic_target_vs),
+            ] {
+                to.copy(from).unwrap();
+            }
+            assert_eq!(next_goal_error(&a, &batch), next_goal_error(&b, &batch));
+            for _ in 0..100 {
+                a.update(&batch).unwrap();
+                b.update(&batch).unwrap();
+            }
+            let (ea, eb) = (next_goal_error(&a, &batch), next_goal_error(&b, &batch));
+            assert!(ea < 0.2 * eb, "with the term {ea}, without {eb}");
+        }
+    }
+
+    #[test]
+    fn learning_rates_halve_on_schedule_and_the_critic_has_its_own_widths() {
+        let (spec, batch) = reach2d_batch();
+        let cfg = DdpgConfig {
+            lr_halve_every: 2,
+            critic_hidden: Some(vec![16, 8, 4]),
+            hidden: vec![32],
+            ..DdpgConfig::default()
+        };
+        let mut agent = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let mut lrs = Vec::new();
+        for _ in 0..5 {
+            agent.update(&batch).unwrap();
+            lrs.push((agent.actor_opt.lr, agent.critic_opt.lr));
+        }
+        let want: Vec<(f64, f64)> =
+            [1.0, 1.0, 0.5, 0.5, 0.25].iter().map(|s| (cfg.actor_lr * s, cfg.critic_lr * s)).collect();
+        assert_eq!(lrs, want);
+        let widths = |vs: &nn::VarStore| {
+            let mut w: Vec<(String, Vec<i64>)> = vs
+                .variables()
+                .into_iter()
+                .filter(|(n, _)| n.ends_with("bias"))
+                .map(|(n, t)| (n, t.size()))
+                .collect();
+            w.sort();
+            w.into_iter().map(|(_, s)| s[0]).collect::<Vec<_>>()
+        };
+        assert_eq!(widths(&agent.critic_vs), [16, 8, 4, 1]);
+        assert_eq!(widths(&agent.actor_vs), [32, spec.action.dim() as i64]);
+        let bad = DdpgConfig { critic_hidden: Some(vec![]), ..DdpgConfig::default() };
+        assert!(bad.check().unwrap_err().message.contains("ddpg.critic_hidden"));
     }
 
     #[test]

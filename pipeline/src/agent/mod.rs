@@ -20,7 +20,7 @@ pub mod mlp;
 pub mod normalizer;
 pub mod tensors;
 
-pub use ddpg::DdpgConfig;
+pub use ddpg::{CriticHead, DdpgConfig};
 pub use dqn::DqnConfig;
 
 /// Which learner a run trains.
