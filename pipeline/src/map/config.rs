@@ -119,6 +119,15 @@ pub struct PlannerConfig {
     /// planner heads for the next landmark on its route (or the goal, where the route leaves the
     /// map): under the paper's rule an agent at its subgoal keeps that subgoal.
     pub follow_route: bool,
+    /// The radius (goal units, the env's goal metric) within which `follow_route` counts a
+    /// landmark as reached; unset: δ. In Large AntMaze (δ = 5) a hop from a landmark counted
+    /// reached at δ is δ plus an edge, where the greedy ant begins to fail.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reach_radius: Option<f64>,
+    /// Head straight for the goal when `d(s, g)` is at most this (the distance's unit); unset:
+    /// τ. The authors go straight only within 10 steps.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub direct_within: Option<f64>,
     /// Addition: when no landmark is within τ of the goal (or of the state), trust the nearest
     /// one, so an unmapped goal is approached through the map's frontier rather than straight
     /// through walls (the paper then has no route and heads straight for the goal).
@@ -152,6 +161,8 @@ impl Default for PlannerConfig {
             stall_steps: 0,
             stall_radius: 0.5,
             follow_route: true,
+            reach_radius: None,
+            direct_within: None,
             nearest_fallback: true,
             plan_prob: 0.5,
             warmup_episodes: 20,
@@ -192,6 +203,12 @@ impl PlannerConfig {
         in_range("planner.tau", self.tau, Interval::Positive)?;
         in_range("planner.min_edge", self.min_edge, Interval::NonNegative)?;
         in_range("planner.stall_radius", self.stall_radius, Interval::Positive)?;
+        if let Some(r) = self.reach_radius {
+            in_range("planner.reach_radius", r, Interval::NonNegative)?;
+        }
+        if let Some(d) = self.direct_within {
+            in_range("planner.direct_within", d, Interval::NonNegative)?;
+        }
         if self.rule == PlannerRule::Ours && self.min_edge > self.tau {
             // Edges are raised to `min_edge` before the τ clip (`planner::connect`).
             return Err(Invalid::across(

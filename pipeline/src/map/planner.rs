@@ -298,7 +298,7 @@ impl Planner {
         self.distances_from(agent, obs, &(0..self.map.k).collect::<Vec<_>>(), true)
     }
 
-    /// The best route from `obs`: [`Route::Direct`] when `d(s, g) ≤ τ`, else the landmark
+    /// The best route from `obs`: [`Route::Direct`] when `d(s, g) ≤ τ` (or `direct_within`), else the landmark
     /// minimising the score of [`Planner::scores`] (the first on ties) — found without scoring
     /// every landmark. Landmarks are evaluated in batches of doubling size by increasing
     /// `D(l_i, g)`; a landmark not yet reached costs at least `min_edge`, so once one is trusted
@@ -337,7 +337,7 @@ impl Planner {
             let d = self.distances_from(agent, obs, which, direct.is_none())?;
             if direct.is_none() {
                 let to_goal = d[which.len()];
-                if to_goal <= tau {
+                if to_goal <= self.direct_limit() {
                     return Ok(Route::Direct(to_goal));
                 }
                 direct = Some(to_goal);
@@ -390,10 +390,16 @@ impl Planner {
             .collect()
     }
 
-    /// Whether landmark `i` counts as reached (within δ of `achieved`), which only the
-    /// `follow_route` addition acts on.
+    /// Whether landmark `i` counts as reached (within `reach_radius`, by default δ, of
+    /// `achieved`), which only the `follow_route` addition acts on.
     fn reached(&self, i: usize, achieved: &[f32]) -> bool {
-        self.cfg.follow_route && self.metric.distance(achieved, self.map.goal(i)) <= self.delta
+        let radius = self.cfg.reach_radius.map_or(self.delta, |r| r as f32);
+        self.cfg.follow_route && self.metric.distance(achieved, self.map.goal(i)) <= radius
+    }
+
+    /// The goal is pursued directly when `d(s, g)` is at most this: `direct_within`, else τ.
+    fn direct_limit(&self) -> f32 {
+        self.cfg.direct_within.unwrap_or(self.cfg.tau) as f32
     }
 
     /// The goal to pursue from observation `obs` (achieved goal `achieved`): the episode's
@@ -414,7 +420,7 @@ impl Planner {
             },
             SubgoalKind::Softmax => {
                 let d = self.all_distances_from(agent, obs)?;
-                if d[self.map.k] <= self.cfg.tau as f32 {
+                if d[self.map.k] <= self.direct_limit() {
                     return Ok(self.goal.clone());
                 }
                 softmax_sample(&self.scores(&d, achieved), self.cfg.subgoal_temperature as f32, rng)
@@ -579,7 +585,7 @@ pub(crate) mod tests {
     /// The full scan the route search must agree with: every landmark scored.
     fn full_route(planner: &Planner, agent: &dyn Agent, at: &[f32]) -> Route {
         let d = planner.all_distances_from(agent, at).unwrap();
-        if d[planner.map.k] <= planner.cfg.tau as f32 {
+        if d[planner.map.k] <= planner.direct_limit() {
             return Route::Direct(d[planner.map.k]);
         }
         let scores = planner.scores(&d, at);
@@ -600,6 +606,8 @@ pub(crate) mod tests {
             delta in 0.0f32..0.6,
             follow_route in proptest::bool::ANY,
             nearest_fallback in proptest::bool::ANY,
+            reach_radius in proptest::option::of(0.0f64..1.0),
+            direct_within in proptest::option::of(0.0f64..6.0),
         ) {
             let half = |(x, y): (u8, u8)| [f32::from(x) * 0.5, f32::from(y) * 0.5];
             let points: Vec<f32> = cells.iter().flat_map(|&c| half(c)).collect();
@@ -610,6 +618,8 @@ pub(crate) mod tests {
                 best_incoming: false,
                 follow_route,
                 nearest_fallback,
+                reach_radius,
+                direct_within,
                 ..PlannerConfig::default()
             };
             let mut planner = euclidean_planner(map_of(&points, &agent, &cfg), &cfg, delta);
@@ -681,6 +691,33 @@ pub(crate) mod tests {
         let mut planner = Planner::new(map, &cfg, DistanceKind::NegV, x_only, 0.1);
         planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
         assert_eq!(plan(&planner, &agent, at), vec![0.0, 2.0]);
+    }
+
+    #[test]
+    fn the_reach_radius_and_the_direct_radius_are_their_own_keys() {
+        let agent = KnownDistance(walled);
+        let (map, cfg) = square_map(&agent, 2.5);
+        let distance_from = |cfg: &PlannerConfig, at: [f32; 2]| {
+            let mut planner = euclidean_planner(map.clone(), cfg, 0.1);
+            planner.set_goal(&agent, &[0.0, 2.0]).unwrap();
+            planner.distance(&agent, &at, &at).unwrap()
+        };
+        // 0.3 from C: beyond δ, so D (√4.09 + 2) beats C (0.3 raised to 1, + 4); within a reach
+        // radius of 0.5, C is reached and costs 0 (0 + 4).
+        assert_eq!(distance_from(&cfg, [1.7, 0.0]), 4.09f32.sqrt() + 2.0);
+        assert_eq!(distance_from(&PlannerConfig { reach_radius: Some(0.5), ..cfg.clone() }, [1.7, 0.0]), 4.0);
+
+        // At D, 1.5 from a goal off the map: within τ, so straight for it; with `direct_within`
+        // 1.0 the planner routes instead, and without `follow_route` its best landmark is D itself
+        // (raised to 1, + 1.5) rather than B (2 + 0.5 raised to 1).
+        let direct = PlannerConfig { follow_route: false, ..cfg.clone() };
+        let goal = [0.5, 2.0];
+        for (direct_within, subgoal) in [(None, goal), (Some(1.0), [2.0, 2.0])] {
+            let cfg = PlannerConfig { direct_within, ..direct.clone() };
+            let mut planner = euclidean_planner(map.clone(), &cfg, 0.1);
+            planner.set_goal(&agent, &goal).unwrap();
+            assert_eq!(plan(&planner, &agent, [2.0, 2.0]), subgoal, "direct_within {direct_within:?}");
+        }
     }
 
     #[test]
