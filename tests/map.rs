@@ -220,6 +220,7 @@ fn build_map_and_evaluate_write_consistent_tables() {
             ("start", ColumnType::vector(gd)),
             ("goal", ColumnType::vector(gd)),
             ("success", ColumnType::Exact(DataType::Boolean)),
+            ("final_success", ColumnType::Exact(DataType::Boolean)),
             ("steps", ColumnType::Exact(DataType::UInt32)),
             ("final_distance", ColumnType::Exact(DataType::Float32)),
             ("oracle_distance", ColumnType::Exact(DataType::Float32)),
@@ -230,6 +231,9 @@ fn build_map_and_evaluate_write_consistent_tables() {
     assert_eq!(e.num_rows(), 6);
     let planner_flags = e.bools("planner").unwrap();
     assert_eq!(planner_flags.iter().filter(|p| **p).count(), 3);
+    // Within δ at the last step means within δ at some step.
+    let (success, last) = (e.bools("success").unwrap(), e.bools("final_success").unwrap());
+    assert!(success.iter().zip(&last).all(|(s, l)| *s || !*l), "{success:?} {last:?}");
     assert_eq!(e.primitive::<UInt64Type>("episode").unwrap(), vec![0, 1, 2, 0, 1, 2]);
     let progress = train::read_progress(&train::latest_checkpoint(&run).unwrap().1).unwrap();
     assert!(e.primitive::<UInt64Type>("trained_env_steps").unwrap().iter().all(|s| *s == progress.env_steps));

@@ -66,10 +66,12 @@ fn main() {
         let (report, path) = evaluate_run(&args.run, &options, &bar)?;
         bar.finish_and_clear();
         for &planner in setting.settings() {
-            if let Some(rate) = report.success_rate(planner) {
+            if let (Some(rate), Some(last)) =
+                (report.success_rate(planner), report.final_success_rate(planner))
+            {
                 let n = report.rows.iter().filter(|r| r.planner == planner).count();
                 let name = if planner { "with planner" } else { "without planner" };
-                println!("success rate {name}: {rate:.3} over {n} episode(s)");
+                println!("success rate {name}: {rate:.3} over {n} episode(s) (at the last step: {last:.3})");
             }
         }
         println!("wrote {}", path.display());

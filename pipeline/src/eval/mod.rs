@@ -6,4 +6,4 @@ pub mod episode;
 pub mod pairs;
 pub mod planned;
 
-pub use episode::{Outcome, run_from, run_until_success, success_rate};
+pub use episode::{Outcome, run_to_horizon, run_until_success, success_rate};

@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::map::planner::Planner;
 use crate::rng::Rng;
 
-use super::episode::{Outcome, run_from, run_until_success};
+use super::episode::{Outcome, run_to_horizon, run_until_success};
 
 /// Wall-clock sums of the planner's work, in milliseconds with counts: map refreshes, goal
 /// settings (one per episode) and subgoal choices (one per step).
@@ -116,8 +116,9 @@ pub fn planned_policy<'a>(
     }
 }
 
-/// A greedy test episode driven by `planner` from an episode already started at `obs`.
-pub fn planned_outcome_from(
+/// A greedy test episode driven by `planner` from an episode already started at `obs`, run to
+/// the horizon ([`run_to_horizon`]).
+pub fn planned_outcome_to_horizon(
     env: &mut dyn GoalEnv,
     obs: Observation,
     r: &mut Rng,
@@ -126,7 +127,7 @@ pub fn planned_outcome_from(
     planner: &mut Planner,
 ) -> Result<Outcome> {
     let mut timings = PlanTimings::default();
-    run_from(env, obs, r, escape_stuck, planned_policy(agent, planner, false, &mut timings))
+    run_to_horizon(env, obs, r, escape_stuck, planned_policy(agent, planner, false, &mut timings))
 }
 
 /// A greedy test episode driven by `planner` from a test-mode reset drawn with `r`, its planner

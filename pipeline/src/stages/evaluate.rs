@@ -1,6 +1,6 @@
 //! The `evaluate` stage: test-mode episodes of a trained run's latest learner, with the
 //! deterministic policy alone and/or driven by the planner over the map in `RUN/map/`, written
-//! as `RUN/eval.parquet` (docs/DESIGN.md §7, schema `eval/1`).
+//! as `RUN/eval.parquet` (docs/DESIGN.md §7, schema `eval/2`).
 //!
 //! Episode `i` of either setting resets from the same RNG stream, so both settings see the same
 //! starts and goals.
@@ -14,8 +14,8 @@ use crate::config::ExperimentConfig;
 use crate::env::{GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::pairs::{self, PairSource};
-use crate::eval::planned::planned_outcome_from;
-use crate::eval::run_from;
+use crate::eval::planned::planned_outcome_to_horizon;
+use crate::eval::run_to_horizon;
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables::{self, MapCheckpoint};
 use crate::rng::rng;
@@ -25,7 +25,7 @@ use crate::run::lock::{Access, RunLock};
 use crate::table::{self, Columns, TableMeta, vector_array};
 
 /// Schema version of `eval.parquet`.
-pub const SCHEMA: &str = "eval/1";
+pub const SCHEMA: &str = "eval/2";
 
 /// File name of the table inside a run folder.
 pub const FILE: &str = "eval.parquet";
@@ -80,11 +80,14 @@ pub struct EvalRow {
     pub start: Vec<f32>,
     /// The episode's goal.
     pub goal: Vec<f32>,
-    /// Whether the goal was reached within the horizon.
+    /// Whether the goal was reached at any step within the horizon.
     pub success: bool,
-    /// Steps taken (to the first success, or the horizon).
+    /// Whether the agent was within δ of the goal at the horizon's last step (the authors'
+    /// score): the episode runs on after a success to tell.
+    pub final_success: bool,
+    /// Steps to the first success, or the horizon.
     pub steps: u32,
-    /// Goal distance at the last step.
+    /// Goal distance at the horizon's last step.
     pub final_distance: f32,
     /// The env oracle's distance from start to goal, where the env has an oracle.
     pub oracle_distance: Option<f32>,
@@ -109,13 +112,22 @@ pub struct EvalReport {
 }
 
 impl EvalReport {
-    /// Success rate of the rows with `planner` (None when there are none).
+    /// Success rate (at any step) of the rows with `planner` (None when there are none).
     pub fn success_rate(&self, planner: bool) -> Option<f64> {
+        self.rate(planner, |r| r.success)
+    }
+
+    /// Success rate at the horizon's last step of the rows with `planner`.
+    pub fn final_success_rate(&self, planner: bool) -> Option<f64> {
+        self.rate(planner, |r| r.final_success)
+    }
+
+    fn rate(&self, planner: bool, hit: fn(&EvalRow) -> bool) -> Option<f64> {
         let rows: Vec<&EvalRow> = self.rows.iter().filter(|r| r.planner == planner).collect();
         if rows.is_empty() {
             return None;
         }
-        Some(rows.iter().filter(|r| r.success).count() as f64 / rows.len() as f64)
+        Some(rows.iter().filter(|r| hit(r)).count() as f64 / rows.len() as f64)
     }
 }
 
@@ -237,22 +249,24 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                     }
                     None => env.reset(Mode::Test, &mut r),
                 };
-                let (outcome, planned_distance) =
-                    match planners.get_mut((i * maps_held / n) as usize).filter(|_| with_planner) {
-                        Some(p) => {
-                            p.set_goal(agent.as_ref(), &obs.desired_goal)?;
-                            let planned = p.distance(agent.as_ref(), &obs.obs, &obs.achieved_goal)?;
-                            let o =
-                                planned_outcome_from(env.as_mut(), obs, &mut r, escape, agent.as_ref(), p)?;
-                            (o, Some(planned))
-                        }
-                        None => {
-                            let o = run_from(env.as_mut(), obs, &mut r, escape, |obs, r| {
-                                Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
-                            })?;
-                            (o, None)
-                        }
-                    };
+                let (outcome, planned_distance) = match planners
+                    .get_mut((i * maps_held / n) as usize)
+                    .filter(|_| with_planner)
+                {
+                    Some(p) => {
+                        p.set_goal(agent.as_ref(), &obs.desired_goal)?;
+                        let planned = p.distance(agent.as_ref(), &obs.obs, &obs.achieved_goal)?;
+                        let o =
+                            planned_outcome_to_horizon(env.as_mut(), obs, &mut r, escape, agent.as_ref(), p)?;
+                        (o, Some(planned))
+                    }
+                    None => {
+                        let o = run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| {
+                            Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
+                        })?;
+                        (o, None)
+                    }
+                };
                 let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
                 rows.push(EvalRow {
                     episode: i,
@@ -261,6 +275,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                     start: outcome.start,
                     goal: outcome.goal,
                     success: outcome.success,
+                    final_success: outcome.final_success.expect("run to the horizon"),
                     steps: outcome.steps,
                     final_distance: outcome.final_distance,
                     oracle_distance,
@@ -372,6 +387,7 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         .with("start", vector_array(&flat(|r| &r.start), gd))
         .with("goal", vector_array(&flat(|r| &r.goal), gd))
         .with("success", BooleanArray::from_iter(rows.iter().map(|r| Some(r.success))))
+        .with("final_success", BooleanArray::from_iter(rows.iter().map(|r| Some(r.final_success))))
         .with("steps", UInt32Array::from_iter_values(rows.iter().map(|r| r.steps)))
         .with("final_distance", Float32Array::from_iter_values(rows.iter().map(|r| r.final_distance)))
         .with_nullable("oracle_distance", Float32Array::from_iter(rows.iter().map(|r| r.oracle_distance)))
