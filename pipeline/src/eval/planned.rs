@@ -3,6 +3,8 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
+use rand::Rng as _;
+
 use crate::agent::Agent;
 use crate::env::{ActionValue, GoalEnv, GoalMetric, Mode, Observation};
 use crate::error::Result;
@@ -54,20 +56,34 @@ pub fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// How a planned policy acts towards its subgoals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlannedActing {
+    /// The greedy policy, with the test-episode rules (`replan_stuck`, `stall_steps`).
+    Test,
+    /// The exploration policy (training episodes).
+    Explore,
+    /// The greedy policy without the test-episode rules (the planner's steps of a training
+    /// episode under `planner.mix = "step"`).
+    Greedy,
+}
+
 /// The policy of a planned episode: plan for the episode's goal when it is first seen, then
-/// act towards the planner's subgoal at every step.
+/// act towards the planner's subgoal at every step it is called for.
 pub fn planned_policy<'a>(
     agent: &'a dyn Agent,
     planner: &'a mut Planner,
-    explore: bool,
+    acting: PlannedActing,
     timings: &'a mut PlanTimings,
 ) -> impl FnMut(&Observation, &mut Rng) -> Result<ActionValue> + 'a {
+    let explore = acting == PlannedActing::Explore;
+    let test = acting == PlannedActing::Test;
     let mut goal: Option<Vec<f32>> = None;
     // The previous step's observation and subgoal, to see the greedy policy stuck.
     let mut last: Option<(Vec<f32>, Vec<f32>)> = None;
-    let replan_stuck = !explore && planner.config().replan_stuck;
+    let replan_stuck = test && planner.config().replan_stuck;
     let stall_steps = planner.config().stall_steps as usize;
-    let mut stall = (!explore && stall_steps > 0).then(|| Stall {
+    let mut stall = (test && stall_steps > 0).then(|| Stall {
         steps: stall_steps,
         radius: planner.config().stall_radius as f32,
         subgoal: Vec::new(),
@@ -116,6 +132,22 @@ pub fn planned_policy<'a>(
     }
 }
 
+/// The policy of a training episode under `planner.mix = "step"`: each step, with probability
+/// `plan_prob`, the greedy actor towards the planner's subgoal ([`PlannedActing::Greedy`]), else
+/// the exploration policy towards the episode's goal.
+pub fn mixed_policy<'a>(
+    agent: &'a dyn Agent,
+    planner: &'a mut Planner,
+    plan_prob: f64,
+    timings: &'a mut PlanTimings,
+) -> impl FnMut(&Observation, &mut Rng) -> Result<ActionValue> + 'a {
+    let mut planned = planned_policy(agent, planner, PlannedActing::Greedy, timings);
+    move |obs, r| match r.random_bool(plan_prob) {
+        true => planned(obs, r),
+        false => Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0)),
+    }
+}
+
 /// A greedy test episode driven by `planner` from an episode already started at `obs`, run to
 /// the horizon ([`run_to_horizon`]).
 pub fn planned_outcome_to_horizon(
@@ -127,7 +159,13 @@ pub fn planned_outcome_to_horizon(
     planner: &mut Planner,
 ) -> Result<Outcome> {
     let mut timings = PlanTimings::default();
-    run_to_horizon(env, obs, r, escape_stuck, planned_policy(agent, planner, false, &mut timings))
+    run_to_horizon(
+        env,
+        obs,
+        r,
+        escape_stuck,
+        planned_policy(agent, planner, PlannedActing::Test, &mut timings),
+    )
 }
 
 /// A greedy test episode driven by `planner` from a test-mode reset drawn with `r`, its planner
@@ -140,7 +178,13 @@ pub fn planned_outcome(
     planner: &mut Planner,
     timings: &mut PlanTimings,
 ) -> Result<Outcome> {
-    run_until_success(env, Mode::Test, r, escape_stuck, planned_policy(agent, planner, false, timings))
+    run_until_success(
+        env,
+        Mode::Test,
+        r,
+        escape_stuck,
+        planned_policy(agent, planner, PlannedActing::Test, timings),
+    )
 }
 
 /// One test-mode episode driven by `planner` with the deterministic policy (as the trainer's
@@ -265,6 +309,28 @@ mod tests {
                     "{explored} of {outcome:?}"
                 ),
             }
+        }
+    }
+
+    #[test]
+    fn a_mixed_training_policy_plans_a_plan_prob_share_of_steps_greedily() {
+        let cfg = PlannerConfig { tau: 4.0, best_incoming: false, ..PlannerConfig::default() };
+        let mut env = Reach2d::new(&Default::default());
+        let mut r = crate::rng::rng(2, 0);
+        let obs = env.reset(crate::env::Mode::Test, &mut r);
+        for (plan_prob, planned) in [(0.0, 0..=0), (0.5, 70..=130), (1.0, 200..=200)] {
+            let agent = Sidestep(KnownDistance(euclidean), AtomicUsize::new(0));
+            let mut planner = euclidean_planner(map_of(&CORNER, &agent, &cfg), &cfg, 1.0);
+            let mut timings = PlanTimings::default();
+            let mut policy = mixed_policy(&agent, &mut planner, plan_prob, &mut timings);
+            for _ in 0..200 {
+                policy(&obs, &mut r).unwrap();
+            }
+            drop(policy);
+            // Every step not planned explores; planned steps act greedily.
+            let explored = agent.1.load(Ordering::SeqCst);
+            assert!(planned.contains(&timings.step.1), "p = {plan_prob}: {} planned", timings.step.1);
+            assert_eq!(explored as u64 + timings.step.1, 200, "p = {plan_prob}");
         }
     }
 

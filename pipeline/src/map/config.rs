@@ -17,6 +17,20 @@ pub enum Sampler {
     Uniform,
 }
 
+/// How the planner takes part in training episodes once warm (`planner.mix`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlanMix {
+    /// A `plan_prob` share of the episodes is planned, every step of them with the exploration
+    /// policy towards the planner's subgoal.
+    #[default]
+    Episode,
+    /// Every episode has a map; each step follows the planner's subgoal with the greedy actor with
+    /// probability `plan_prob`, else the exploration policy towards the episode's goal (the
+    /// authors' training loop).
+    Step,
+}
+
 /// All-pairs shortest paths over the landmark graph.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -132,8 +146,11 @@ pub struct PlannerConfig {
     /// one, so an unmapped goal is approached through the map's frontier rather than straight
     /// through walls (the paper then has no route and heads straight for the goal).
     pub nearest_fallback: bool,
-    /// Fraction of training episodes driven by the planner once warm.
+    /// Fraction of training episodes (under `mix = "episode"`) or of training steps (under
+    /// `mix = "step"`) driven by the planner once warm.
     pub plan_prob: f64,
+    /// Whether the planner drives whole training episodes or single steps.
+    pub mix: PlanMix,
     /// Training episodes before the planner drives any.
     pub warmup_episodes: u64,
 }
@@ -165,6 +182,7 @@ impl Default for PlannerConfig {
             direct_within: None,
             nearest_fallback: true,
             plan_prob: 0.5,
+            mix: PlanMix::Episode,
             warmup_episodes: 20,
         }
     }

@@ -8,7 +8,7 @@ pub mod tables;
 
 pub use landmark_core::{graph, landmarks};
 
-pub use config::{PlannerConfig, PlannerRule, Sampler, ShortestPathKind, SubgoalKind};
+pub use config::{PlanMix, PlannerConfig, PlannerRule, Sampler, ShortestPathKind, SubgoalKind};
 pub use graph::{GraphSummary, NO_HOP, ShortestPath, ShortestPaths, Weights};
 pub use landmarks::{
     covering_radius, farthest_point_sampling, farthest_point_sampling_with, sample_candidates,

@@ -17,8 +17,9 @@ use crate::config::{ExperimentConfig, MAX_EVAL_EPISODES};
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
 use crate::eval::accuracy::{Accuracy, distance_accuracy};
-use crate::eval::planned::{PlanTimings, ms, planned_outcome, planned_policy};
+use crate::eval::planned::{PlanTimings, PlannedActing, mixed_policy, ms, planned_outcome, planned_policy};
 use crate::eval::{Outcome, run_until_success, success_rate};
+use crate::map::PlanMix;
 use crate::map::planner::{Planner, build_map};
 use crate::map::tables;
 use crate::metrics::{self, MetricsLog, Phase};
@@ -369,9 +370,12 @@ impl Trainer {
 
     fn train_episode(&mut self) -> Result<()> {
         let id = self.progress.episode;
-        let plan = self.config.planner.enabled
-            && id >= self.config.planner.warmup_episodes
-            && rng(self.config.train.seed, STREAM_PLAN | id).random_bool(self.config.planner.plan_prob);
+        let cfg = &self.config.planner;
+        let per_step = cfg.mix == PlanMix::Step;
+        let plan = cfg.enabled
+            && id >= cfg.warmup_episodes
+            && (per_step || rng(self.config.train.seed, STREAM_PLAN | id).random_bool(cfg.plan_prob));
+        let plan_prob = cfg.plan_prob;
         if plan {
             let t = Instant::now();
             self.refresh_planner(id)?;
@@ -384,8 +388,12 @@ impl Trainer {
         // Time inside the policy: the planner's share of it is in `timings`.
         let mut acting = 0.0;
         let episode = match self.planner.as_mut().filter(|_| plan) {
+            Some((planner, _)) if per_step => {
+                let mut policy = mixed_policy(agent, planner, plan_prob, &mut self.timings);
+                run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy(obs, r)))
+            }
             Some((planner, _)) => {
-                let mut policy = planned_policy(agent, planner, true, &mut self.timings);
+                let mut policy = planned_policy(agent, planner, PlannedActing::Explore, &mut self.timings);
                 run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy(obs, r)))
             }
             None => run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
