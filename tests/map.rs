@@ -241,10 +241,45 @@ fn build_map_and_evaluate_write_consistent_tables() {
     // Both settings see the same starts and goals.
     let goals = e.vectors("goal", gd).unwrap();
     assert_eq!(bits(&goals[..3 * gd]), bits(&goals[3 * gd..]));
-    let o = evaluate_bin(&["--run", r, "--planner", "on"]);
+    let o = evaluate_bin(&["--run", r, "--planner", "on", "--hops", "hops.parquet"]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     let n = TableFile::open(&run.join(evaluate::FILE), evaluate::SCHEMA).unwrap().num_rows();
     assert_eq!(n, cfg.train.eval_episodes as usize);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(": reached"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // The hops of each planned episode cover its steps, which run to the horizon, and are
+    // numbered from 0 in order.
+    let h = TableFile::open(&run.join("hops.parquet"), evaluate::HOPS_SCHEMA)
+        .unwrap()
+        .read(&[
+            ("episode", ColumnType::Exact(DataType::UInt64)),
+            ("hop", ColumnType::Exact(DataType::UInt32)),
+            ("subgoal", ColumnType::vector(gd)),
+            ("to_goal", ColumnType::Exact(DataType::Boolean)),
+            ("oracle_length", ColumnType::Exact(DataType::Float32)),
+            ("steps", ColumnType::Exact(DataType::UInt32)),
+            ("reached", ColumnType::Exact(DataType::Boolean)),
+        ])
+        .unwrap();
+    let (episodes, hop, steps) = (
+        h.primitive::<UInt64Type>("episode").unwrap(),
+        h.primitive::<UInt32Type>("hop").unwrap(),
+        h.primitive::<UInt32Type>("steps").unwrap(),
+    );
+    let horizon = landmark::env::make("plane-open", &Default::default())
+        .unwrap()
+        .spec()
+        .horizon(landmark::env::Mode::Test);
+    for e in 0..n as u64 {
+        let of: Vec<usize> = (0..episodes.len()).filter(|&i| episodes[i] == e).collect();
+        assert_eq!(of.iter().map(|&i| hop[i]).collect::<Vec<_>>(), (0..of.len() as u32).collect::<Vec<_>>());
+        assert_eq!(of.iter().map(|&i| steps[i]).sum::<u32>(), horizon, "episode {e}");
+    }
+    let o = evaluate_bin(&["--run", r, "--planner", "on", "--hops", "eval.parquet"]);
+    assert_exit(&o, 2, "--hops eval.parquet");
 
     // A map with a file missing is rejected, pointing at build-map.
     std::fs::remove_file(tables::distances_path(&map_dir(&run))).unwrap();

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use clap::Parser;
 use landmark::cli::ConfigFlags;
 use landmark::eval::pairs::PairSource;
-use landmark::stages::evaluate::{EvalOptions, PlannerSetting, evaluate_run};
+use landmark::stages::evaluate::{EvalOptions, PlannerSetting, evaluate_run, hops_by_length};
 
 /// Evaluate a trained run in the env's test setting.
 #[derive(Parser)]
@@ -45,12 +45,26 @@ struct Args {
     /// File name of the table written in the run folder.
     #[arg(long, default_value = "eval.parquet")]
     out: String,
+    /// Also write the hops of the planned episodes (each run of steps towards one subgoal, its
+    /// oracle length and whether it was reached) as this table in the run folder, and print the
+    /// reached share by oracle length.
+    #[arg(long, value_name = "NAME.parquet")]
+    hops: Option<String>,
+    /// Width of the oracle-length bins of the printed hop summary, in the env's unit.
+    #[arg(long, default_value_t = 5.0)]
+    hop_bin: f32,
 }
 
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let setting = PlannerSetting::parse(&args.planner)?;
+        if !(args.hop_bin > 0.0 && args.hop_bin.is_finite()) {
+            return Err(landmark::error::Error::input(format!(
+                "--hop-bin {} must be positive",
+                args.hop_bin
+            )));
+        }
         let options = EvalOptions {
             episodes: args.episodes,
             levels: args.levels,
@@ -60,6 +74,7 @@ fn main() {
             overrides: args.config_flags.overrides(),
             checkpoint: args.checkpoint,
             out: args.out.clone(),
+            hops: args.hops.clone(),
             ..EvalOptions::new(setting)
         };
         let bar = landmark::cli::progress(0, "episodes");
@@ -72,6 +87,18 @@ fn main() {
                 let n = report.rows.iter().filter(|r| r.planner == planner).count();
                 let name = if planner { "with planner" } else { "without planner" };
                 println!("success rate {name}: {rate:.3} over {n} episode(s) (at the last step: {last:.3})");
+            }
+        }
+        if args.hops.is_some() {
+            if !(args.hop_bin > 0.0 && args.hop_bin.is_finite()) {
+                return Err(landmark::error::Error::input(format!(
+                    "--hop-bin {} must be positive",
+                    args.hop_bin
+                )));
+            }
+            for (lo, reached, n) in hops_by_length(&report.hops, args.hop_bin) {
+                let share = reached as f64 / n as f64;
+                println!("hops {lo}–{}: reached {share:.2} ({reached} of {n})", lo + args.hop_bin);
             }
         }
         println!("wrote {}", path.display());

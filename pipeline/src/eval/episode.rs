@@ -19,6 +19,8 @@ pub struct Outcome {
     pub final_distance: f32,
     /// The achieved goal at the start.
     pub start: Vec<f32>,
+    /// The achieved goal after the last step taken.
+    pub end: Vec<f32>,
     /// The episode's goal.
     pub goal: Vec<f32>,
 }
@@ -90,6 +92,7 @@ fn run_episode(
                 steps: first_success.unwrap_or(t),
                 final_distance,
                 start,
+                end: step.observation.achieved_goal,
                 goal,
             });
         }

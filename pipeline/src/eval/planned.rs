@@ -12,6 +12,7 @@ use crate::map::planner::Planner;
 use crate::rng::Rng;
 
 use super::episode::{Outcome, run_to_horizon, run_until_success};
+use super::hops::{Hop, hops};
 
 /// Wall-clock sums of the planner's work, in milliseconds with counts: map refreshes, goal
 /// settings (one per episode) and subgoal choices (one per step).
@@ -23,6 +24,9 @@ pub struct PlanTimings {
     pub goal: (f64, u64),
     /// Subgoal choices: (ms, count).
     pub step: (f64, u64),
+    /// When `Some`, each planned step's `(achieved goal, subgoal)` is appended (the
+    /// episode's hops, [`super::hops`]).
+    pub trace: Option<Vec<(Vec<f32>, Vec<f32>)>>,
 }
 
 /// The achieved goals of the last `steps + 1` steps towards one subgoal, to see the greedy
@@ -124,6 +128,9 @@ pub fn planned_policy<'a>(
         }
         timings.step.0 += ms(t);
         timings.step.1 += 1;
+        if let Some(trace) = timings.trace.as_mut() {
+            trace.push((obs.achieved_goal.clone(), sub.clone()));
+        }
         let action = agent.act(&obs.obs, &sub, explore || shake, r)?.remove(0);
         if replan_stuck {
             last = Some((obs.obs.clone(), sub));
@@ -149,7 +156,7 @@ pub fn mixed_policy<'a>(
 }
 
 /// A greedy test episode driven by `planner` from an episode already started at `obs`, run to
-/// the horizon ([`run_to_horizon`]).
+/// the horizon ([`run_to_horizon`]), and its hops ([`super::hops::hops`], reached within δ).
 pub fn planned_outcome_to_horizon(
     env: &mut dyn GoalEnv,
     obs: Observation,
@@ -157,15 +164,20 @@ pub fn planned_outcome_to_horizon(
     escape_stuck: bool,
     agent: &dyn Agent,
     planner: &mut Planner,
-) -> Result<Outcome> {
-    let mut timings = PlanTimings::default();
-    run_to_horizon(
+) -> Result<(Outcome, Vec<Hop>)> {
+    let mut timings = PlanTimings { trace: Some(Vec::new()), ..PlanTimings::default() };
+    let outcome = run_to_horizon(
         env,
         obs,
         r,
         escape_stuck,
         planned_policy(agent, planner, PlannedActing::Test, &mut timings),
-    )
+    )?;
+    let (mut achieved, subgoals): (Vec<Vec<f32>>, Vec<Vec<f32>>) =
+        timings.trace.unwrap_or_default().into_iter().unzip();
+    achieved.push(outcome.end.clone());
+    let hops = hops(&achieved, &subgoals, env.spec().delta, planner.metric());
+    Ok((outcome, hops))
 }
 
 /// A greedy test episode driven by `planner` from a test-mode reset drawn with `r`, its planner

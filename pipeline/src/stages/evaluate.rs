@@ -13,6 +13,7 @@ use indicatif::ProgressBar;
 use crate::config::ExperimentConfig;
 use crate::env::{GoalEnv, Mode};
 use crate::error::{Error, Result};
+use crate::eval::hops::Hop;
 use crate::eval::pairs::{self, PairSource};
 use crate::eval::planned::planned_outcome_to_horizon;
 use crate::eval::run_to_horizon;
@@ -23,6 +24,9 @@ use crate::run;
 use crate::run::load::Learner;
 use crate::run::lock::{Access, RunLock};
 use crate::table::{self, Columns, TableMeta, vector_array};
+
+/// Schema version of a hops table (`evaluate --hops`).
+pub const HOPS_SCHEMA: &str = "hops/1";
 
 /// Schema version of `eval.parquet`.
 pub const SCHEMA: &str = "eval/2";
@@ -100,11 +104,30 @@ pub struct EvalRow {
     pub trained_env_steps: u64,
 }
 
+/// One row of a hops table: a hop of a planned episode ([`crate::eval::hops`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HopRow {
+    /// The episode's index (as in the eval table).
+    pub episode: u64,
+    /// The `--levels` level, if any.
+    pub level: Option<u8>,
+    /// The hop.
+    pub hop: Hop,
+    /// Whether the hop's subgoal is the episode's goal.
+    pub to_goal: bool,
+    /// The env oracle's distance from the hop's start to its subgoal, where the env has one.
+    pub oracle_length: Option<f32>,
+    /// Env steps the evaluated learner was trained for.
+    pub trained_env_steps: u64,
+}
+
 /// What [`evaluate`] ran.
 #[derive(Clone, Debug)]
 pub struct EvalReport {
     /// One row per episode, settings in the order run.
     pub rows: Vec<EvalRow>,
+    /// The hops of the planned episodes, in episode order.
+    pub hops: Vec<HopRow>,
     /// The env name.
     pub env: String,
     /// The goal length.
@@ -155,6 +178,8 @@ pub struct EvalOptions {
     pub checkpoint: Option<u64>,
     /// File name of the table in the run folder (default [`FILE`]).
     pub out: String,
+    /// File name of a hops table to write beside it ([`write_hops_file`]), if any.
+    pub hops: Option<String>,
 }
 
 impl EvalOptions {
@@ -170,6 +195,7 @@ impl EvalOptions {
             overrides: Vec::new(),
             checkpoint: None,
             out: FILE.to_string(),
+            hops: None,
         }
     }
 }
@@ -236,7 +262,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
         false => vec![None],
     };
     bar.set_length(n * (level_list.len() * setting.settings().len()) as u64);
-    let mut rows = Vec::new();
+    let (mut rows, mut hops) = (Vec::new(), Vec::new());
     for &level in &level_list {
         env.set_test_level(level)?;
         for &with_planner in setting.settings() {
@@ -249,25 +275,33 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                     }
                     None => env.reset(Mode::Test, &mut r),
                 };
-                let (outcome, planned_distance) = match planners
+                let (outcome, planned_distance, episode_hops) = match planners
                     .get_mut((i * maps_held / n) as usize)
                     .filter(|_| with_planner)
                 {
                     Some(p) => {
                         p.set_goal(agent.as_ref(), &obs.desired_goal)?;
                         let planned = p.distance(agent.as_ref(), &obs.obs, &obs.achieved_goal)?;
-                        let o =
+                        let (o, h) =
                             planned_outcome_to_horizon(env.as_mut(), obs, &mut r, escape, agent.as_ref(), p)?;
-                        (o, Some(planned))
+                        (o, Some(planned), h)
                     }
                     None => {
                         let o = run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| {
                             Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
                         })?;
-                        (o, None)
+                        (o, None, Vec::new())
                     }
                 };
                 let oracle_distance = env.oracle().map(|o| o.distance(&outcome.start, &outcome.goal));
+                hops.extend(episode_hops.into_iter().map(|h| HopRow {
+                    episode: i,
+                    level,
+                    to_goal: h.subgoal == outcome.goal,
+                    oracle_length: env.oracle().map(|o| o.distance(&h.start, &h.subgoal)),
+                    hop: h,
+                    trained_env_steps: progress.env_steps,
+                }));
                 rows.push(EvalRow {
                     episode: i,
                     planner: with_planner,
@@ -286,7 +320,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
             }
         }
     }
-    Ok(EvalReport { rows, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
+    Ok(EvalReport { rows, hops, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
 }
 
 /// The run's config with the evaluation's overrides, refusing keys outside
@@ -332,8 +366,23 @@ pub fn evaluate_run(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Res
     // A folder without a run is reported as such before a lock file is made in it.
     ExperimentConfig::load_resolved(run)?;
     let _locks = eval_locks(run, &options.out)?;
+    let _hops_lock = match &options.hops {
+        Some(name) if *name == options.out => {
+            return Err(Error::input(format!(
+                "--hops {name}: the eval table's own name; give the hops table another"
+            )));
+        }
+        Some(name) => {
+            super::check_table_name(name)?;
+            Some(super::table_lock(run, name, &format!("evaluate --hops {name}"))?)
+        }
+        None => None,
+    };
     let report = evaluate(run, options, bar)?;
     let path = write_eval_file(&run.join(&options.out), &report)?;
+    if let Some(name) = &options.hops {
+        write_hops_file(&run.join(name), &report)?;
+    }
     Ok((report, path))
 }
 
@@ -397,6 +446,41 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         .batch("the eval table")?;
     let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
     table::write_table(path, &batch, &meta)
+}
+
+/// Write `report`'s hops as the hops table `path` (schema [`HOPS_SCHEMA`]), atomically.
+pub fn write_hops_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
+    let (hops, gd) = (&report.hops, report.goal_dim);
+    let flat =
+        |f: fn(&HopRow) -> &[f32]| -> Vec<f32> { hops.iter().flat_map(|h| f(h).iter().copied()).collect() };
+    let batch = Columns::new()
+        .with("episode", UInt64Array::from_iter_values(hops.iter().map(|h| h.episode)))
+        .with_nullable("level", UInt8Array::from_iter(hops.iter().map(|h| h.level)))
+        .with("hop", UInt32Array::from_iter_values(hops.iter().map(|h| h.hop.index)))
+        .with("start", vector_array(&flat(|h| &h.hop.start), gd))
+        .with("subgoal", vector_array(&flat(|h| &h.hop.subgoal), gd))
+        .with("to_goal", BooleanArray::from_iter(hops.iter().map(|h| Some(h.to_goal))))
+        .with_nullable("oracle_length", Float32Array::from_iter(hops.iter().map(|h| h.oracle_length)))
+        .with("steps", UInt32Array::from_iter_values(hops.iter().map(|h| h.hop.steps)))
+        .with("reached", BooleanArray::from_iter(hops.iter().map(|h| Some(h.hop.reached))))
+        .with("trained_env_steps", UInt64Array::from_iter_values(hops.iter().map(|h| h.trained_env_steps)))
+        .batch("the hops table")?;
+    let meta = TableMeta::new(HOPS_SCHEMA, &report.env).with("goal_dim", gd);
+    table::write_table(path, &batch, &meta)
+}
+
+/// Reached share of the hops by oracle length, in bins `width` wide (`[lo, lo + width)`):
+/// `(lo, reached, hops)` for each bin holding any; hops without an oracle length are left out.
+pub fn hops_by_length(hops: &[HopRow], width: f32) -> Vec<(f32, usize, usize)> {
+    let mut bins: std::collections::BTreeMap<u32, (usize, usize)> = Default::default();
+    for h in hops {
+        if let Some(len) = h.oracle_length.filter(|l| l.is_finite()) {
+            let bin = bins.entry((len / width).floor() as u32).or_default();
+            bin.0 += usize::from(h.hop.reached);
+            bin.1 += 1;
+        }
+    }
+    bins.into_iter().map(|(b, (hit, n))| (b as f32 * width, hit, n)).collect()
 }
 
 #[cfg(test)]
