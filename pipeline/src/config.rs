@@ -874,8 +874,11 @@ episodes = 30
         assert_eq!((sparse.distance, sparse.ddpg().clip_target), (DistanceKind::DiscountInverse, true));
     }
 
+    /// The AntMaze configs' τ = 48 reads the authors' clip −38 as a value `−V`; their planner
+    /// clips their distance head's output, so theirs is 38 steps (docs/DESIGN.md §2). The
+    /// results were made at 48; this keeps the configs and that record in step.
     #[test]
-    fn the_antmaze_taus_in_steps_keep_the_authors_value_clip() {
+    fn the_antmaze_taus_are_the_authors_clip_read_as_a_value() {
         for name in ["antmaze", "antmaze-large", "antmaze-complex"] {
             let c = ExperimentConfig::load(&experiment(name), "paper", &[]).unwrap();
             assert_eq!(c.distance, DistanceKind::DiscountInverse, "{name}");
