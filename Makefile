@@ -5,7 +5,7 @@ PROFILE ?= quick
 ENGINE ?= local
 CARGO ?= cargo
 
-.PHONY: setup build test reproduce results report-results lint fmt clean bench bench-python
+.PHONY: setup build test test-fast reproduce results report-results lint fmt clean bench bench-python
 
 setup:
 	@bash scripts/setup.sh
@@ -21,6 +21,12 @@ test: setup
 	$(CARGO) test --workspace
 	BENCH_SMOKE=1 $(CARGO) test --workspace --bench '*'
 	@bash scripts/test-slurm.sh
+
+# For development: every test but the learning tests (their names hold `learn`), the stage
+# binaries' signal sweep (`stage_binaries_never_die_by_signal`, 45 s), benches and Slurm.
+# `make test` stays the full suite and the README's (and CI's) test command.
+test-fast: setup
+	$(CARGO) test --workspace -- --skip learn --skip never_die_by_signal
 
 reproduce: build
 	@ENGINE=$(ENGINE) bash scripts/reproduce.sh $(PROFILE)

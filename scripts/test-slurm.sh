@@ -8,12 +8,22 @@
 #  5. checks that every result table equals the local engine's (scripts/compare-runs.py);
 #  6. measures the overhead per Slurm task with an array of no-op tasks; shuts the cluster down.
 # Where Slurm cannot run (not root, packages missing and not installable) it prints SKIPPED
-# with the reason and exits 0; anything else that goes wrong exits 1.
+# with the reason and exits 0; anything else that goes wrong exits 1. Its last line is cargo's
+# summary form, `test result: ... N passed; N failed; N skipped`, so a skip reads as a skip in
+# CI's summary, never as a pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${CARGO_TARGET_DIR:-target}/debug"
-skip() { echo "test-slurm: SKIPPED: $*"; exit 0; }
-fail() { echo "test-slurm: FAILED: $*" >&2; exit 1; }
+skip() {
+  echo "test-slurm: SKIPPED: $*"
+  echo "test result: SKIPPED. 0 passed; 0 failed; 1 skipped (the Slurm engine: $*)"
+  exit 0
+}
+fail() {
+  echo "test-slurm: FAILED: $*" >&2
+  echo "test result: FAILED. 0 passed; 1 failed; 0 skipped (the Slurm engine)"
+  exit 1
+}
 
 [ "$(id -u)" = 0 ] || skip "the private cluster runs slurmctld, slurmd and munged as root; this user is $(id -un)"
 for tool in sbatch squeue scontrol slurmctld slurmd munged; do
@@ -90,3 +100,4 @@ per_task=$(awk -v a="$t0" -v b="$t1" -v c="$(nproc)" -v n=$n 'BEGIN {print (b - 
 printf 'test-slurm: smoke profile (30 runs) local %d s, Slurm %d s (first submission to an empty queue); %.2f s of Slurm overhead per task (%d no-op tasks); Slurm %s\n' \
   "$local_s" "$slurm_s" "$per_task" "$n" "$(sbatch --version | cut -d' ' -f2)"
 echo "test-slurm: ok"
+echo "test result: ok. 1 passed; 0 failed; 0 skipped (the Slurm engine)"

@@ -357,8 +357,13 @@ fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
 
     // Kill -9 once the second checkpoint exists and before the run ends.
     let mut child = spawn_until_checkpoints(&reach_args(&killed, false, &KILLED_RUN), &killed, 2);
-    let _ = child.kill();
-    let _ = child.wait();
+    assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be killed");
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(9), "{status:?}");
+    // Killed part-way: its last checkpoint is short of the whole run's end.
+    let at_kill = train::read_progress(&train::latest_checkpoint(&killed).unwrap().1).unwrap().episode;
+    assert!(at_kill < 40, "killed at episode {at_kill}, after the end");
     let out = train_with(&reach_args(&killed, true, &KILLED_RUN));
     assert!(out.status.success(), "{}", stderr(&out));
     assert_same_run(&killed, &whole);
@@ -481,17 +486,30 @@ fn bad_configs_and_runs_exit_2_naming_the_problem() {
 }
 
 #[test]
-fn distances_come_from_values() {
+fn distances_convert_values_by_hand_computed_rules() {
+    // Positive values clamp to 0; −100 is the floor at γ = 0.99, never reached in finite steps.
+    let values = [0.5f32, 0.0, -1.0, -38.0, -100.0, -150.0];
+    let convert = |kind| {
+        let mut v = values.to_vec();
+        agent::values_to_distances(&mut v, 0.99, kind);
+        v
+    };
+    assert_eq!(convert(landmark::agent::DistanceKind::NegV), [0.0, 0.0, 1.0, 38.0, 100.0, 150.0]);
+    let steps = convert(landmark::agent::DistanceKind::DiscountInverse);
+    // (1 − 0.99ᵏ)/0.01 = 1 at k = 1 and = 38 at k = ln 0.62 / ln 0.99 ≈ 47.56.
+    let want = [0.0, 0.0, 1.0, 47.565, f32::INFINITY, f32::INFINITY];
+    for (got, want) in steps.iter().zip(want) {
+        assert!(*got == want || (got - want).abs() < 1e-3, "{steps:?} vs {want:?}");
+    }
+    // A learner's distances are those of its values.
     let cfg = config("fourroom", &[]);
     let env = env::make("fourroom", &Default::default()).unwrap();
     let a = train::load_agent(&cfg, env.as_ref(), None).unwrap();
     let (obs, goals) = probes("fourroom");
-    let mut v = a.values(&obs, &goals, Precision::F32).unwrap();
     let d = agent::distances(a.as_ref(), &obs, &goals, landmark::agent::DistanceKind::NegV, Precision::F32)
         .unwrap();
-    agent::values_to_distances(&mut v, a.gamma(), landmark::agent::DistanceKind::NegV);
-    assert_eq!(d, v);
-    assert!(d.iter().all(|x| *x >= 0.0));
+    let v = a.values(&obs, &goals, Precision::F32).unwrap();
+    assert_eq!(d, v.iter().map(|v| -v.min(0.0)).collect::<Vec<_>>());
 }
 
 /// Train `name`'s config on a small instance with each of `seeds` and return the final test
@@ -560,10 +578,12 @@ fn her_ddpg_learns_an_open_plane() {
         ],
         &[1, 2],
     );
-    // Test mode goes corner to corner; train mode draws random goals.
-    assert!(mean(rates.iter().map(|r| r.0)) >= 0.9, "plane-open corner-to-corner success {rates:?}");
+    // Test mode is one corner-to-corner pair run by the deterministic policy in a deterministic
+    // env, so each seed scores exactly 0 or 1 there: every seed must reach it. Train mode draws
+    // 50 random pairs, where a rate is a rate: a mean bar and a floor per seed.
+    assert!(rates.iter().all(|r| r.0 == 1.0), "plane-open corner-to-corner success {rates:?}");
     assert!(mean(rates.iter().map(|r| r.1)) >= 0.9, "plane-open train-mode success {rates:?}");
-    assert!(rates.iter().all(|r| r.0 >= 0.7 && r.1 >= 0.7), "plane-open success {rates:?}");
+    assert!(rates.iter().all(|r| r.1 >= 0.7), "plane-open train-mode success {rates:?}");
 }
 
 #[test]
@@ -609,14 +629,20 @@ fn a_learned_critic_puts_a_state_at_its_own_goal_and_training_episodes_move() {
     // Measured 0.43–0.53 of `far` over seeds 1–4; a draw of other goals in place of the own would
     // be ≈ 0.85 of it.
     assert!(last < 0.7 * far, "own goal −V {own:?}, goals beyond 4δ {far}");
-    // Each window's displacement is its 20 episodes' mean first-to-last achieved-goal distance.
-    for (w, &m) in moved.iter().enumerate() {
-        let d = (20 * w..20 * (w + 1)).map(|e| {
+    // Each window's displacement is its 20 episodes' mean first-to-last achieved-goal distance,
+    // by hand in the plane; the control: the window without its first episode reads otherwise.
+    let window_mean = |episodes: std::ops::Range<usize>| {
+        mean(episodes.map(|e| {
             let ep = store.episode(e);
-            f64::from(plane.goal_distance(ep.achieved_goal(0), ep.achieved_goal(ep.len())))
-        });
-        let want = mean(d);
-        assert!((m - want).abs() < 1e-9 && m > 0.0, "window {w}: recorded {m}, replay {want}");
+            let (a, b) = (ep.achieved_goal(0), ep.achieved_goal(ep.len()));
+            f64::from((b[0] - a[0]).hypot(b[1] - a[1]))
+        }))
+    };
+    for (w, &m) in moved.iter().enumerate() {
+        let want = window_mean(20 * w..20 * (w + 1));
+        assert!((m - want).abs() < 1e-6 * want && m > 0.0, "window {w}: recorded {m}, replay {want}");
+        let short = window_mean(20 * w + 1..20 * (w + 1));
+        assert!((m - short).abs() > 1e-6 * want, "window {w}: 19 of its episodes give the same {short}");
     }
 }
 

@@ -692,6 +692,18 @@ mod tests {
         }
     }
 
+    /// The case proptest once shrank `soft_min_plus_never_undercuts_and_keeps_reachability` to
+    /// (core/proptest-regressions/graph.txt), kept as a plain test: two nodes without an edge
+    /// between them at the lowest temperature.
+    #[test]
+    fn soft_min_plus_keeps_two_unlinked_nodes_unreachable() {
+        let w = Weights::from_row_major(2, &[0.0, INF, INF, 0.0]).unwrap();
+        let soft = w.shortest_paths(ShortestPath::Soft { rounds: 20, temperature: 0.05 });
+        assert_eq!((soft.distance(0, 1), soft.distance(1, 0)), (INF, INF));
+        assert_eq!((soft.next_hop(0, 1), soft.next_hop(1, 0)), (None, None));
+        assert_eq!((soft.distance(0, 0), soft.distance(1, 1)), (0.0, 0.0));
+    }
+
     #[test]
     fn paths_through_zero_weight_edges_and_unreachable_nodes() {
         // 0 → 1 → 2 at zero cost, 2 → 0 at zero cost (a zero cycle), 3 isolated, 0 → 3 missing.
