@@ -24,8 +24,20 @@ fn main() {
             // Where `agent::load_cuda` looks for libtorch_cuda.so by default.
             let real = rpath(&dir);
             println!("cargo:rustc-env=LANDMARK_LIBTORCH_LIB={}", real.display());
+            // The version the tables' provenance names: torch's version.py beside lib/.
+            let version = std::fs::read_to_string(real.join("../version.py"))
+                .ok()
+                .and_then(|text| {
+                    let line = text.lines().find(|l| l.starts_with("__version__"))?;
+                    Some(line.split(['\'', '"']).nth(1)?.to_string())
+                })
+                .unwrap_or_else(|| "unknown".to_string());
+            println!("cargo:rustc-env=LANDMARK_LIBTORCH_VERSION={version}");
         }
-        Err(_) => println!("cargo:warning=torch-sys did not export its libtorch folder; run `make setup`"),
+        Err(_) => {
+            println!("cargo:rustc-env=LANDMARK_LIBTORCH_VERSION=unknown");
+            println!("cargo:warning=torch-sys did not export its libtorch folder; run `make setup`")
+        }
     }
     match std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
         Ok(dir) => {

@@ -278,6 +278,28 @@ fn build_map_and_evaluate_write_consistent_tables() {
         assert_eq!(of.iter().map(|&i| hop[i]).collect::<Vec<_>>(), (0..of.len() as u32).collect::<Vec<_>>());
         assert_eq!(of.iter().map(|&i| steps[i]).sum::<u32>(), horizon, "episode {e}");
     }
+    // Both tables name what shaped them, and where they came from.
+    for name in ["hops.parquet", evaluate::FILE] {
+        let f = TableFile::open(
+            &run.join(name),
+            if name == evaluate::FILE { evaluate::SCHEMA } else { evaluate::HOPS_SCHEMA },
+        )
+        .unwrap();
+        let m = f.meta();
+        assert_eq!(m.get("checkpoint_env_steps"), Some(progress.env_steps.to_string().as_str()), "{name}");
+        assert_eq!((m.get("pairs"), m.get("maps")), (Some("test setting"), Some("RUN/map")), "{name}");
+        let planner: serde_json::Value = serde_json::from_str(m.get("planner").unwrap()).unwrap();
+        assert_eq!(planner["tau"].as_f64(), Some(cfg.planner.tau), "{name}");
+        assert!(m.get("landmark.command").unwrap().contains("--hops hops.parquet"), "{name}");
+        assert_eq!(m.get("landmark.revision"), Some(landmark_core::provenance::REVISION), "{name}");
+        assert!(m.get("landmark.libtorch").is_some_and(|v| v.starts_with("2.")), "{name}");
+        assert!(m.get("landmark.mujoco").is_some_and(|v| v.starts_with('3')), "{name}");
+    }
+    let resolved = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(
+        resolved.starts_with("# landmark.command = ") && resolved.contains("# landmark.revision = "),
+        "{resolved}"
+    );
     let o = evaluate_bin(&["--run", r, "--planner", "on", "--hops", "eval.parquet"]);
     assert_exit(&o, 2, "--hops eval.parquet");
 

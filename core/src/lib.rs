@@ -21,6 +21,7 @@ pub mod landmarks;
 pub mod layout;
 pub mod maze;
 pub mod metrics;
+pub mod provenance;
 pub mod rng;
 pub mod table;
 pub mod tasks;

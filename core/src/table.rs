@@ -42,9 +42,10 @@ pub struct TableMeta {
 }
 
 impl TableMeta {
-    /// Metadata with the two required keys set.
+    /// Metadata with the two required keys set, and the process's provenance
+    /// ([`crate::provenance::entries`]: revision, machine, command line, ...).
     pub fn new(schema: impl Into<String>, env: impl Into<String>) -> Self {
-        let mut pairs = BTreeMap::new();
+        let mut pairs = crate::provenance::entries();
         pairs.insert(SCHEMA_KEY.to_string(), schema.into());
         pairs.insert(ENV_KEY.to_string(), env.into());
         TableMeta { pairs }

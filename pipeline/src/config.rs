@@ -227,10 +227,16 @@ impl ExperimentConfig {
     }
 
     /// Write the config as `RUN/config.toml` (atomically: a temporary file, then a rename), with
-    /// every value explicit and the learner's table filled in. Only `train.warm_start` may be
+    /// every value explicit and the learner's table filled in, below comment lines naming its
+    /// provenance (`# landmark.revision = …`, [`landmark_core::provenance::entries`]). Only `train.warm_start` may be
     /// absent, when it is unset (TOML has no null).
     pub fn save_resolved(&self, run: &Path) -> Result<()> {
-        let text = self.to_toml()?;
+        // Where the run came from, as comments: the file's values stay the config alone.
+        let mut text: String = landmark_core::provenance::entries()
+            .iter()
+            .map(|(k, v)| format!("# {k} = {}\n", v.replace('\n', " ")))
+            .collect();
+        text.push_str(&self.to_toml()?);
         table::write_file_atomic(&Self::resolved_path(run), text.as_bytes())
     }
 

@@ -37,7 +37,7 @@ struct Args {
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
-        landmark::cli::set_threads(args.config_flags.threads.unwrap_or(1));
+        landmark::run::set_threads(args.config_flags.threads.unwrap_or(1));
         let opts = CollectOptions {
             env_config: env_config_from_overrides(&args.config_flags.overrides)?,
             env: args.env,

@@ -32,7 +32,7 @@ fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
         let config = ExperimentConfig::load(&args.config, &args.profile, &args.config_flags.overrides())?;
-        landmark::cli::set_threads(config.train.threads);
+        landmark::run::set_threads(config.train.threads);
         let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
         trainer.stop_on(landmark::cli::stop_flag()?);
         let bar = landmark::cli::progress(config.train.episodes, "episodes");

@@ -133,6 +133,14 @@ impl Clock {
     }
 }
 
+/// The version of the MuJoCo library this process loaded, e.g. `3.17.0`.
+pub fn mujoco_version() -> String {
+    // SAFETY: mj_versionString takes nothing and returns a pointer to a static NUL-terminated
+    // string owned by the library.
+    let s = unsafe { std::ffi::CStr::from_ptr(mujoco_rs::mujoco_c::mj_versionString()) };
+    s.to_string_lossy().into_owned()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

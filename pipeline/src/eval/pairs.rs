@@ -43,6 +43,17 @@ pub enum PairSource {
     Far(usize),
 }
 
+impl std::fmt::Display for PairSource {
+    /// The spelling [`PairSource::parse`] reads.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PairSource::File(path) => write!(f, "{}", path.display()),
+            PairSource::Random(n) => write!(f, "random:{n}"),
+            PairSource::Far(n) => write!(f, "far:{n}"),
+        }
+    }
+}
+
 impl PairSource {
     /// Parse `random:N`, `far:N` or a table path.
     pub fn parse(s: &str) -> Result<PairSource> {

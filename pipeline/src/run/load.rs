@@ -141,8 +141,7 @@ impl Learner {
     /// Open the checkpoint of episode `checkpoint` of `run` (the latest with `None`) for
     /// `config`, with libtorch's threads set to `train.threads`.
     pub fn open(run: &Path, config: ExperimentConfig, checkpoint: Option<u64>) -> Result<Learner> {
-        tch::set_num_threads(config.train.threads as i32);
-        crate::cli::set_threads(config.train.threads);
+        super::set_threads(config.train.threads);
         let env = env::make(&config.env, &config.env_config)?;
         let (_, ckpt) = super::checkpoint(run, checkpoint)?;
         let progress = read_progress(&ckpt)?;

@@ -18,4 +18,14 @@ pub mod load;
 pub mod lock;
 
 pub use landmark_core::layout::*;
+
+/// Size libtorch's and rayon's thread pools to `threads` and record, for the provenance of
+/// every table this process writes, the threads and the libtorch and MuJoCo versions.
+pub fn set_threads(threads: u32) {
+    tch::set_num_threads(threads as i32);
+    crate::cli::set_threads(threads);
+    landmark_core::provenance::record("threads", threads);
+    landmark_core::provenance::record("libtorch", env!("LANDMARK_LIBTORCH_VERSION"));
+    landmark_core::provenance::record("mujoco", crate::env::sim::mujoco_version());
+}
 pub use load::{Learner, Progress, Window, load_agent, load_replay, push_warm_start, read_progress};

@@ -128,6 +128,9 @@ pub struct EvalReport {
     pub rows: Vec<EvalRow>,
     /// The hops of the planned episodes, in episode order.
     pub hops: Vec<HopRow>,
+    /// What shaped the episodes, for the tables' metadata: the checkpoint, the pairs and their
+    /// seed, the maps, and the planner's effective settings.
+    pub settings: Vec<(String, String)>,
     /// The env name.
     pub env: String,
     /// The goal length.
@@ -320,7 +323,21 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
             }
         }
     }
-    Ok(EvalReport { rows, hops, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
+    let planner_json = serde_json::to_string(&config.planner.effective())
+        .map_err(|e| Error::caused("cannot write the planner settings", e))?;
+    let settings = vec![
+        ("checkpoint_episode".to_string(), progress.episode.to_string()),
+        ("checkpoint_env_steps".to_string(), progress.env_steps.to_string()),
+        ("pairs".to_string(), options.pairs.as_ref().map_or("test setting".to_string(), |p| p.to_string())),
+        ("pairs_seed".to_string(), options.pairs_seed.to_string()),
+        ("episodes_per_setting".to_string(), n.to_string()),
+        ("maps".to_string(), maps.map_or("RUN/map".to_string(), |m| m.to_string())),
+        ("distance".to_string(), format!("{:?}", config.distance)),
+        ("escape_stuck".to_string(), escape.to_string()),
+        ("planner".to_string(), planner_json),
+        ("overrides".to_string(), options.overrides.join(" ")),
+    ];
+    Ok(EvalReport { rows, hops, settings, env: config.env.clone(), goal_dim: env.spec().goal_dim() })
 }
 
 /// The run's config with the evaluation's overrides, refusing keys outside
@@ -444,7 +461,10 @@ pub fn write_eval_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         .with_nullable("planned_distance", Float32Array::from_iter(rows.iter().map(|r| r.planned_distance)))
         .with("trained_env_steps", UInt64Array::from_iter_values(rows.iter().map(|r| r.trained_env_steps)))
         .batch("the eval table")?;
-    let meta = TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd);
+    let meta = report
+        .settings
+        .iter()
+        .fold(TableMeta::new(SCHEMA, &report.env).with("goal_dim", gd), |m, (k, v)| m.with(k, v));
     table::write_table(path, &batch, &meta)
 }
 
@@ -465,7 +485,10 @@ pub fn write_hops_file(path: &Path, report: &EvalReport) -> Result<PathBuf> {
         .with("reached", BooleanArray::from_iter(hops.iter().map(|h| Some(h.hop.reached))))
         .with("trained_env_steps", UInt64Array::from_iter_values(hops.iter().map(|h| h.trained_env_steps)))
         .batch("the hops table")?;
-    let meta = TableMeta::new(HOPS_SCHEMA, &report.env).with("goal_dim", gd);
+    let meta = report
+        .settings
+        .iter()
+        .fold(TableMeta::new(HOPS_SCHEMA, &report.env).with("goal_dim", gd), |m, (k, v)| m.with(k, v));
     table::write_table(path, &batch, &meta)
 }
 

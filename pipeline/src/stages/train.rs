@@ -191,7 +191,7 @@ impl Trainer {
     /// there from its latest checkpoint (from zero when it stopped before its first one). A fresh run saves the resolved config as `config.toml`;
     /// a resumed run uses the saved one, and `config` must equal it.
     pub fn open(config: &ExperimentConfig, run: &Path, resume: bool) -> Result<Trainer> {
-        tch::set_num_threads(config.train.threads as i32);
+        crate::run::set_threads(config.train.threads);
         let env = env::make(&config.env, &config.env_config)?;
         let spec = ReplaySpec::from_env(env.spec());
         let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;

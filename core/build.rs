@@ -1,0 +1,34 @@
+//! Embeds the git revision of the source tree, and whether it had uncommitted changes to
+//! tracked files, as `LANDMARK_GIT_REVISION` and `LANDMARK_GIT_DIRTY` (`unknown` outside a git
+//! checkout), for the provenance every table records (`provenance`). The script reruns when the
+//! checkout's HEAD, current branch or index changes: an edit not yet staged or committed since the
+//! last build is not seen (the index is what `git add` and `git commit` touch).
+use std::path::Path;
+use std::process::Command;
+
+fn git(args: &[&str]) -> Option<String> {
+    let out = Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+fn main() {
+    let revision = git(&["rev-parse", "HEAD"]);
+    let dirty = match &revision {
+        Some(_) => {
+            git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| (!s.is_empty()).to_string())
+        }
+        None => None,
+    };
+    println!("cargo:rustc-env=LANDMARK_GIT_REVISION={}", revision.as_deref().unwrap_or("unknown"));
+    println!("cargo:rustc-env=LANDMARK_GIT_DIRTY={}", dirty.as_deref().unwrap_or("unknown"));
+    if let Some(git_dir) = git(&["rev-parse", "--absolute-git-dir"]) {
+        let dir = Path::new(&git_dir);
+        for file in ["HEAD", "index"] {
+            println!("cargo:rerun-if-changed={}", dir.join(file).display());
+        }
+        if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
+            println!("cargo:rerun-if-changed={}", dir.join(branch).display());
+        }
+    }
+    println!("cargo:rerun-if-changed=build.rs");
+}
