@@ -304,8 +304,8 @@ impl Ddpg {
 
     /// Both optimisers' learning rates at the current update count.
     fn schedule_lr(&mut self) {
-        if self.cfg.lr_halve_every > 0 {
-            let scale = 0.5f64.powf((self.state.updates / self.cfg.lr_halve_every) as f64);
+        if let Some(halvings) = self.state.updates.checked_div(self.cfg.lr_halve_every) {
+            let scale = 0.5f64.powf(halvings as f64);
             self.actor_opt.lr = self.cfg.actor_lr * scale;
             self.critic_opt.lr = self.cfg.critic_lr * scale;
         }
@@ -394,7 +394,7 @@ impl Agent for Ddpg {
         if self.cfg.next_goal_loss > 0.0 {
             let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
             let q_reached = self.q(&self.critic, &Tensor::cat(&[&reached, &a], 1));
-            critic_loss = critic_loss + q_reached.square().mean(None) * self.cfg.next_goal_loss;
+            critic_loss += q_reached.square().mean(None) * self.cfg.next_goal_loss;
         }
         let critic = finite_loss("DDPG critic", &critic_loss)?;
         // The actor's loss reads the stepped critic; should it fail, the critic's step is taken

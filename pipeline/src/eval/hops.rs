@@ -57,11 +57,14 @@ mod tests {
         let achieved = [p(0.0), p(1.0), p(2.0), p(3.0), p(4.0), p(3.5), p(2.4)];
         let subgoals = [p(2.0), p(2.0), p(2.0), p(5.0), p(5.0), p(2.0)];
         let got = hops(&achieved, &subgoals, 0.5, &GoalMetric::new(euclidean));
-        let summary: Vec<(u32, Vec<f32>, Vec<f32>, u32, bool)> =
-            got.into_iter().map(|h| (h.index, h.start, h.subgoal, h.steps, h.reached)).collect();
+        let hop = |index, start, subgoal, steps, reached| Hop { index, start, subgoal, steps, reached };
         assert_eq!(
-            summary,
-            [(0, p(0.0), p(2.0), 3, true), (1, p(3.0), p(5.0), 2, false), (2, p(3.5), p(2.0), 1, true)]
+            got,
+            [
+                hop(0, p(0.0), p(2.0), 3, true),
+                hop(1, p(3.0), p(5.0), 2, false),
+                hop(2, p(3.5), p(2.0), 1, true)
+            ]
         );
         assert!(hops(&[p(0.0)], &[], 0.5, &GoalMetric::new(euclidean)).is_empty());
     }
