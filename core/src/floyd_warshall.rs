@@ -18,7 +18,7 @@
 //!   other rows against the snapshots. The same sums meet the same comparisons, so distances
 //!   and next hops equal the textbook loop's to the bit (property-tested).
 //!
-//! Off-panel work runs in register tiles of [`TILE`] rows that stay in registers for the whole
+//! Off-panel work runs in register tiles of `TILE` rows that stay in registers for the whole
 //! block, over row panels whose snapshots stay in L2, compiled for AVX-512 and AVX2 and picked
 //! at run time (the workspace builds for the x86-64 baseline, SSE2). Columns are independent
 //! within a block, so they are split across the rayon pool.
