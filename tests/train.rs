@@ -184,20 +184,19 @@ fn metrics_of(run: &Path) -> Vec<(u64, u64, String, String, u64)> {
         .collect()
 }
 
-#[test]
-fn a_resumed_run_equals_an_uninterrupted_one() {
+/// Train `cfg` whole in one folder, and in another stopped after 6 episodes (the last
+/// checkpoint at 4, episodes 5–6 only in memory, as after a kill) then resumed; the two runs
+/// must end equal: progress, replay, metrics and learner (`env_name`'s probes).
+fn assert_resume_exact(cfg: &ExperimentConfig, env_name: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let (whole, split) = (tmp.path().join("whole"), tmp.path().join("split"));
-    let cfg = small_reach(&[]);
-    let mut a = Trainer::open(&cfg, &whole, false).unwrap();
+    let mut a = Trainer::open(cfg, &whole, false).unwrap();
     let done = a.run(None, &ProgressBar::hidden()).unwrap();
 
-    // Stop after 6 episodes: the last checkpoint is at 4, episodes 5-6 exist only in memory,
-    // as after a kill. The resumed run must redo them exactly once.
-    let mut b = Trainer::open(&cfg, &split, false).unwrap();
+    let mut b = Trainer::open(cfg, &split, false).unwrap();
     b.run(Some(6), &ProgressBar::hidden()).unwrap();
     drop(b);
-    let mut c = Trainer::open(&cfg, &split, true).unwrap();
+    let mut c = Trainer::open(cfg, &split, true).unwrap();
     assert_eq!(c.progress().episode, 4, "resumes from the checkpoint at episode 4");
     let resumed = c.run(None, &ProgressBar::hidden()).unwrap();
 
@@ -207,7 +206,64 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
     assert_eq!(replay_of(&split), replay_of(&whole), "replay contents");
     assert_eq!(c.store().len(), a.store().len());
     assert_eq!(metrics_of(&split), metrics_of(&whole), "metrics");
-    assert_same_learner(a.agent(), c.agent(), "reach2d");
+    assert_same_learner(a.agent(), c.agent(), env_name);
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    assert_resume_exact(&small_reach(&[]), "reach2d");
+}
+
+#[test]
+fn a_resumed_dqn_run_equals_an_uninterrupted_one() {
+    let cfg = config(
+        "fourroom",
+        &[
+            "train.episodes=12",
+            "train.warmup_episodes=2",
+            "train.updates_per_episode=10",
+            "train.checkpoint_every=4",
+            "train.eval_every=4",
+            "train.eval_episodes=3",
+            "train.threads=1",
+            "planner.enabled=false",
+        ],
+    );
+    assert_eq!(cfg.algo, landmark::agent::Algo::Dqn);
+    assert_resume_exact(&cfg, "fourroom");
+}
+
+#[test]
+fn a_resumed_run_that_plans_equals_an_uninterrupted_one() {
+    // The planner drives training episodes from episode 2 on, before and after the resume, by
+    // whole episodes and by single steps; the map is rebuilt after the resume, not saved.
+    for mix in ["episode", "step"] {
+        let mix = format!("planner.mix={mix:?}");
+        let cfg = small_reach(&[
+            "planner.enabled=true",
+            "planner.warmup_episodes=2",
+            "planner.landmarks=20",
+            "planner.candidates=60",
+            mix.as_str(),
+        ]);
+        assert!(cfg.planner.enabled);
+        assert_resume_exact(&cfg, "reach2d");
+    }
+}
+
+#[test]
+fn a_resume_with_a_changed_config_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let mut t = Trainer::open(&small_reach(&[]), &run, false).unwrap();
+    t.run(Some(4), &ProgressBar::hidden()).unwrap();
+    drop(t);
+    let changed = small_reach(&["ddpg.actor_lr=0.0005"]);
+    let err = Trainer::open(&changed, &run, true).err().expect("a changed config resumed");
+    assert_eq!(err.exit_code(), 2, "{err}");
+    assert!(err.to_string().ends_with("in `ddpg.actor_lr`; resume with the same config"), "{err}");
+    // The control: the same config resumes.
+    Trainer::open(&small_reach(&[]), &run, true).unwrap();
 }
 
 #[test]

@@ -201,9 +201,15 @@ impl Trainer {
             let saved = ExperimentConfig::load_resolved(run)?;
             if &saved != config {
                 return Err(Error::input(format!(
-                    "the config differs from the one {} was started with ({}); resume with the same config",
+                    "the config differs from the one {} was started with ({}) in {}; resume with the same config",
                     run.display(),
-                    run.join("config.toml").display()
+                    run.join("config.toml").display(),
+                    config
+                        .differing_keys(&saved)
+                        .iter()
+                        .map(|k| format!("`{k}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )));
             }
             // Before anything is removed: another writer may be using these shards.
