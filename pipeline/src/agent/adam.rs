@@ -154,3 +154,71 @@ impl Adam {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A parameter of `n` entries at 1.0, its Adam at `lr`, and a loss whose gradient is `g`
+    /// per entry: `g · sum(p)`.
+    fn one_param(n: i64, lr: f64) -> (Tensor, Adam) {
+        let p = Tensor::ones([n], (Kind::Float, tch::Device::Cpu)).set_requires_grad(true);
+        (p.shallow_clone(), Adam::new(vec![p], lr))
+    }
+
+    fn step(p: &Tensor, adam: &mut Adam, g: f64) {
+        adam.backward_step(&(p.sum(Kind::Float) * g));
+    }
+
+    #[test]
+    fn steps_follow_the_bias_corrected_moments_by_hand() {
+        // A constant gradient: m̂ = g and v̂ = g² exactly after bias correction, so every step
+        // moves lr · g / (|g| + ε) = lr (to ε) whatever g's size.
+        for g in [0.5, 20.0] {
+            let (p, mut adam) = one_param(3, 0.1);
+            for k in 1..=4 {
+                step(&p, &mut adam, g);
+                let want = 1.0 - 0.1 * k as f64;
+                let got = p.double_value(&[0]);
+                assert!((got - want).abs() < 1e-6, "g {g} step {k}: {got} vs {want}");
+            }
+            assert_eq!(adam.steps(), 4);
+        }
+        // A gradient that flips sign: step 1 (g = 1) moves −lr; at step 2 (g = −1), by hand,
+        // m₂ = 0.9·0.1 − 0.1 = −0.01 and v₂ = 0.999·0.001 + 0.001 = 0.001999, so
+        // m̂ = −0.01/0.19 and v̂ = 1: the move is +lr·0.01/0.19.
+        let (p, mut adam) = one_param(1, 0.1);
+        step(&p, &mut adam, 1.0);
+        step(&p, &mut adam, -1.0);
+        let want = 1.0 - 0.1 + 0.1 * (0.01 / 0.19);
+        assert!((p.double_value(&[0]) - want).abs() < 1e-6, "{} vs {want}", p.double_value(&[0]));
+    }
+
+    #[test]
+    fn a_saved_state_continues_exactly_and_a_snapshot_takes_a_step_back() {
+        let (p, mut adam) = one_param(2, 0.05);
+        for g in [0.3, -1.2, 0.7] {
+            step(&p, &mut adam, g);
+        }
+        // Continue one optimiser, and a second one loaded from the first's state.
+        let (mut q, mut loaded) = one_param(2, 0.05);
+        tch::no_grad(|| q.copy_(&p));
+        loaded.load_state(&adam.state(), Path::new("test.pt")).unwrap();
+        let before = adam.snapshot();
+        step(&p, &mut adam, 2.0);
+        step(&q, &mut loaded, 2.0);
+        assert_eq!(Vec::<f32>::try_from(&p).unwrap(), Vec::<f32>::try_from(&q).unwrap());
+        assert_eq!(loaded.steps(), 4);
+        // Back to before that step: the same step again gives the same parameters.
+        let after = Vec::<f32>::try_from(&p).unwrap();
+        adam.restore(&before);
+        assert_eq!(adam.steps(), 3);
+        step(&p, &mut adam, 2.0);
+        assert_eq!(Vec::<f32>::try_from(&p).unwrap(), after);
+        // A state missing a moment is a bad table naming it.
+        let mut partial = adam.state();
+        partial.remove("v.0");
+        let err = loaded.load_state(&partial, Path::new("ckpt/agent.pt")).unwrap_err();
+        assert!(matches!(err, Error::Table { .. }) && err.to_string().contains("`v.0`"), "{err}");
+    }
+}
