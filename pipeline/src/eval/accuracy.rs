@@ -86,3 +86,58 @@ pub fn distance_accuracy(
         routed: planned_err.1,
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::plane::Reach2d;
+    use crate::env::{GoalEnv, Mode, euclidean, random_action};
+    use crate::map::PlannerConfig;
+    use crate::map::planner::tests::{KnownDistance, euclidean_planner, map_of};
+    use crate::replay::{ReplaySpec, ReplayStore};
+    use crate::rng::rng;
+    use crate::rollout::run_episode;
+
+    fn twice(a: &[f32], b: &[f32]) -> f32 {
+        2.0 * euclidean(a, b)
+    }
+
+    /// Accuracy of `agent` on plane-open (whose oracle is the straight line) over a replay of
+    /// random episodes, planning over a 4 × 4 lattice of landmarks with τ `tau`.
+    fn accuracy_of(agent: &KnownDistance, tau: f64) -> Accuracy {
+        let mut env = Reach2d::open(&Default::default());
+        let mut store = ReplayStore::new(ReplaySpec::from_env(env.spec()), 10_000).unwrap();
+        for i in 0..5 {
+            let spec = env.spec().clone();
+            let ep = run_episode(&mut env, Mode::Train, i, &mut rng(4, i), |_, r| {
+                Ok(random_action(&spec.action, r))
+            })
+            .unwrap();
+            store.push(ep).unwrap();
+        }
+        let points: Vec<f32> =
+            (0..16).flat_map(|i| [1.0 + 4.0 * (i % 4) as f32, 1.0 + 4.0 * (i / 4) as f32]).collect();
+        let cfg = PlannerConfig { tau, best_incoming: false, ..PlannerConfig::default() };
+        let mut planner = euclidean_planner(map_of(&points, agent, &cfg), &cfg, 0.1);
+        let oracle = env.oracle().unwrap();
+        distance_accuracy(&mut planner, agent, &store, oracle, DistanceKind::NegV, 6, 5, &mut rng(4, 99))
+            .unwrap()
+            .expect("pairs at a positive distance")
+    }
+
+    #[test]
+    fn distortion_is_zero_for_the_oracle_and_one_for_twice_it() {
+        // τ beyond the arena: every planned distance is the direct estimate.
+        let exact = accuracy_of(&KnownDistance(euclidean), 100.0);
+        assert_eq!((exact.pairs, exact.routed), (30, 30));
+        assert!(exact.mde_network < 1e-6 && exact.mde.unwrap() < 1e-6, "{exact:?}");
+        let doubled = accuracy_of(&KnownDistance(twice), 100.0);
+        assert!((doubled.mde_network - 1.0).abs() < 1e-5, "{doubled:?}");
+        assert!((doubled.max_distance_network - 2.0 * exact.max_distance_network).abs() < 1e-3);
+        // A short τ routes through the lattice: never shorter than the straight line (the
+        // triangle inequality), so the planner's error is positive and the network's unchanged.
+        let routed = accuracy_of(&KnownDistance(euclidean), 4.5);
+        assert!(routed.mde.unwrap() > 1e-3 && routed.mde_network < 1e-6, "{routed:?}");
+        assert!(routed.max_distance.unwrap() >= exact.max_distance.unwrap());
+    }
+}
