@@ -329,6 +329,47 @@ mod tests {
     }
 
     #[test]
+    fn empty_tables_float64_lists_and_null_lists() {
+        use std::sync::Arc;
+
+        use arrow::array::{ArrayRef, Float64Array, ListArray as List};
+        use arrow::buffer::{NullBuffer, OffsetBuffer};
+        use arrow::record_batch::RecordBatch;
+        // A header without rows.
+        let (_d, path) = csv("start_0,start_1,goal_0,goal_1\n");
+        let msg = read_pairs(&path, 2).unwrap_err().to_string();
+        assert!(msg.contains("no pairs in the table"), "{msg}");
+        // Parquet lists of f64, one row null in `start`, or none at all.
+        let write = |rows: usize, null_row: Option<usize>| {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("pairs.parquet");
+            let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+            let list = |nulls: Option<NullBuffer>| -> ArrayRef {
+                let values: Vec<f64> = (0..2 * rows).map(|i| 2.5 + 5.0 * (i % 3) as f64).collect();
+                let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(2, rows));
+                Arc::new(List::new(item.clone(), offsets, Arc::new(Float64Array::from(values)), nulls))
+            };
+            let nulls = null_row.map(|n| NullBuffer::from_iter((0..rows).map(|i| i != n)));
+            let batch = RecordBatch::try_from_iter([("start", list(nulls)), ("goal", list(None))]).unwrap();
+            let mut w =
+                parquet::arrow::ArrowWriter::try_new(File::create(&path).unwrap(), batch.schema(), None)
+                    .unwrap();
+            w.write(&batch).unwrap();
+            w.close().unwrap();
+            (dir, path)
+        };
+        let (_d, path) = write(3, None);
+        let got = read_pairs(&path, 2).unwrap();
+        assert_eq!(got[0], Pair { start: vec![2.5, 7.5], goal: vec![2.5, 7.5] });
+        assert_eq!(got.len(), 3);
+        let (_d, path) = write(3, Some(1));
+        let msg = read_pairs(&path, 2).unwrap_err().to_string();
+        assert!(msg.contains("row 2: `start` is null"), "{msg}");
+        let (_d, path) = write(0, None);
+        assert!(read_pairs(&path, 2).unwrap_err().to_string().contains("no pairs in the table"));
+    }
+
+    #[test]
     fn drawn_pairs_follow_the_seed_and_far_ones_are_far() {
         let mut env = make("fourroom", &EnvConfig::default()).unwrap();
         let a = pairs(&PairSource::Random(20), env.as_mut(), 4).unwrap();
