@@ -426,24 +426,55 @@ fn resume_after_kill_9_of_the_binary_loses_and_duplicates_nothing() {
 }
 
 #[test]
-fn sigterm_checkpoints_the_episode_under_way_exits_130_and_resumes_exactly() {
+fn sigterm_or_sigint_checkpoints_the_episode_under_way_exits_130_and_resumes_exactly() {
     let tmp = tempfile::tempdir().unwrap();
-    let (whole, stopped) = (tmp.path().join("whole"), tmp.path().join("stopped"));
+    let whole = tmp.path().join("whole");
     let out = train_with(&reach_args(&whole, false, &KILLED_RUN));
     assert!(out.status.success(), "{}", stderr(&out));
 
-    let child = spawn_until_checkpoints(&reach_args(&stopped, false, &KILLED_RUN), &stopped, 1);
-    // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
-    assert!(stderr(&out).contains("--resume"), "{}", stderr(&out));
-    let (episode, _) = train::latest_checkpoint(&stopped).unwrap();
-    assert!((5..40).contains(&episode), "stopped at episode {episode}");
+    for (signal, name) in [(libc::SIGTERM, "term"), (libc::SIGINT, "int")] {
+        let stopped = tmp.path().join(name);
+        let child = spawn_until_checkpoints(&reach_args(&stopped, false, &KILLED_RUN), &stopped, 1);
+        // SAFETY: kill(2) on our own child's pid.
+        assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(130), "{name}: {}", stderr(&out));
+        assert!(stderr(&out).contains("--resume"), "{}", stderr(&out));
+        let (episode, _) = train::latest_checkpoint(&stopped).unwrap();
+        assert!((5..40).contains(&episode), "{name}: stopped at episode {episode}");
 
-    let out = train_with(&reach_args(&stopped, true, &KILLED_RUN));
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert_same_run(&stopped, &whole);
+        let out = train_with(&reach_args(&stopped, true, &KILLED_RUN));
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert_same_run(&stopped, &whole);
+    }
+}
+
+#[test]
+fn a_second_signal_ends_the_run_at_once_with_exit_1() {
+    // Two signals 2 ms apart (closer, the kernel merges them into one): the first asks for a
+    // checkpoint at the end of the episode under way, the second does not wait for it. Should
+    // the episode and its checkpoint beat the second signal (exit 130), the race is run again.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut codes = Vec::new();
+    for attempt in 0..3 {
+        let run = tmp.path().join(format!("run-{attempt}"));
+        let child = spawn_until_checkpoints(&reach_args(&run, false, &KILLED_RUN), &run, 1);
+        for _ in 0..2 {
+            // SAFETY: kill(2) on our own child's pid.
+            assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let out = child.wait_with_output().unwrap();
+        codes.push(out.status.code());
+        if out.status.code() == Some(1) {
+            // The checkpoints written before the signals still resume.
+            let out = train_with(&reach_args(&run, true, &KILLED_RUN));
+            assert!(out.status.success(), "{}", stderr(&out));
+            return;
+        }
+        assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    }
+    panic!("the second signal never ended the run at once: exit codes {codes:?}");
 }
 
 #[test]
