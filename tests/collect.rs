@@ -167,6 +167,24 @@ fn same_seed_gives_the_same_replay_and_append_continues_it() {
 }
 
 #[test]
+fn collect_beside_another_writer_is_refused_naming_it() {
+    let (_tmp, run) = run_dir();
+    let out = run.to_str().unwrap();
+    ok(&collect(&["--env", "reach2d", "--episodes", "2", "--seed", "1", "--out", out]));
+    // A trainer (here: this test, holding its lock) writes the folder: collect waits for no one.
+    let lock =
+        landmark::run::lock::RunLock::acquire(&run, "train", landmark::run::lock::Access::Exclusive).unwrap();
+    let refused = collect(&["--env", "reach2d", "--episodes", "2", "--seed", "1", "--out", out, "--append"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    assert!(stderr(&refused).contains("train"), "{}", stderr(&refused));
+    assert_eq!(episodes(&run).len(), 2, "nothing appended");
+    // The control: once the lock is released the same command appends.
+    drop(lock);
+    ok(&collect(&["--env", "reach2d", "--episodes", "2", "--seed", "1", "--out", out, "--append"]));
+    assert_eq!(episodes(&run).len(), 4);
+}
+
+#[test]
 fn appending_another_env_is_rejected() {
     let (_tmp, run) = run_dir();
     let r = run.to_str().unwrap();
