@@ -11,17 +11,16 @@ pub fn sized<T>(full: T, tiny: T) -> T {
     if smoke() { tiny } else { full }
 }
 
-/// The CPU model and the core count, for a bench's first line (a figure without its machine
-/// cannot be compared).
+/// The CPU model, core count, kernel-picking instruction sets and the source revision, for a
+/// bench's first line (a figure without its machine and build cannot be compared).
 pub fn machine() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".to_string());
+    let e = landmark_core::provenance::entries();
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!("{model}, {cores} cores")
+    let dirty = if landmark_core::provenance::DIRTY == "true" { " (dirty)" } else { "" };
+    format!(
+        "{}, {cores} cores [{}]; revision {}{dirty}",
+        e["landmark.cpu"],
+        e["landmark.cpu_flags"],
+        &landmark_core::provenance::REVISION[..landmark_core::provenance::REVISION.len().min(12)]
+    )
 }
