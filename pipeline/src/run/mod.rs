@@ -20,12 +20,18 @@ pub mod lock;
 pub use landmark_core::layout::*;
 
 /// Size libtorch's and rayon's thread pools to `threads` and record, for the provenance of
-/// every table this process writes, the threads and the libtorch and MuJoCo versions.
+/// every table this process writes, the threads, the libtorch and MuJoCo versions and the MKL
+/// switches in the environment.
 pub fn set_threads(threads: u32) {
     tch::set_num_threads(threads as i32);
     crate::cli::set_threads(threads);
     landmark_core::provenance::record("threads", threads);
     landmark_core::provenance::record("libtorch", env!("LANDMARK_LIBTORCH_VERSION"));
     landmark_core::provenance::record("mujoco", crate::env::sim::mujoco_version());
+    // The switches that change MKL's numerics (agent::mkl).
+    for var in ["LANDMARK_MKL_INTEL_PATH", "MKL_CBWR"] {
+        let value = std::env::var(var).unwrap_or_else(|_| "unset".to_string());
+        landmark_core::provenance::record(&format!("env.{var}"), value);
+    }
 }
 pub use load::{Learner, Progress, Window, load_agent, load_replay, push_warm_start, read_progress};
