@@ -168,11 +168,19 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
             ..EnvConfig::default()
         },
         distance: DistanceKind::default(),
-        ddpg: Some(DdpgConfig { relative_goal: Some(vec![0]), ..DdpgConfig::default() }),
+        ddpg: Some(DdpgConfig {
+            relative_goal: Some(vec![0]),
+            critic_hidden: Some(vec![1]),
+            ..DdpgConfig::default()
+        }),
         dqn: Some(DqnConfig::default()),
         her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
-        planner: PlannerConfig::default(),
+        planner: PlannerConfig {
+            reach_radius: Some(1.0),
+            direct_within: Some(1.0),
+            ..PlannerConfig::default()
+        },
     };
     Table::try_from(&full).expect("the default config serialises to TOML")
 });
@@ -741,7 +749,7 @@ pub fn env_config_from_overrides(overrides: &[String]) -> Result<EnvConfig> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::neg_v_in_steps;
+    use crate::agent::{CriticHead, neg_v_in_steps};
 
     const CONTINUOUS: &str = r#"
 env = "reach2d"
@@ -959,6 +967,42 @@ episodes = 30
             .unwrap_err()
             .to_string();
         assert!(msg.contains("AntMaze envs"), "{msg}");
+    }
+
+    #[test]
+    fn the_authors_learner_and_planner_options_are_settable_keys() {
+        let c = ExperimentConfig::load(
+            &experiment("antmaze-large"),
+            "paper",
+            &[
+                "ddpg.critic_hidden=[400, 400]".into(),
+                "ddpg.critic_head=\"distance\"".into(),
+                "ddpg.next_goal_loss=1.0".into(),
+                "ddpg.lr_halve_every=600000".into(),
+                "planner.reach_radius=2.5".into(),
+                "planner.direct_within=10".into(),
+                "planner.mix=\"step\"".into(),
+            ],
+        )
+        .unwrap();
+        let d = c.ddpg();
+        assert_eq!(
+            (d.critic_widths(), d.critic_head, d.next_goal_loss),
+            (&[400, 400][..], CriticHead::Distance, 1.0)
+        );
+        assert_eq!(d.lr_halve_every, 600_000);
+        assert_eq!((c.planner.reach_radius, c.planner.direct_within), (Some(2.5), Some(10.0)));
+        assert_eq!(c.planner.mix, crate::map::PlanMix::Step);
+        // Saved and read back, they stay.
+        let dir = tempfile::tempdir().unwrap();
+        c.save_resolved(dir.path()).unwrap();
+        assert_eq!(ExperimentConfig::load_resolved(dir.path()).unwrap(), c);
+        let bad = ExperimentConfig::load(
+            &experiment("antmaze-large"),
+            "paper",
+            &["planner.reach_radius=-1".into()],
+        );
+        assert!(bad.unwrap_err().to_string().contains("planner.reach_radius"));
     }
 
     #[test]
