@@ -252,6 +252,26 @@ fn a_resumed_run_that_plans_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn a_run_resumed_with_a_larger_budget_equals_one_trained_to_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, extended) = (tmp.path().join("whole"), tmp.path().join("extended"));
+    let mut a = Trainer::open(&small_reach(&[]), &whole, false).unwrap();
+    a.run(None, &ProgressBar::hidden()).unwrap();
+    let mut b = Trainer::open(&small_reach(&["train.episodes=8"]), &extended, false).unwrap();
+    b.run(None, &ProgressBar::hidden()).unwrap();
+    drop(b);
+    let mut c = Trainer::open(&small_reach(&[]), &extended, true).unwrap();
+    assert_eq!(c.progress().episode, 8);
+    c.run(None, &ProgressBar::hidden()).unwrap();
+    assert_same_run(&extended, &whole);
+    assert_same_learner(a.agent(), c.agent(), "reach2d");
+    let text = std::fs::read_to_string(extended.join("config.toml")).unwrap();
+    assert!(text.contains("# landmark.budget_change = train.episodes 8 → 12"), "{text}");
+    assert!(text.starts_with("# landmark.command = "), "the original provenance stays: {text}");
+    assert_eq!(ExperimentConfig::load_resolved(&extended).unwrap(), small_reach(&[]));
+}
+
+#[test]
 fn a_resume_with_a_changed_config_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");

@@ -248,6 +248,23 @@ impl ExperimentConfig {
         table::write_file_atomic(&Self::resolved_path(run), text.as_bytes())
     }
 
+    /// Rewrite `RUN/config.toml` for a resume that changed the budget from `was` episodes to
+    /// this config's: the file's provenance lines stay, a line records the change and the
+    /// command that made it, and the values are this config's.
+    pub fn note_budget_change(&self, run: &Path, was: u64) -> Result<()> {
+        let path = Self::resolved_path(run);
+        let old = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let mut text: String =
+            old.lines().take_while(|l| l.starts_with("# landmark.")).map(|l| format!("{l}\n")).collect();
+        text.push_str(&format!(
+            "# landmark.budget_change = train.episodes {was} → {} by {}\n",
+            self.train.episodes,
+            landmark_core::provenance::command_line()
+        ));
+        text.push_str(&self.to_toml()?);
+        table::write_file_atomic(&path, text.as_bytes())
+    }
+
     /// Read `RUN/config.toml` as written by [`save_resolved`](Self::save_resolved): no profiles,
     /// no overrides, the same unknown-key checks and validation as [`load`](Self::load).
     pub fn load_resolved(run: &Path) -> Result<ExperimentConfig> {

@@ -199,7 +199,11 @@ impl Trainer {
         let replay_dir = replay::replay_dir(run);
         let (lock, progress, ckpt, metrics) = if resume {
             let saved = ExperimentConfig::load_resolved(run)?;
-            if &saved != config {
+            // The budget alone may change: nothing before the last episode depends on it, so a
+            // run extended from 1,000 to 4,000 episodes equals one trained to 4,000 throughout.
+            let mut same_budget = saved.clone();
+            same_budget.train.episodes = config.train.episodes;
+            if &same_budget != config {
                 return Err(Error::input(format!(
                     "the config differs from the one {} was started with ({}) in {}; resume with the same config",
                     run.display(),
@@ -214,6 +218,10 @@ impl Trainer {
             }
             // Before anything is removed: another writer may be using these shards.
             let lock = RunLock::acquire(run, "train", Access::Exclusive)?;
+            if saved.train.episodes != config.train.episodes {
+                config.note_budget_change(run, saved.train.episodes)?;
+                tracing::info!("train.episodes {} → {}", saved.train.episodes, config.train.episodes);
+            }
             let (progress, ckpt, metrics) = match checkpoints(run)?.pop() {
                 Some((_, ckpt)) => {
                     let metrics = MetricsLog::read(&ckpt.join(METRICS_FILE))?;
