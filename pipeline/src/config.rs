@@ -443,6 +443,14 @@ impl ExperimentConfig {
                  radius, and the dense reward −‖ag − g‖ has none; remove it",
             ));
         }
+        if self.algo == Algo::Ddpg && self.ddpg().critic_head == crate::agent::CriticHead::Distance {
+            return Err(Invalid::across(
+                &["ddpg.critic_head", "env_config.reward"],
+                "`ddpg.critic_head` = \"distance\" with `env_config.reward` = \"dense\": the head reads \
+                 its output as steps of reward −1, so its values lie in [−1/(1−γ), 0], and dense returns \
+                 do not; use `critic_head = \"q\"`",
+            ));
+        }
         let (clip, table) = match self.algo {
             Algo::Ddpg => (self.ddpg().clip_target, "ddpg"),
             Algo::Dqn => (self.dqn().clip_target, "dqn"),
@@ -918,6 +926,10 @@ episodes = 30
         // The combination with a meaning loads; the sparse reward keeps both defaults.
         let dense = &["env_config.reward=dense", "ddpg.clip_target=false", "distance=neg-v"];
         assert_eq!(load(CONTINUOUS, "quick", dense).unwrap().distance, DistanceKind::NegV);
+        // The distance head's values are those of a −1 reward stream.
+        let msg =
+            load_err(CONTINUOUS, "quick", &[dense.as_slice(), &["ddpg.critic_head=\"distance\""]].concat());
+        assert!(msg.contains("`ddpg.critic_head` = \"distance\"") && msg.contains("dense"), "{msg}");
         // The sparse reward's radius has no meaning under the dense reward.
         let msg = load_err(CONTINUOUS, "quick", &[dense.as_slice(), &["her.reward_delta=0.1"]].concat());
         assert!(msg.contains("`her.reward_delta`") && msg.contains("dense"), "{msg}");
