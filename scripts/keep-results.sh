@@ -2,7 +2,8 @@
 # Copies the small result tables of the runs under RUNS (default runs/paper) into the
 # repository's results folder (default results/paper), one folder per run:
 # results/paper/<experiment>/seed-<n>/{config.toml, metrics.parquet, eval*.parquet (`evaluate`'s
-# tables, the rule ablation's eval-rule-* among them), ablation*.parquet}, whichever the run has.
+# tables, the rule ablation's eval-rule-* among them), hops*.parquet, ablation*.parquet}, whichever
+# the run has.
 # Replay shards, checkpoints, maps and the shards of a sharded sweep (NAME-i-of-n.parquet,
 # merged into NAME.parquet) stay behind.
 # Safe on runs still training: the trainer replaces metrics.parquet by rename, and each copy
@@ -20,7 +21,7 @@ while IFS= read -r config; do
   rel=${run#"$runs"/}
   out="$dest/$rel"
   mkdir -p "$out"
-  for path in "$run"/config.toml "$run"/metrics.parquet "$run"/eval*.parquet "$run"/ablation*.parquet; do
+  for path in "$run"/config.toml "$run"/metrics.parquet "$run"/eval*.parquet "$run"/hops*.parquet "$run"/ablation*.parquet; do
     [ -f "$path" ] || continue
     table=$(basename "$path")
     [[ "$table" =~ -[0-9]+-of-[0-9]+\.parquet$ ]] && continue
