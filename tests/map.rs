@@ -356,7 +356,12 @@ fn ablate_resumes_and_shards_partition_the_grid() {
     assert_eq!((full.ran, full.rows.len()), (4, 4));
     let cells: Vec<_> = full.rows.iter().map(|r| r.cell).collect();
     assert_eq!(cells, grid.cells());
-    assert!(full.rows.iter().all(|r| r.episodes == 2 && (0.0..=1.0).contains(&r.success_rate)));
+    // Two episodes a cell: each rate is a count of successes over them.
+    assert!(
+        full.rows.iter().all(|r| r.episodes == 2 && [0.0, 0.5, 1.0].contains(&r.success_rate)),
+        "{:?}",
+        full.rows
+    );
     assert_eq!(ablate::read_rows(&run.join(ablate::FILE)).unwrap(), (full.rows.clone(), Vec::new()));
     // The two τ of one draw share its map: two distance calls (one per sampler), not four, and
     // the second τ's rows equal those of a sweep that builds its map for that τ alone.

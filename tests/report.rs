@@ -44,6 +44,7 @@ fn report_writes_and_links_every_file() {
     ] {
         assert!(names.iter().any(|n| n == expected), "{expected} not written: {names:?}");
     }
+    let mut pngs: Vec<(String, Vec<u8>)> = Vec::new();
     for (path, name) in report.files.iter().zip(&names) {
         let meta = std::fs::metadata(path).unwrap();
         assert!(meta.len() > 0, "{name} is empty");
@@ -51,6 +52,21 @@ fn report_writes_and_links_every_file() {
         if name.ends_with(".png") {
             let bytes = std::fs::read(path).unwrap();
             assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name} is not a PNG");
+            // A drawn figure: the IHDR chunk's width and height (big-endian, bytes 16–23) are
+            // those of a plot, and its image data is more than a blank canvas compresses to.
+            let (w, h) = (
+                u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+                u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+            );
+            assert!(w >= 200 && h >= 150, "{name} is {w} × {h}");
+            assert!(bytes.len() > 5_000, "{name} is {} bytes: nothing drawn?", bytes.len());
+            pngs.push((name.clone(), bytes));
+        }
+    }
+    // Figures of different data differ.
+    for (i, (a, x)) in pngs.iter().enumerate() {
+        for (b, y) in &pngs[i + 1..] {
+            assert_ne!(x, y, "{a} and {b} are the same image");
         }
     }
     // Expected experiments that are absent are reported with the command producing them.
