@@ -262,6 +262,19 @@ mod tests {
         (dir, path)
     }
 
+    /// `batch` written as `pairs.parquet` in `dir`.
+    fn parquet_file(
+        dir: tempfile::TempDir,
+        batch: &arrow::record_batch::RecordBatch,
+    ) -> (tempfile::TempDir, PathBuf) {
+        let path = dir.path().join("pairs.parquet");
+        let mut w =
+            parquet::arrow::ArrowWriter::try_new(File::create(&path).unwrap(), batch.schema(), None).unwrap();
+        w.write(batch).unwrap();
+        w.close().unwrap();
+        (dir, path)
+    }
+
     fn input_err(r: Result<Vec<Pair>>) -> String {
         match r {
             Err(e @ Error::Input(_)) => e.to_string(),
@@ -307,19 +320,13 @@ mod tests {
         use arrow::record_batch::RecordBatch;
         let write = |width: i32, values: Vec<f32>| {
             let dir = tempfile::tempdir().unwrap();
-            let path = dir.path().join("pairs.parquet");
             let item = Arc::new(Field::new_list_field(DataType::Float32, true));
             let list = |v: Vec<f32>| -> ArrayRef {
                 Arc::new(FixedSizeListArray::new(item.clone(), width, Arc::new(Float32Array::from(v)), None))
             };
             let batch = RecordBatch::try_from_iter([("start", list(values.clone())), ("goal", list(values))])
                 .unwrap();
-            let mut w =
-                parquet::arrow::ArrowWriter::try_new(File::create(&path).unwrap(), batch.schema(), None)
-                    .unwrap();
-            w.write(&batch).unwrap();
-            w.close().unwrap();
-            (dir, path)
+            parquet_file(dir, &batch)
         };
         let (_d, path) = write(2, vec![2.5, 2.5, 12.5, 2.5]);
         assert_eq!(read_pairs(&path, 2).unwrap().len(), 2);
@@ -342,7 +349,6 @@ mod tests {
         // Parquet lists of f64, one row null in `start`, or none at all.
         let write = |rows: usize, null_row: Option<usize>| {
             let dir = tempfile::tempdir().unwrap();
-            let path = dir.path().join("pairs.parquet");
             let item = Arc::new(Field::new_list_field(DataType::Float64, true));
             let list = |nulls: Option<NullBuffer>| -> ArrayRef {
                 let values: Vec<f64> = (0..2 * rows).map(|i| 2.5 + 5.0 * (i % 3) as f64).collect();
@@ -351,12 +357,7 @@ mod tests {
             };
             let nulls = null_row.map(|n| NullBuffer::from_iter((0..rows).map(|i| i != n)));
             let batch = RecordBatch::try_from_iter([("start", list(nulls)), ("goal", list(None))]).unwrap();
-            let mut w =
-                parquet::arrow::ArrowWriter::try_new(File::create(&path).unwrap(), batch.schema(), None)
-                    .unwrap();
-            w.write(&batch).unwrap();
-            w.close().unwrap();
-            (dir, path)
+            parquet_file(dir, &batch)
         };
         let (_d, path) = write(3, None);
         let got = read_pairs(&path, 2).unwrap();
