@@ -275,3 +275,81 @@ impl Agent for Dqn {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{GoalEnv, Mode, make, random_action};
+    use crate::replay::{HerConfig, HerSampler, ReplaySpec, ReplayStore};
+    use crate::rng::rng;
+    use crate::rollout::run_episode;
+
+    /// A fresh DQN on FourRoom, and a replay of `episodes` random episodes of it.
+    fn fourroom(cfg: &DqnConfig, episodes: u64) -> (Dqn, Box<dyn GoalEnv>, ReplayStore) {
+        let mut env = make("fourroom", &Default::default()).unwrap();
+        let spec = env.spec().clone();
+        let mut store = ReplayStore::new(ReplaySpec::from_env(&spec), 10_000).unwrap();
+        for i in 0..episodes {
+            let ep = run_episode(env.as_mut(), Mode::Train, i, &mut rng(6, i), |_, r| {
+                Ok(random_action(&spec.action, r))
+            })
+            .unwrap();
+            store.push(ep).unwrap();
+        }
+        (Dqn::new(cfg, &spec, 0.98, Device::Cpu).unwrap(), env, store)
+    }
+
+    #[test]
+    fn epsilon_falls_linearly_with_the_episodes_seen_then_holds() {
+        let cfg = DqnConfig {
+            epsilon_start: 1.0,
+            epsilon_end: 0.2,
+            epsilon_decay_episodes: 4,
+            ..DqnConfig::default()
+        };
+        let (mut dqn, _, store) = fourroom(&cfg, 1);
+        let mut seen = vec![dqn.epsilon()];
+        for _ in 0..6 {
+            dqn.observe(store.episode(0));
+            seen.push(dqn.epsilon());
+        }
+        let want = [1.0, 0.8, 0.6, 0.4, 0.2, 0.2, 0.2];
+        assert!(seen.iter().zip(want).all(|(s, w)| (s - w).abs() < 1e-12), "{seen:?}");
+    }
+
+    #[test]
+    fn greedy_actions_and_values_read_the_q_rows() {
+        assert_eq!((argmax(&[1.0, 3.0, 3.0, 2.0]), argmax(&[0.0, 0.0])), (1, 0), "the first on ties");
+        let (dqn, _, store) = fourroom(&DqnConfig::default(), 2);
+        let ep = store.episode(0);
+        let (obs, goals) = (&ep.obs[..ep.obs_dim * 5], &ep.desired_goal[..ep.goal_dim * 5]);
+        let q = dqn.q_values(obs, goals);
+        let v = dqn.values(obs, goals, Precision::F32).unwrap();
+        let greedy = dqn.act(obs, goals, false, &mut rng(0, 0)).unwrap();
+        for (i, row) in q.chunks_exact(dqn.n_actions).enumerate() {
+            assert_eq!(v[i], row.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+            assert_eq!(greedy[i], ActionValue::Discrete(argmax(row)));
+        }
+    }
+
+    #[test]
+    fn the_target_network_moves_only_every_target_update_every_updates() {
+        let cfg = DqnConfig { target_update_every: 3, ..DqnConfig::default() };
+        let (mut dqn, env, store) = fourroom(&cfg, 3);
+        let batch = HerSampler::new(HerConfig::default())
+            .unwrap()
+            .sample(&store, env.as_ref(), 32, &mut rng(6, 9))
+            .unwrap();
+        let ep = store.episode(1);
+        let (obs, goals) = (&ep.obs[..ep.obs_dim * 4], &ep.desired_goal[..ep.goal_dim * 4]);
+        let target = |d: &Dqn| d.q_rows(obs, goals, &d.target, Kind::Float);
+        let start = target(&dqn);
+        for k in 1..=3 {
+            dqn.update(&batch).unwrap();
+            let moved = target(&dqn) != start;
+            assert_eq!(moved, k == 3, "after {k} updates");
+        }
+        // The online network moved from the first update.
+        assert_ne!(dqn.q_values(obs, goals), start);
+    }
+}
