@@ -3,8 +3,8 @@
 # NAME=FLAGS (evaluate flags, e.g. 'tau32=--set planner.tau=32 --set planner.stall_steps=20';
 # NAME 'off' runs without the planner), evaluated on a snapshot of the checkpoint
 # (scripts/eval-snapshot.sh) over far pairs of the split's seed, into
-# SNAP/eval-<split>-<episode>-<NAME>.parquet, with the planned episodes' hops in
-# SNAP/hops-<split>-<episode>-<NAME>.parquet. Prints one line per variant: success at any step,
+# SNAP/eval-far<N>-<split>-<episode>-<NAME>.parquet (the names the report reads), with the
+# planned episodes' hops in SNAP/hops-far<N>-<split>-<episode>-<NAME>.parquet. Prints one line per variant: success at any step,
 # at the last step, and the hops' reached share by oracle length.
 #
 #   scripts/rule-sweep.sh RUN EPISODE SPLIT VARIANT...      (N=50 MAPS=5 pairs by default)
@@ -28,7 +28,7 @@ bin="${CARGO_TARGET_DIR:-target}/debug"
 for variant in "$@"; do
   name=${variant%%=*} flags=${variant#*=}
   [[ "$variant" == *=* && "$name" =~ ^[A-Za-z0-9_.+-]+$ ]] || fail "variant '$variant' is not NAME=FLAGS"
-  out="eval-$split-$episode-$name.parquet"
+  out="eval-far$n-$split-$episode-$name.parquet"
   if [ "$name" = off ]; then
     # shellcheck disable=SC2086
     line=$("$bin/evaluate" --run "$snap" --checkpoint "$episode" --threads 1 --pairs "far:$n" \
@@ -38,7 +38,7 @@ for variant in "$@"; do
     # shellcheck disable=SC2086
     lines=$("$bin/evaluate" --run "$snap" --checkpoint "$episode" --threads 1 --pairs "far:$n" \
       --pairs-seed "$seed" --planner on --maps "$maps" --out "$out" \
-      --hops "hops-$split-$episode-$name.parquet" $flags | grep -v '^wrote')
+      --hops "hops-far$n-$split-$episode-$name.parquet" $flags | grep -v '^wrote')
     echo "$name: $(echo "$lines" | tr '\n' ';')"
   fi
 done
