@@ -362,6 +362,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
         by_exp.len()
     );
 
+    provenance(&mut w, &by_exp);
     success_curves(&mut w, &metrics)?;
     let checkpoints = checkpoint_index(&by_exp)?;
     large_antmaze(&mut w, &metrics, &checkpoints)?;
@@ -382,6 +383,60 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     std::fs::write(&index, &w.md).map_err(|e| Error::io(&index, e))?;
     w.report.index = index;
     Ok(w.report)
+}
+
+/// Where the seeds of one experiment came from: a warning for each experiment whose seeds were
+/// trained by different revisions or with different configs (beyond the seed), and the runs
+/// whose config records no revision (trained before provenance was written).
+fn provenance(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) {
+    w.section("Provenance of the runs");
+    let mut warnings = Vec::new();
+    let mut unrecorded = Vec::new();
+    for (name, runs) in by_exp {
+        let revisions: std::collections::BTreeSet<&str> =
+            runs.iter().filter_map(|r| r.config.revision.as_deref()).collect();
+        let missing: Vec<String> =
+            runs.iter().filter(|r| r.config.revision.is_none()).map(|r| r.seed_label()).collect();
+        if !missing.is_empty() {
+            unrecorded.push(format!("`{name}` (seeds {})", missing.join(", ")));
+        }
+        if revisions.len() > 1 {
+            let list: Vec<String> =
+                revisions.iter().map(|r| format!("`{}`", &r[..r.len().min(12)])).collect();
+            warnings.push(format!(
+                "`{name}`: its seeds were trained by {} revisions: {}",
+                list.len(),
+                list.join(", ")
+            ));
+        }
+        if let Some((first, rest)) = runs.split_first() {
+            for r in rest {
+                let keys = runs::differing_keys(&first.config.settings, &r.config.settings);
+                if !keys.is_empty() {
+                    let keys: Vec<String> = keys.iter().map(|k| format!("`{k}`")).collect();
+                    warnings.push(format!(
+                        "`{name}`: seed {} differs from seed {} in {}",
+                        r.seed_label(),
+                        first.seed_label(),
+                        keys.join(", ")
+                    ));
+                }
+            }
+        }
+    }
+    if warnings.is_empty() {
+        w.para(
+            "Every experiment's seeds share one config (beyond the seed) and, where recorded, one revision.",
+        );
+    } else {
+        w.para(&format!("**Warning:** {}.", warnings.join("; ")));
+    }
+    if !unrecorded.is_empty() {
+        w.para(&format!(
+            "No revision recorded (trained before tables and configs carried their provenance): {}.",
+            unrecorded.join(", ")
+        ));
+    }
 }
 
 fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {

@@ -29,6 +29,11 @@ pub struct RunConfig {
     pub rule: String,
     /// `train.escape_stuck` (false when absent, the default).
     pub escape_stuck: bool,
+    /// The git revision the run's trainer was built from (`# landmark.revision = …`, with
+    /// ` (dirty)` where tracked files differed), if the config records it.
+    pub revision: Option<String>,
+    /// The whole config but its seed (`train.seed`), to compare the seeds of one experiment.
+    pub settings: toml::Table,
 }
 
 impl RunConfig {
@@ -43,7 +48,18 @@ impl RunConfig {
             |t: &str, k: &str| sub(t, k).and_then(|v| v.as_integer()).and_then(|i| u64::try_from(i).ok());
         let float =
             |t: &str, k: &str| sub(t, k).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
+        let comment = |key: &str| {
+            text.lines().find_map(|l| l.strip_prefix(&format!("# landmark.{key} = ")).map(str::to_string))
+        };
+        let revision = comment("revision")
+            .map(|r| if comment("dirty").as_deref() == Some("true") { format!("{r} (dirty)") } else { r });
+        let mut settings = value.clone();
+        if let Some(toml::Value::Table(train)) = settings.get_mut("train") {
+            train.remove("seed");
+        }
         Ok(RunConfig {
+            revision,
+            settings,
             env,
             algo: str_at("algo").unwrap_or_default(),
             episodes: int("train", "episodes"),
@@ -59,6 +75,26 @@ impl RunConfig {
             escape_stuck: sub("train", "escape_stuck").and_then(|v| v.as_bool()).unwrap_or(false),
         })
     }
+}
+
+/// The dotted keys whose values differ between two configs (absent on one side counts), sorted.
+pub fn differing_keys(a: &toml::Table, b: &toml::Table) -> Vec<String> {
+    fn walk(prefix: &str, a: Option<&toml::Value>, b: Option<&toml::Value>, out: &mut Vec<String>) {
+        match (a, b) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    walk(&key, x.get(k), y.get(k), out);
+                }
+            }
+            (a, b) if a != b => out.push(prefix.to_string()),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", Some(&toml::Value::Table(a.clone())), Some(&toml::Value::Table(b.clone())), &mut out);
+    out
 }
 
 /// One run folder.
@@ -170,6 +206,23 @@ pub fn by_experiment(runs: &[Run]) -> BTreeMap<String, Vec<Run>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn provenance_and_settings_compare_the_seeds_of_an_experiment() {
+        let config = |head: &str, seed: u64, tau: &str| {
+            let text = format!("{head}env = \"reach2d\"\n[train]\nseed = {seed}\n[planner]\n{tau}");
+            RunConfig::parse(&text, "reach2d", Path::new("c.toml")).unwrap()
+        };
+        let a = config("# landmark.dirty = true\n# landmark.revision = abc123\n", 1, "tau = 4.0\n");
+        assert_eq!(a.revision.as_deref(), Some("abc123 (dirty)"));
+        let b = config("# landmark.revision = def456\n# landmark.dirty = false\n", 2, "tau = 4.0\n");
+        assert_eq!(b.revision.as_deref(), Some("def456"));
+        // The seed alone is no difference; another τ, or a key one side lacks, is.
+        assert!(differing_keys(&a.settings, &b.settings).is_empty());
+        let c = config("", 3, "tau = 6.0\nstall_steps = 20\n");
+        assert_eq!(c.revision, None);
+        assert_eq!(differing_keys(&a.settings, &c.settings), ["planner.stall_steps", "planner.tau"]);
+    }
 
     #[test]
     fn config_fields_and_defaults() {
