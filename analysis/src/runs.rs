@@ -77,25 +77,7 @@ impl RunConfig {
     }
 }
 
-/// The dotted keys whose values differ between two configs (absent on one side counts), sorted.
-pub fn differing_keys(a: &toml::Table, b: &toml::Table) -> Vec<String> {
-    fn walk(prefix: &str, a: Option<&toml::Value>, b: Option<&toml::Value>, out: &mut Vec<String>) {
-        match (a, b) {
-            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
-                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
-                for k in keys {
-                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                    walk(&key, x.get(k), y.get(k), out);
-                }
-            }
-            (a, b) if a != b => out.push(prefix.to_string()),
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    walk("", Some(&toml::Value::Table(a.clone())), Some(&toml::Value::Table(b.clone())), &mut out);
-    out
-}
+pub use landmark_core::check::differing_keys;
 
 /// One run folder.
 #[derive(Clone, Debug, PartialEq)]

@@ -107,9 +107,41 @@ pub fn hidden_widths(key: &str, hidden: &[i64]) -> Check {
     Ok(())
 }
 
+/// The dotted keys whose values differ between two TOML tables (a key absent on one side
+/// counts), sorted: what a refused resume names, and where the report finds seeds of one
+/// experiment trained with different configs.
+pub fn differing_keys(a: &toml::Table, b: &toml::Table) -> Vec<String> {
+    fn walk(prefix: &str, a: Option<&toml::Value>, b: Option<&toml::Value>, out: &mut Vec<String>) {
+        match (a, b) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    walk(&key, x.get(k), y.get(k), out);
+                }
+            }
+            (a, b) if a != b => out.push(prefix.to_string()),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for k in a.keys().chain(b.keys()).collect::<std::collections::BTreeSet<_>>() {
+        walk(k, a.get(k), b.get(k), &mut out);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn differing_keys_walk_nested_tables() {
+        let a: toml::Table = "x = 1\n[t]\ny = 2\nz = [1, 2]\n".parse().unwrap();
+        let b: toml::Table = "x = 1\n[t]\ny = 3\nz = [1, 2]\nw = true\n".parse().unwrap();
+        assert_eq!(differing_keys(&a, &b), ["t.w", "t.y"]);
+        assert!(differing_keys(&a, &a).is_empty());
+    }
 
     #[test]
     fn intervals_take_their_ends_as_labelled() {

@@ -299,23 +299,8 @@ impl ExperimentConfig {
     /// The dotted keys whose values differ between `self` and `other` (defaults filled in),
     /// sorted: what a refused resume names.
     pub fn differing_keys(&self, other: &ExperimentConfig) -> Vec<String> {
-        fn walk(prefix: &str, a: Option<&Value>, b: Option<&Value>, out: &mut Vec<String>) {
-            match (a, b) {
-                (Some(Value::Table(x)), Some(Value::Table(y))) => {
-                    let keys: BTreeSet<&String> = x.keys().chain(y.keys()).collect();
-                    for k in keys {
-                        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                        walk(&key, x.get(k), y.get(k), out);
-                    }
-                }
-                (a, b) if a != b => out.push(prefix.to_string()),
-                _ => {}
-            }
-        }
-        let as_value = |c: &ExperimentConfig| Value::try_from(c.clone().filled()).ok();
-        let mut out = Vec::new();
-        walk("", as_value(self).as_ref(), as_value(other).as_ref(), &mut out);
-        out
+        let as_table = |c: &ExperimentConfig| Table::try_from(c.clone().filled()).unwrap_or_default();
+        crate::check::differing_keys(&as_table(self), &as_table(other))
     }
 
     /// The DDPG settings: the `[ddpg]` table, or the defaults when there is none.
