@@ -39,8 +39,9 @@ results:
 	@bash scripts/keep-results.sh $(RUNS) results/paper
 
 report-results: build
-	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/paper --out report/paper
-	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/quick --out report/results-quick
+	rm -rf report/paper report/results-quick  # generated only: no figure of a renamed run stays behind
+	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/paper --out report/paper --readme README.md
+	"$${CARGO_TARGET_DIR:-target}/debug/report" --runs results/quick --out report/results-quick --readme README.md
 
 # Benchmarks (see BENCHMARKS.md), built with the optimised dev profile (`cargo bench` would
 # build a second, release profile). bench-python installs a full torch (2.7 GB) in .venv-bench:

@@ -72,7 +72,13 @@ fn report_writes_and_links_every_file() {
     // Expected experiments that are absent are reported with the command producing them.
     assert!(report.missing.iter().any(|m| m.contains("push2d")), "{:?}", report.missing);
     assert!(report.missing.iter().any(|m| m.contains("pointmaze-her")));
-    assert!(index.contains("**Missing:**") && index.contains("make reproduce PROFILE=quick"));
+    let listed = index.find("## Missing inputs").expect("a Missing inputs section");
+    assert!(index[listed..].contains("push2d") && index[listed..].contains("make reproduce PROFILE=quick"));
+    assert_eq!(
+        index.matches("produce it with").count(),
+        report.missing.len(),
+        "each listed once, at the end"
+    );
     // The paper's Table 1 sits beside ours; the dense run stopped at 1M so later marks are "—".
     assert!(
         index.contains("Paper: Ours Dense | 0.00 | 0.09 | 0.45 | 0.50 | 0.70 | 0.80 | 0.90 |"),
@@ -97,21 +103,25 @@ fn report_writes_and_links_every_file() {
     // Budgets and seeds under the figures.
     assert!(index.contains("budget: 50 episodes, 5k env steps") && index.contains("seeds: 1, 2 (2)"));
     assert!(index.contains("One seed only, so no band"));
-    // Final success by seed: reach2d 0.9 and 1.0 against HER alone's 0.3, each side's rules named.
-    assert!(index.contains("`reach2d` (planner rule ours, escape_stuck off) mean 0.95, IQM 0.95, 95% CI [0.90, 1.00] over 2 seed(s)"), "{index}");
-    assert!(index.contains("`reach2d-her` (no planner, escape_stuck off) mean 0.30"), "{index}");
+    // One statistic for every method of a figure, each seed's mean of its last evaluations:
+    // reach2d's two seeds against HER alone's one, each side's rules named.
+    assert!(index.contains("`reach2d`, per seed, the mean of its last 10 evaluations: seed 1 0.54 (5 evaluations to 5k), seed 2 0.60 (5 evaluations to 5k)."), "{index}");
+    assert!(index.contains("`reach2d` (planner rule ours, escape_stuck off) 0.57 (2 seeds: 0.54–0.60, too few for an interval); `reach2d-her` (no planner, escape_stuck off) 0.18 (1 seed)"), "{index}");
     assert!(index.contains("P(planner > HER alone) = 1.00, 95% CI [1.00, 1.00]"), "{index}");
+    assert!(!index.contains("final success"), "no method is quoted by its last evaluation alone");
     // Seeds of different lengths: the mean over both to the shorter seed's end, then the longer
-    // seed alone, and each seed's own last evaluation.
-    assert!(
-        index.contains(
-            "pointmaze (planner): final success 0.45 at 3k env steps, the last point all 2 seeds reached"
-        ),
-        "{index}"
-    );
+    // seed alone; each seed's statistic over the evaluations it has.
     assert!(index.contains("pointmaze (planner) after 3k"), "{index}");
-    assert!(index.contains("`pointmaze`, per seed, its own last evaluation (mean of its last evaluations): seed 1 0.60 at 5k (last 5: 0.36), seed 2 0.54 at 3k (last 3: 0.36)."), "{index}");
+    assert!(index.contains("`pointmaze`, per seed, the mean of its last 10 evaluations: seed 1 0.36 (5 evaluations to 5k), seed 2 0.36 (3 evaluations to 3k)."), "{index}");
     assert!(index.contains("the runs stopped at different budgets, 3k to 5k env steps"), "{index}");
+    assert!(index.contains("Final-checkpoint `evaluate` (`eval.parquet`, mean over seeds, per seed success of its episodes): `pointmaze` 0.50 (0.50 of 2); `pointmaze (same agent, no planner)` 0.00 (0.00 of 1)."), "{index}");
+    // The report opens with the answer: a row per paper experiment with its verdict.
+    let answer = index.find("## The answer, per paper experiment").expect("the answer section");
+    assert!(answer < index.find("## Provenance").unwrap(), "the answer comes first");
+    assert!(index.contains("| 2DReach (Fig. 4a) | the planner above HER alone | planner 0.57 (2 seeds: 0.54–0.60, too few for an interval), HER alone 0.18 (1 seed): mean of each seed's last 10 trainer evaluations, to 5k env steps | **reproduced** |"), "{index}");
+    assert!(index.contains("| FourRoom (Fig. 2b) | the map's mean distance error is \"much lower at the very beginning\" than the network's | `mde` 0.91 against the network's `mde_network` 1.83"), "{index}");
+    assert!(index.contains("| 2DPush (Fig. 4b) | the planner above HER alone | — | not run |"), "{index}");
+    assert!(index.contains("| FourRoom (Fig. 2d) | the planner above DQN+HER alone | planner 0.54 (1 seed): mean of each seed's last 10 trainer evaluations, to 5k env steps | **incomplete**: no HER-alone runs to compare with |"), "{index}");
     let csv = std::fs::read_to_string(out.join("success-pointmaze.csv")).unwrap();
     assert!(
         csv.contains("pointmaze (planner),2,3000,0.4500")
@@ -120,17 +130,22 @@ fn report_writes_and_links_every_file() {
     );
     // `evaluate` tables ordered by checkpoint (`-5` at 500 before `-30` at 3k, though not by
     // name), without the rule ablation's eval-rule-* tables.
+    // Settings come from a table's metadata (threads left out), a dash where it has none.
+    let old = "— (predates recorded settings)";
     let early = index
-        .find("| pointmaze | 1 | `eval-far50-test-5.parquet` | 500 | on | 1 | 0.00 | 50 |")
+        .find(&format!("| pointmaze | 1 | `eval-far50-test-5.parquet` | 500 | {old} | on | 1 | 0.00 | 50 |"))
         .expect(&index);
     let far = index
-        .find("| pointmaze | 1 | `eval-far50-test-30.parquet` | 3k | on | 1 | 1.00 | 20 |")
+        .find("| pointmaze | 1 | `eval-far50-test-30.parquet` | 3k | pairs far:50 (seed 2), checkpoint 30, maps 5, planner.tau=24 | on | 1 | 1.00 | 20 |")
         .expect(&index);
-    let last = index.find("| pointmaze | 1 | `eval.parquet` | 5k | on | 2 | 0.50 | 20 |").expect(&index);
+    let last = index
+        .find(&format!("| pointmaze | 1 | `eval.parquet` | 5k | {old} | on | 2 | 0.50 | 20 |"))
+        .expect(&index);
     assert!(
         early < far
             && far < last
-            && index.contains("| pointmaze | 1 | `eval.parquet` | 5k | off | 1 | 0.00 | 30 |")
+            && index
+                .contains(&format!("| pointmaze | 1 | `eval.parquet` | 5k | {old} | off | 1 | 0.00 | 30 |"))
     );
     assert!(!index.contains("| `eval-rule-"), "{index}");
     // The rule ablation: ours wins on validation (1.00 against 0.50) and is reported on test.

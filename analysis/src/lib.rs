@@ -9,6 +9,7 @@
 //! shares with the pipeline (errors, the run layout, the envs' layouts) is `landmark-core`'s.
 //! Errors are [`landmark_core::error::Error`]: bad input (a corrupt table, a wrong schema) exits
 //! with 2, anything else with 1.
+pub mod answer;
 pub mod paper;
 pub mod plot;
 pub mod report;

@@ -66,3 +66,100 @@ pub fn reference(experiment: &str) -> Option<&'static str> {
         _ => return None,
     })
 }
+
+/// What the paper claims for one experiment, in the form the answer table judges it
+/// ([`crate::answer`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Claim {
+    /// A success figure where the text says the planner does better than HER alone.
+    BeatsHer,
+    /// A row of Table 1 (its index in [`LARGE_ANTMAZE`]).
+    Table1(usize),
+    /// Fig. 2b/2c: the map's estimate beats the network's on a FourRoom metric (`map`, `network`
+    /// metric names; `lower` where lower is better), early (`first` evaluations) or late.
+    MapBeatsNetwork {
+        /// The map's metric.
+        map: &'static str,
+        /// The network's metric.
+        network: &'static str,
+        /// Whether lower is better.
+        lower: bool,
+        /// Whether the claim is about the first evaluations (else the last).
+        first: bool,
+    },
+    /// A figure without a comparison a number decides; its section shows it.
+    Figure,
+}
+
+/// One paper experiment of the answer table.
+#[derive(Clone, Copy, Debug)]
+pub struct Experiment {
+    /// The runs' experiment name (`<name>/seed-<n>`; `<name>-her` for HER alone).
+    pub name: &'static str,
+    /// The paper's experiment and where it is.
+    pub label: &'static str,
+    /// The paper's claim, short.
+    pub claim_text: &'static str,
+    /// How the claim is judged.
+    pub claim: Claim,
+}
+
+const fn exp(name: &'static str, label: &'static str, claim_text: &'static str, claim: Claim) -> Experiment {
+    Experiment { name, label, claim_text, claim }
+}
+
+/// Every experiment of the paper, in its order.
+pub const EXPERIMENTS: &[Experiment] = &[
+    exp(
+        "fourroom",
+        "FourRoom (Fig. 2b)",
+        "the map's mean distance error is \"much lower at the very beginning\" than the network's",
+        Claim::MapBeatsNetwork { map: "mde", network: "mde_network", lower: true, first: true },
+    ),
+    exp(
+        "fourroom",
+        "FourRoom (Fig. 2c)",
+        "the map's distances have \"a larger output range\" than the network's",
+        Claim::MapBeatsNetwork {
+            map: "max_distance",
+            network: "max_distance_network",
+            lower: false,
+            first: false,
+        },
+    ),
+    exp("fourroom", "FourRoom (Fig. 2d)", "the planner above DQN+HER alone", Claim::BeatsHer),
+    exp("reach2d", "2DReach (Fig. 4a)", "the planner above HER alone", Claim::BeatsHer),
+    exp("push2d", "2DPush (Fig. 4b)", "the planner above HER alone", Claim::BeatsHer),
+    exp(
+        "fetch-reach-blocked",
+        "BlockedFetchReach (Fig. 4c)",
+        "above HER alone, \"not so remarkable\"",
+        Claim::BeatsHer,
+    ),
+    exp("fetch-push", "FetchPush (Fig. 4d)", "above HER alone, \"not so remarkable\"", Claim::BeatsHer),
+    exp(
+        "pointmaze",
+        "PointMaze (Fig. 4e)",
+        "\"significantly better\"; HER \"can hardly learn\"",
+        Claim::BeatsHer,
+    ),
+    exp(
+        "antmaze",
+        "AntMaze (Fig. 4f)",
+        "\"significantly better\"; HER \"can hardly learn\"",
+        Claim::BeatsHer,
+    ),
+    exp("antmaze-complex", "Complex AntMaze (Fig. 4g)", "the planner above HER alone", Claim::BeatsHer),
+    exp("acrobot", "Acrobot (Fig. 4h)", "the planner above HER alone", Claim::BeatsHer),
+    exp("antmaze-large", "Large AntMaze, sparse (Table 1)", "", Claim::Table1(0)),
+    exp("antmaze-large-dense", "Large AntMaze, dense (Table 1)", "", Claim::Table1(2)),
+    exp(
+        "antmaze-levels",
+        "Multi-level AntMaze (Fig. 5)",
+        "easier levels mastered sooner, with fewer steps",
+        Claim::Figure,
+    ),
+    exp("antmaze", "τ × landmarks (Fig. 6a)", "robust to τ and landmarks", Claim::Figure),
+    exp("antmaze-fps", "FPS vs uniform (Fig. 6b)", "FPS \"much higher\" than uniform", Claim::Figure),
+    exp("map", "Landmark maps (Fig. 6c)", "landmarks expand towards the goal", Claim::Figure),
+];

@@ -14,10 +14,10 @@ use rand::SeedableRng as _;
 
 use crate::plot::{self, Axes, Line, MapFigure};
 use crate::runs::{self, Run};
-use crate::summary::{self, BOOTSTRAP_SEED, Band, RESAMPLES};
+use crate::summary::{self, BOOTSTRAP_SEED, Band, MIN_SEEDS_FOR_INTERVAL, RECENT_EVALS, RESAMPLES};
 use crate::tables::{self, polars_error};
 use crate::text::{TextTable, num, steps};
-use crate::{Error, Result, paper};
+use crate::{Error, Result, answer, paper};
 
 /// Experiments with success curves the report expects, each compared with `<name>-her` where
 /// the paper has a HER baseline.
@@ -80,10 +80,18 @@ impl Writer<'_> {
         let _ = write!(self.md, "{text}\n\n");
     }
 
+    /// Records a missing input for the list at the end, with a short line where it is missed.
     fn missing(&mut self, what: &str, command: &str) {
+        self.missing_quietly(what, command);
+        self.para("_Not run yet: the inputs are listed under \"Missing inputs\" at the end._");
+    }
+
+    /// Records a missing input for the list at the end only.
+    fn missing_quietly(&mut self, what: &str, command: &str) {
         let line = format!("{what} — produce it with {command}");
-        let _ = write!(self.md, "- **Missing:** {line}\n\n");
-        self.report.missing.push(line);
+        if !self.report.missing.contains(&line) {
+            self.report.missing.push(line);
+        }
     }
 
     fn file(&mut self, name: &str) -> PathBuf {
@@ -194,17 +202,6 @@ fn metric_band(metrics: &[&Metrics], metric: &str) -> Result<Option<Band>> {
     Ok((!per_seed.is_empty()).then(|| summary::band_by_index(&per_seed, RESAMPLES, BOOTSTRAP_SEED)))
 }
 
-/// Each run's last evaluation of `metric`.
-fn final_values(group: &[&Metrics], metric: &str) -> Result<Vec<f64>> {
-    let mut out = Vec::new();
-    for m in group {
-        if let Some(&(_, y)) = summary::metric_points(&m.df, &m.path, "eval", metric)?.last() {
-            out.push(y);
-        }
-    }
-    Ok(out)
-}
-
 /// The rules a group of runs planned and evaluated with, e.g. "planner rule ours, escape_stuck off".
 fn rules(group: &[&Metrics]) -> String {
     let mut seen: Vec<String> = group
@@ -224,30 +221,25 @@ fn rules(group: &[&Metrics]) -> String {
     seen.join(" / ")
 }
 
-/// Final success over seeds of the planner and HER-alone runs: mean, IQM and a 95% percentile
-/// bootstrap interval of the mean for each, and rliable's probability that the planner beats
-/// HER alone with its stratified bootstrap interval, each side's rules named.
+/// The figure's one statistic for the planner and HER-alone runs, compared: each side's mean
+/// over seeds of [`summary::recent_mean`] with its spread ([`answer::spread`]) and rules, and
+/// rliable's probability that the planner beats HER alone with its stratified bootstrap interval.
 fn final_stats(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Result<Option<String>> {
-    let (x, y) = (final_values(planner, "success_rate")?, final_values(baseline, "success_rate")?);
+    let values = |g: &[&Metrics]| -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+        Ok(seed_stats(g, "success_rate", false)?.into_iter().unzip())
+    };
+    let ((x, xw), (y, yw)) = (values(planner)?, values(baseline)?);
     if x.is_empty() {
         return Ok(None);
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
-    let describe = |label: &str, v: &[f64], group: &[&Metrics], rng: &mut rand_chacha::ChaCha8Rng| {
-        let (lo, hi) = summary::bootstrap_ci(v, RESAMPLES, rng);
-        format!(
-            "`{label}` ({}) mean {:.2}, IQM {:.2}, 95% CI [{lo:.2}, {hi:.2}] over {} seed(s)",
-            rules(group),
-            summary::mean(v),
-            summary::iqm(v),
-            v.len()
-        )
-    };
-    let mut s =
-        format!("Final success (each seed's last evaluation): {}", describe(name, &x, planner, &mut rng));
+    let mut s = format!(
+        "The figure's statistic, the mean of each seed's last {RECENT_EVALS} evaluations: `{name}` ({}) {}",
+        rules(planner),
+        answer::spread(&x, &xw, &mut rng)
+    );
     if !y.is_empty() {
-        let her = format!("{name}-her");
-        let _ = write!(s, "; {}", describe(&her, &y, baseline, &mut rng));
+        let _ = write!(s, "; `{name}-her` ({}) {}", rules(baseline), answer::spread(&y, &yw, &mut rng));
         let p = summary::probability_of_improvement(&x, &y);
         let (lo, hi) =
             summary::bootstrap_pair_ci(&x, &y, summary::probability_of_improvement, RESAMPLES, &mut rng);
@@ -268,6 +260,45 @@ fn final_stats(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Resul
     }
     s.push('.');
     Ok(Some(s))
+}
+
+/// The final-checkpoint `evaluate` of each side where its runs have one (`eval.parquet`):
+/// planned episodes for the planner (and its unplanned ones for the same agent alone),
+/// unplanned for HER alone; per seed, with the episodes behind each.
+fn final_eval_line(name: &str, planner: &[&Metrics], baseline: &[&Metrics]) -> Result<Option<String>> {
+    let mut parts = Vec::new();
+    for (label, group, planned) in [
+        (name.to_string(), planner, true),
+        (format!("{name} (same agent, no planner)"), planner, false),
+        (format!("{name}-her"), baseline, false),
+    ] {
+        let v = final_evals(group, planned)?;
+        if !v.is_empty() {
+            let per: Vec<String> = v.iter().map(|(r, n)| format!("{r:.2} of {n}")).collect();
+            let rates: Vec<f64> = v.iter().map(|x| x.0).collect();
+            parts.push(format!("`{label}` {:.2} ({})", summary::mean(&rates), per.join(", ")));
+        }
+    }
+    Ok((!parts.is_empty()).then(|| {
+        format!(
+            "Final-checkpoint `evaluate` (`eval.parquet`, mean over seeds, per seed success of its episodes): {}.",
+            parts.join("; ")
+        )
+    }))
+}
+
+/// Runs of a group whose config records no revision: trained before the trainer drew fresh
+/// evaluation episodes at every evaluation was certain (the revision came later), so their
+/// curves may replay the same few episode streams.
+fn fixed_stream_note(label: &str, group: &[&Metrics]) -> Option<String> {
+    let old: Vec<String> =
+        group.iter().filter(|m| m.run.config.revision.is_none()).map(|m| m.run.seed_label()).collect();
+    (!old.is_empty()).then(|| {
+        format!(
+            "`{label}` seeds {} record no revision: they may predate 2026-12-18, before which the trainer's evaluations replayed the same episode streams at every evaluation (later runs draw fresh ones).",
+            old.join(", ")
+        )
+    })
 }
 
 fn band_note(lines: &[Line]) -> String {
@@ -292,31 +323,19 @@ fn band_note(lines: &[Line]) -> String {
     s
 }
 
-/// Evaluations averaged for each seed's recent success in [`per_seed`].
-const RECENT_EVALS: usize = 10;
-
-/// "`label`, per seed, …: seed 1 1.00 at 1M (last 10: 0.92), …": each run's own last evaluation
-/// of `metric` and the mean of its last [`RECENT_EVALS`] evaluations, or `None` without any.
+/// "`label`, per seed, …: seed 1 0.92 (10 evaluations to 1M), …": each run's mean of its last
+/// [`RECENT_EVALS`] evaluations of `metric`, or `None` without any.
 fn per_seed(label: &str, group: &[&Metrics], metric: &str) -> Result<Option<String>> {
     let mut parts = Vec::new();
     for m in group {
         let pts = summary::metric_points(&m.df, &m.path, "eval", metric)?;
-        if let Some(&(x, y)) = pts.last() {
-            let recent: Vec<f64> = pts.iter().rev().take(RECENT_EVALS).map(|p| p.1).collect();
-            parts.push(format!(
-                "seed {} {y:.2} at {} (last {}: {:.2})",
-                m.run.seed_label(),
-                steps(x),
-                recent.len(),
-                summary::mean(&recent)
-            ));
+        if let (Some(v), Some(&(x, _))) = (summary::recent_mean(&pts, RECENT_EVALS), pts.last()) {
+            let k = pts.len().min(RECENT_EVALS);
+            parts.push(format!("seed {} {v:.2} ({k} evaluations to {})", m.run.seed_label(), steps(x)));
         }
     }
     Ok((!parts.is_empty()).then(|| {
-        format!(
-            "`{label}`, per seed, its own last evaluation (mean of its last evaluations): {}.",
-            parts.join(", ")
-        )
+        format!("`{label}`, per seed, the mean of its last {RECENT_EVALS} evaluations: {}.", parts.join(", "))
     }))
 }
 
@@ -362,9 +381,11 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
         by_exp.len()
     );
 
+    let checkpoints = checkpoint_index(&by_exp)?;
+    let rows = answer_rows(&by_exp, &metrics, &checkpoints)?;
+    answer_section(&mut w, &rows)?;
     provenance(&mut w, &by_exp);
     success_curves(&mut w, &metrics)?;
-    let checkpoints = checkpoint_index(&by_exp)?;
     large_antmaze(&mut w, &metrics, &checkpoints)?;
     large_antmaze_checkpoints(&mut w, &checkpoints)?;
     multi_level(&mut w, by_exp.get("antmaze-levels").map(Vec::as_slice).unwrap_or(&[]))?;
@@ -378,11 +399,234 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     evaluations(&mut w, &all)?;
     rule_ablation(&mut w, &by_exp)?;
     maps(&mut w, &all)?;
+    missing_inputs(&mut w);
 
     let index = out.join("index.md");
     std::fs::write(&index, &w.md).map_err(|e| Error::io(&index, e))?;
     w.report.index = index;
     Ok(w.report)
+}
+
+/// The answer table's rows for the runs under `runs_root` ([`answer`]): what the report opens
+/// with and what README's results blocks hold.
+pub fn answer_for(runs_root: &Path) -> Result<Vec<answer::Row>> {
+    let all = runs::discover(runs_root)?;
+    let by_exp = runs::by_experiment(&all);
+    let mut metrics: BTreeMap<String, Vec<Metrics>> = BTreeMap::new();
+    for (name, runs) in &by_exp {
+        metrics.insert(name.clone(), load_metrics(runs)?);
+    }
+    answer_rows(&by_exp, &metrics, &checkpoint_index(&by_exp)?)
+}
+
+/// Rewrites the answer block of `runs` (as given, e.g. `results/paper`) in the Markdown file
+/// `readme` with the answer rendered from `runs` ([`answer::replace_block`]).
+pub fn update_readme(readme: &Path, runs: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(readme).map_err(|e| Error::io(readme, e))?;
+    let label = runs.display().to_string();
+    let table = answer::table(&answer_for(runs)?).to_markdown();
+    let new = answer::replace_block(&text, &label, &table).ok_or_else(|| {
+        Error::table(readme, format!("no `{}` … `{}` block", answer::block_start(&label), answer::BLOCK_END))
+    })?;
+    let tmp = readme.with_extension("md.tmp");
+    std::fs::write(&tmp, new).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, readme).map_err(|e| Error::io(readme, e))
+}
+
+/// The generated blocks of a README `text` that differ from the answer rendered from their
+/// runs folders (resolved against `root`), by folder; empty when the README is current.
+pub fn readme_drift(text: &str, root: &Path) -> Result<Vec<String>> {
+    let mut stale = Vec::new();
+    for (runs, body) in answer::blocks(text) {
+        let rendered = answer::table(&answer_for(&root.join(&runs))?).to_markdown();
+        if body.trim() != rendered.trim() {
+            stale.push(runs);
+        }
+    }
+    Ok(stale)
+}
+
+fn answer_section(w: &mut Writer, rows: &[answer::Row]) -> Result<()> {
+    w.section("The answer, per paper experiment");
+    w.para(&format!(
+        "One row per experiment of the paper. Success figures are judged by one statistic for every method: the mean of each seed's last {RECENT_EVALS} trainer evaluations (the env's test setting), with the final-checkpoint `evaluate` (`eval.parquet`) beside it where both sides have one; Table 1 by the test pair (20 episodes over 5 fresh maps) at each mark's own checkpoint, with the planner rule chosen on validation pairs. Below {MIN_SEEDS_FOR_INTERVAL} seeds the range over seeds is given instead of an interval. The verdict rules are in the `landmark_analysis::answer` docs: a planner-beats-HER claim needs every planner seed above every HER seed; a Table 1 row at or above the paper at every mark over {} seeds. The sections below show each in full.",
+        answer::TABLE1_SEEDS
+    ));
+    w.table("answer.csv", &answer::table(rows))
+}
+
+/// The missing inputs, once, with the commands producing them.
+fn missing_inputs(w: &mut Writer) {
+    w.section("Missing inputs");
+    if w.report.missing.is_empty() {
+        w.para("None: every input the report looks for is present.");
+        return;
+    }
+    let list: Vec<String> = w.report.missing.iter().map(|m| format!("- {m}")).collect();
+    let _ = writeln!(w.md, "{}", list.join("\n"));
+}
+
+/// Each seed's [`summary::recent_mean`] of `metric` (or its first [`RECENT_EVALS`] with
+/// `first`), with the values behind it.
+fn seed_stats(group: &[&Metrics], metric: &str, first: bool) -> Result<Vec<(f64, Vec<f64>)>> {
+    let mut out = Vec::new();
+    for m in group {
+        let mut pts = summary::metric_points(&m.df, &m.path, "eval", metric)?;
+        if first {
+            pts.reverse();
+        }
+        let values: Vec<f64> = pts.iter().rev().take(RECENT_EVALS).map(|p| p.1).collect();
+        if let Some(v) = summary::recent_mean(&pts, RECENT_EVALS) {
+            out.push((v, values));
+        }
+    }
+    Ok(out)
+}
+
+/// Each run's final-checkpoint `evaluate` (`eval.parquet`): success of its planned episodes
+/// (`planned`) or its unplanned ones, and the episodes.
+fn final_evals(group: &[&Metrics], planned: bool) -> Result<Vec<(f64, u64)>> {
+    let mut out = Vec::new();
+    for m in group {
+        let path = m.run.file("eval.parquet");
+        if path.is_file() {
+            let df = tables::read(&path, tables::EVAL)?;
+            if let Some(&(_, n, rate, _)) =
+                summary::eval_by_planner(&df, &path)?.iter().find(|r| r.0 == planned)
+            {
+                out.push((rate, n));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// "to 400k env steps" (or a range over seeds).
+fn trained_to(group: &[&Metrics]) -> Result<String> {
+    Ok(match reached_range(group.iter().copied())? {
+        None => "no env steps recorded".to_string(),
+        Some((lo, hi)) if hi - lo < 0.5 => format!("to {} env steps", steps(hi)),
+        Some((lo, hi)) => format!("to {}–{} env steps", steps(lo), steps(hi)),
+    })
+}
+
+fn answer_rows(
+    by_exp: &BTreeMap<String, Vec<Run>>,
+    metrics: &BTreeMap<String, Vec<Metrics>>,
+    checkpoints: &CheckpointIndex,
+) -> Result<Vec<answer::Row>> {
+    let group =
+        |name: &str| -> Vec<&Metrics> { metrics.get(name).map(|v| v.iter().collect()).unwrap_or_default() };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+    let mut rows = Vec::new();
+    for e in paper::EXPERIMENTS {
+        let (mut ours, verdict) = match e.claim {
+            paper::Claim::BeatsHer => {
+                let (planner, her) = (group(e.name), group(&format!("{}-her", e.name)));
+                let (p, h) =
+                    (seed_stats(&planner, "success_rate", false)?, seed_stats(&her, "success_rate", false)?);
+                let (pf, hf) = (final_evals(&planner, true)?, final_evals(&her, false)?);
+                let values =
+                    |v: &[(f64, Vec<f64>)]| -> (Vec<f64>, Vec<Vec<f64>>) { v.iter().cloned().unzip() };
+                let ((pv, pw), (hv, hw)) = (values(&p), values(&h));
+                let both_final =
+                    !pf.is_empty() && pf.len() == planner.len() && hf.len() == her.len() && !hf.is_empty();
+                let mean_of = |v: &[(f64, u64)]| summary::mean(&v.iter().map(|x| x.0).collect::<Vec<_>>());
+                let final_eval = both_final.then(|| (mean_of(&pf), mean_of(&hf)));
+                let mut text = String::new();
+                if !pv.is_empty() {
+                    let _ = write!(text, "planner {}", answer::spread(&pv, &pw, &mut rng));
+                    if !hv.is_empty() {
+                        let _ = write!(text, ", HER alone {}", answer::spread(&hv, &hw, &mut rng));
+                    }
+                    let _ = write!(
+                        text,
+                        ": mean of each seed's last {RECENT_EVALS} trainer evaluations, {}",
+                        trained_to(&planner.iter().chain(&her).copied().collect::<Vec<_>>())?
+                    );
+                    if let Some((a, b)) = final_eval {
+                        let n: u64 = pf.iter().chain(&hf).map(|x| x.1).min().unwrap_or(0);
+                        let _ = write!(
+                            text,
+                            "; final `evaluate` {a:.2} against {b:.2} (≥ {n} episodes per seed)"
+                        );
+                    }
+                }
+                (text, answer::beats_her(&pv, &hv, final_eval))
+            }
+            paper::Claim::Table1(row) => {
+                let runs = checkpoints.runs.get(e.name).map(Vec::as_slice).unwrap_or(&[]);
+                let chosen: Vec<Vec<(f64, f64)>> = runs.iter().map(|(_, s)| chosen_test_pair(s)).collect();
+                let mut at = Vec::new();
+                for &mark in &paper::LARGE_ANTMAZE_MARKS {
+                    let vals: Vec<f64> = chosen
+                        .iter()
+                        .filter_map(|c| c.iter().find(|(t, _)| (t - mark).abs() < 0.5).map(|p| p.1))
+                        .collect();
+                    if !vals.is_empty() {
+                        at.push((mark, summary::mean(&vals), vals.len()));
+                    }
+                }
+                let text = if at.is_empty() {
+                    String::new()
+                } else {
+                    let cells: Vec<String> = at
+                        .iter()
+                        .map(|(m, v, n)| {
+                            format!("{v:.2} at {} ({n} seed{})", steps(*m), if *n == 1 { "" } else { "s" })
+                        })
+                        .collect();
+                    format!("test pair ×20, rule chosen on validation: {}", cells.join(", "))
+                };
+                let paper_row: Vec<(f64, f64)> =
+                    paper::LARGE_ANTMAZE_MARKS.iter().copied().zip(paper::LARGE_ANTMAZE[row].1).collect();
+                (text, answer::table1(&at, &paper_row))
+            }
+            paper::Claim::MapBeatsNetwork { map, network, lower, first } => {
+                let planner = group(e.name);
+                let (m, n) = (seed_stats(&planner, map, first)?, seed_stats(&planner, network, first)?);
+                let pairs: Vec<(f64, f64)> = m.iter().zip(&n).map(|(a, b)| (a.0, b.0)).collect();
+                let text = if pairs.is_empty() {
+                    String::new()
+                } else {
+                    let (a, b): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+                    format!(
+                        "`{map}` {:.2} against the network's `{network}` {:.2}: mean of each seed's {} {RECENT_EVALS} evaluations, {} seed{} {}",
+                        summary::mean(&a),
+                        summary::mean(&b),
+                        if first { "first" } else { "last" },
+                        pairs.len(),
+                        if pairs.len() == 1 { "" } else { "s" },
+                        trained_to(&planner)?
+                    )
+                };
+                (text, answer::map_beats_network(&pairs, lower))
+            }
+            paper::Claim::Figure => {
+                let present = match e.name {
+                    "map" => by_exp.values().flatten().any(|r| !r.map_dirs().is_empty()),
+                    "antmaze" => by_exp.get("antmaze").is_some_and(|runs| {
+                        runs.iter().any(|r| r.file("ablation-heatmap.parquet").is_file())
+                    }),
+                    name => by_exp.contains_key(name),
+                };
+                (String::new(), if present { answer::Verdict::Figure } else { answer::Verdict::NotRun })
+            }
+        };
+        if ours.is_empty() {
+            ours =
+                if verdict == answer::Verdict::Figure { "shown in its section".into() } else { "—".into() };
+        }
+        let paper_text = match e.claim {
+            paper::Claim::Table1(row) => {
+                let v: Vec<String> = paper::LARGE_ANTMAZE[row].1.iter().map(|v| format!("{v:.2}")).collect();
+                format!("{} at 0.5M, 0.75M, …, 2M", v.join(", "))
+            }
+            _ => e.claim_text.to_string(),
+        };
+        rows.push(answer::Row { experiment: e.label.to_string(), paper: paper_text, ours, verdict });
+    }
+    Ok(rows)
 }
 
 /// Where the seeds of one experiment came from: a warning for each experiment whose seeds were
@@ -441,7 +685,7 @@ fn provenance(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) {
 
 fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> Result<()> {
     w.section("Success rate vs env steps (planner vs HER)");
-    w.para("Test-mode success rate (`success_rate`, phase eval) of the planner runs `<exp>` and the HER-alone runs `<exp>-her`; where the planner run also logs `success_rate_no_planner`, the same agent evaluated without its planner is drawn too.");
+    w.para(&format!("Test-mode success rate (`success_rate`, phase eval) of the planner runs `<exp>` and the HER-alone runs `<exp>-her`; where the planner run also logs `success_rate_no_planner`, the same agent evaluated without its planner is drawn too. Every method of a figure is summarised by one statistic, the mean of each seed's last {RECENT_EVALS} evaluations, and by the final-checkpoint `evaluate` where its runs have one. Experiments without runs are listed under \"Missing inputs\"."));
     let mut names: Vec<String> = CURVES.iter().map(|s| s.to_string()).collect();
     for name in metrics.keys() {
         let base = name.trim_end_matches("-her").to_string();
@@ -453,12 +697,11 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         let her = format!("{name}-her");
         let planner: Vec<&Metrics> = metrics.get(&name).map(|v| v.iter().collect()).unwrap_or_default();
         let baseline: Vec<&Metrics> = metrics.get(&her).map(|v| v.iter().collect()).unwrap_or_default();
-        let _ = write!(w.md, "### {name}\n\n");
         let mut lines = Vec::new();
         if let Some(b) = metric_band(&planner, "success_rate")? {
             lines.push(Line { label: format!("{name} (planner)"), band: b });
         } else {
-            w.missing(
+            w.missing_quietly(
                 &format!("`{}/{name}/seed-*/metrics.parquet` (success_rate, eval)", w.root),
                 &w.reproduce(&name),
             );
@@ -470,7 +713,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
             if let Some(b) = metric_band(&baseline, "success_rate")? {
                 lines.push(Line { label: format!("{her} (HER alone)"), band: b });
             } else {
-                w.missing(
+                w.missing_quietly(
                     &format!("`{}/{her}/seed-*/metrics.parquet` (HER baseline)", w.root),
                     &format!(
                         "{} (the `{name}` config with `--set planner.enabled=false`)",
@@ -482,6 +725,7 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
         if lines.is_empty() {
             continue;
         }
+        let _ = write!(w.md, "### {name}\n\n");
         let file = format!("success-{name}.png");
         let axes = Axes {
             title: format!("{name}: success rate"),
@@ -501,25 +745,23 @@ fn success_curves(w: &mut Writer, metrics: &BTreeMap<String, Vec<Metrics>>) -> R
                 ));
             }
         }
-        for l in &lines {
-            if let Some((x, y)) = l.band.last() {
-                let all = if l.band.seeds > 1 {
-                    format!(", the last point all {} seeds reached", l.band.seeds)
-                } else {
-                    String::new()
-                };
-                caption.push(format!("{}: final success {:.2} at {} env steps{all}.", l.label, y, steps(x)));
+        for (label, group, metric) in [
+            (name.clone(), &planner, "success_rate"),
+            (format!("{name} (same agent, no planner)"), &planner, "success_rate_no_planner"),
+            (her.clone(), &baseline, "success_rate"),
+        ] {
+            if let Some(line) = per_seed(&label, group, metric)? {
+                caption.push(line);
             }
         }
         for (label, group) in [(name.as_str(), &planner), (her.as_str(), &baseline)] {
-            if let Some(line) = per_seed(label, group, "success_rate")? {
-                caption.push(line);
-            }
+            caption.extend(fixed_stream_note(label, group));
         }
         caption.push(band_note(&lines));
         if let Some(stats) = final_stats(&name, &planner, &baseline)? {
             caption.push(stats);
         }
+        caption.extend(final_eval_line(&name, &planner, &baseline)?);
         if let Some(r) = paper::reference(&name) {
             caption.push(r.to_string());
         }
@@ -568,7 +810,7 @@ fn large_antmaze(
             row.push(cell(vals, group.len()));
         }
         t.push(row);
-        let runs = checkpoints.get(&name).map(Vec::as_slice).unwrap_or(&[]);
+        let runs = checkpoints.runs.get(&name).map(Vec::as_slice).unwrap_or(&[]);
         let chosen: Vec<_> = runs.iter().map(|(_, scores)| chosen_test_pair(scores)).collect();
         if chosen.iter().any(|c| !c.is_empty()) {
             let mut row = vec![format!("{label}, test pair ×20, rule chosen on validation (`{name}`)")];
@@ -616,12 +858,81 @@ fn large_antmaze_rows(names: &[&str]) -> Vec<(String, String)> {
 }
 
 /// A checkpoint evaluation's file name `eval-<kind>-<E><rule>.parquet` split into the checkpoint
-/// episode E and the rule suffix (`""` for the config's rule, `-off`, `-tau24-stall20`, ...).
+/// episode E and the rule suffix (`""` for the config's rule, `-off`, `-tau24-stall20`, ...):
+/// how tables written before evaluations recorded their settings are placed.
 fn checkpoint_eval(name: &str, kind: &str) -> Option<(u64, String)> {
     let rest = name.strip_prefix("eval-")?.strip_prefix(kind)?.strip_prefix('-')?.strip_suffix(".parquet")?;
     let digits = rest.find(|c: char| !c.is_ascii_digit()).unwrap_or(rest.len());
     let episode = rest[..digits].parse().ok()?;
     Some((episode, rest[digits..].to_string()))
+}
+
+/// Which pairs a checkpoint evaluation scored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum EvalKind {
+    /// Far pairs of the validation draw (pairs seed 1), where rules are chosen.
+    Validation,
+    /// The env's test setting (its fixed pair).
+    TestPair,
+    /// Far pairs of the test draw (pairs seed 2).
+    FarTest,
+}
+
+/// Where a checkpoint evaluation belongs: its checkpoint episode, pairs and rule (the
+/// `--set` overrides it ran with, `""` for the config's own rule), and whether they were read
+/// from its file name because the table predates recorded settings.
+#[derive(Clone, Debug, PartialEq)]
+struct EvalSettings {
+    episode: u64,
+    kind: EvalKind,
+    rule: String,
+    from_name: bool,
+}
+
+/// The `--set` overrides an `evaluate` table records (`overrides`), but the thread count, which
+/// shapes no result.
+fn overrides(meta: &landmark_core::table::TableMeta) -> Vec<&str> {
+    meta.get("overrides")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter(|o| !o.starts_with("train.threads="))
+        .collect()
+}
+
+/// An `evaluate` table's [`EvalSettings`] from its metadata (`checkpoint_episode`, `pairs`,
+/// `pairs_seed`, `overrides`), else from its file name; `None` for a table that is not a
+/// checkpoint evaluation of these kinds (e.g. random pairs, the final `eval.parquet`).
+fn eval_settings(file: &str, meta: &landmark_core::table::TableMeta) -> Option<EvalSettings> {
+    if let (Some(episode), Some(pairs)) = (meta.get("checkpoint_episode"), meta.get("pairs")) {
+        let kind = match (pairs, meta.get("pairs_seed")) {
+            ("test setting", _) => EvalKind::TestPair,
+            (p, Some("1")) if p.starts_with("far:") => EvalKind::Validation,
+            (p, Some("2")) if p.starts_with("far:") => EvalKind::FarTest,
+            _ => return None,
+        };
+        let rule: Vec<&str> =
+            overrides(meta).into_iter().map(|o| o.strip_prefix("planner.").unwrap_or(o)).collect();
+        return Some(EvalSettings {
+            episode: episode.parse().ok()?,
+            kind,
+            rule: rule.join(" "),
+            from_name: false,
+        });
+    }
+    [
+        ("far50-validation", EvalKind::Validation),
+        ("test20", EvalKind::TestPair),
+        ("far50-test", EvalKind::FarTest),
+    ]
+    .into_iter()
+    .find_map(|(k, kind)| {
+        checkpoint_eval(file, k).map(|(episode, tag)| EvalSettings {
+            episode,
+            kind,
+            rule: tag.trim_start_matches('-').to_string(),
+            from_name: true,
+        })
+    })
 }
 
 /// The three evaluations of one rule at one checkpoint, each `(success, episodes)`.
@@ -657,47 +968,55 @@ fn chosen_rules(at: &[(&String, &RuleScores)], carried: &[String]) -> (Vec<Strin
 type CheckpointScores = BTreeMap<(u64, String), RuleScores>;
 
 /// Per Large AntMaze experiment, each run with its [`CheckpointScores`]: read once, for the
-/// Table 1 comparison and the per-checkpoint table.
-type CheckpointIndex<'a> = BTreeMap<String, Vec<(&'a Run, CheckpointScores)>>;
-
-fn checkpoint_index(by_exp: &BTreeMap<String, Vec<Run>>) -> Result<CheckpointIndex<'_>> {
-    by_exp
-        .iter()
-        .filter(|(n, _)| is_variant_of(n, "antmaze-large"))
-        .map(|(name, runs)| {
-            let scored = runs.iter().map(|run| Ok((run, checkpoint_scores(run)?))).collect::<Result<_>>()?;
-            Ok((name.clone(), scored))
-        })
-        .collect()
+/// Table 1 comparison and the per-checkpoint table; and how many of the tables predate
+/// recorded settings (placed by their file names).
+struct CheckpointIndex<'a> {
+    runs: BTreeMap<String, Vec<(&'a Run, CheckpointScores)>>,
+    by_name: usize,
 }
 
-/// A run's checkpoint evaluations (`eval-{far50-validation,test20,far50-test}-E<rule>.parquet`)
-/// by `(E, rule)`; planner-off rows of every table count as the rule `off`.
-fn checkpoint_scores(run: &Run) -> Result<CheckpointScores> {
+fn checkpoint_index(by_exp: &BTreeMap<String, Vec<Run>>) -> Result<CheckpointIndex<'_>> {
+    let mut index = CheckpointIndex { runs: BTreeMap::new(), by_name: 0 };
+    for (name, runs) in by_exp.iter().filter(|(n, _)| is_variant_of(n, "antmaze-large")) {
+        let mut scored = Vec::new();
+        for run in runs {
+            let (scores, by_name) = checkpoint_scores(run)?;
+            index.by_name += by_name;
+            scored.push((run, scores));
+        }
+        index.runs.insert(name.clone(), scored);
+    }
+    Ok(index)
+}
+
+/// A run's checkpoint evaluations by `(E, rule)` ([`eval_settings`]); planner-off rows of every
+/// table count as the rule `off`. Also how many tables were placed by their file names.
+fn checkpoint_scores(run: &Run) -> Result<(CheckpointScores, usize)> {
     let mut scores = CheckpointScores::new();
+    let mut by_name = 0;
     for (file, path) in eval_tables(run) {
-        let Some((kind, (episode, tag))) = ["far50-validation", "test20", "far50-test"]
-            .into_iter()
-            .find_map(|k| checkpoint_eval(&file, k).map(|c| (k, c)))
-        else {
+        let meta = landmark_core::table::read_meta(&path)?;
+        let Some(settings) = eval_settings(&file, &meta) else {
             continue;
         };
+        by_name += usize::from(settings.from_name);
         let df = tables::read(&path, tables::EVAL)?;
         let trained = summary::column_max(&df, "trained_env_steps")?;
         for (planner, episodes, rate, _) in summary::eval_by_planner(&df, &path)? {
             // Planner-off rows of every rule's table are the same agent alone.
-            let rule = if !planner || tag == "-off" { "off".to_string() } else { tag.clone() };
-            let entry = scores.entry((episode, rule)).or_default();
+            let rule =
+                if !planner || settings.rule == "off" { "off".to_string() } else { settings.rule.clone() };
+            let entry = scores.entry((settings.episode, rule)).or_default();
             entry.trained = entry.trained.or(trained);
-            let slot = match kind {
-                "far50-validation" => &mut entry.validation,
-                "test20" => &mut entry.test_pair,
-                _ => &mut entry.far_test,
+            let slot = match settings.kind {
+                EvalKind::Validation => &mut entry.validation,
+                EvalKind::TestPair => &mut entry.test_pair,
+                EvalKind::FarTest => &mut entry.far_test,
             };
             slot.get_or_insert((rate, episodes));
         }
     }
-    Ok(scores)
+    Ok((scores, by_name))
 }
 
 /// The rules of checkpoint `episode` with their scores.
@@ -741,7 +1060,13 @@ fn chosen_test_pair(scores: &CheckpointScores) -> Vec<(f64, f64)> {
 /// The row with the best validation success among the planner's rules is marked as the chosen one.
 fn large_antmaze_checkpoints(w: &mut Writer, checkpoints: &CheckpointIndex) -> Result<()> {
     w.section("Large AntMaze: rules chosen on validation, scored on the test pair at each checkpoint");
-    w.para("Per checkpoint E (`eval-<kind>-E<rule>.parquet`, 5 maps built afresh from the checkpoint's replay): success on 50 far validation pairs (`--pairs far:50 --pairs-seed 1`), where the rule is chosen; then, once, on the env's test pair (20 episodes) and on 50 far test pairs (`--pairs-seed 2`). `config` is the config's rule (τ and stall from `config.toml`), `off` the same agent without the planner. ✓ marks the planner rule with the best validation success among those scored on the test (all of them where tied); its test figures are the ones to quote. At a checkpoint without its own validation, `✓ (carried)` marks the rule chosen at the last validated one.");
+    w.para("Per checkpoint E (`eval-<kind>-E<rule>.parquet`, 5 maps built afresh from the checkpoint's replay): success on 50 far validation pairs (`--pairs far:50 --pairs-seed 1`), where the rule is chosen; then, once, on the env's test pair (20 episodes) and on 50 far test pairs (`--pairs-seed 2`). `config` is the config's rule (τ and stall from `config.toml`), `off` the same agent without the planner. ✓ marks the planner rule with the best validation success among those scored on the test (all of them where tied); its test figures are the ones to quote. At a checkpoint without its own validation, `✓ (carried)` marks the rule chosen at the last validated one. A table's checkpoint, pairs and rule (its `--set` overrides, `planner.` dropped) come from its metadata.");
+    if checkpoints.by_name > 0 {
+        w.para(&format!(
+            "{} of these tables predate evaluations recording their settings: for those the checkpoint, pairs and rule are read from the file name (`eval-far50-validation-E<rule>`, `eval-test20-E<rule>`, `eval-far50-test-E<rule>`), the rule as its name's suffix.",
+            checkpoints.by_name
+        ));
+    }
     let mut t = TextTable::new([
         "experiment",
         "seed",
@@ -753,7 +1078,7 @@ fn large_antmaze_checkpoints(w: &mut Writer, checkpoints: &CheckpointIndex) -> R
         "far test pairs",
     ]);
     let cell = |v: Option<(f64, u64)>| v.map_or("—".to_string(), |(r, n)| format!("{r:.2} of {n}"));
-    for (name, runs) in checkpoints {
+    for (name, runs) in &checkpoints.runs {
         for (run, scores) in runs {
             for (episode, chosen, validated) in checkpoint_choices(scores) {
                 let mark = if validated { " ✓" } else { " ✓ (carried)" };
@@ -761,7 +1086,7 @@ fn large_antmaze_checkpoints(w: &mut Writer, checkpoints: &CheckpointIndex) -> R
                     let chosen = chosen.contains(rule);
                     let label = match rule.as_str() {
                         "" => "config".to_string(),
-                        r => r.trim_start_matches('-').to_string(),
+                        r => r.to_string(),
                     };
                     t.push([
                         name.clone(),
@@ -1055,17 +1380,40 @@ fn eval_tables(run: &Run) -> Vec<(String, PathBuf)> {
         .collect()
 }
 
+/// "pairs far:50 (seed 2), checkpoint 1000, maps 5, tau=24": what an `evaluate` table records
+/// of its settings, or a dash where it predates recording them.
+fn recorded_settings(meta: &landmark_core::table::TableMeta) -> String {
+    let Some(pairs) = meta.get("pairs") else {
+        return "— (predates recorded settings)".to_string();
+    };
+    let mut parts = vec![match meta.get("pairs_seed") {
+        Some(seed) => format!("pairs {pairs} (seed {seed})"),
+        None => format!("pairs {pairs}"),
+    }];
+    for (key, label) in [("checkpoint_episode", "checkpoint"), ("maps", "maps")] {
+        if let Some(v) = meta.get(key) {
+            parts.push(format!("{label} {v}"));
+        }
+    }
+    let set = overrides(meta);
+    if !set.is_empty() {
+        parts.push(set.join(" "));
+    }
+    parts.join(", ")
+}
+
 /// Every run's `evaluate` tables, a row per table and planner setting: the checkpoint's env
 /// steps, episodes and success. These are the larger, fresh-map evaluations (e.g. 20 test
 /// episodes over 5 maps, or 50 far pairs) beside the training curves' 5-episode evaluations.
 fn evaluations(w: &mut Writer, all: &[Run]) -> Result<()> {
     w.section("Evaluations of trained checkpoints (`evaluate` tables)");
-    w.para("Each run's `eval*.parquet` written by `evaluate`, by checkpoint. The table's name says what it holds: `eval.parquet` and `eval-test20-E.parquet` the env's test setting (the latter at the checkpoint of episode E), `eval-far50-test[-E].parquet` 50 far pairs of the test draw (`--pairs far:50 --pairs-seed 2`), `eval-far50-validation-E.parquet` those of the validation draw (pairs seed 1, where rules are chosen), and a `-stallW` suffix the rule `planner.stall_steps = W`. The commands are in BENCHMARKS.md. Success is over the table's episodes (its uncertainty is binomial), not over seeds.");
+    w.para("Each run's `eval*.parquet` written by `evaluate`, by checkpoint. A table's settings column is what its metadata records (pairs and their seed, checkpoint, maps, `--set` overrides); for tables written before that, the name says what it holds: `eval.parquet` and `eval-test20-E.parquet` the env's test setting (the latter at the checkpoint of episode E), `eval-far50-test[-E].parquet` 50 far pairs of the test draw (`--pairs far:50 --pairs-seed 2`), `eval-far50-validation-E.parquet` those of the validation draw (pairs seed 1, where rules are chosen), and a `-stallW` suffix the rule `planner.stall_steps = W`. The commands are in BENCHMARKS.md. Success is over the table's episodes (its uncertainty is binomial), not over seeds.");
     let mut t = TextTable::new([
         "experiment",
         "seed",
         "table",
         "trained env steps",
+        "settings (from the table's metadata)",
         "planner",
         "episodes",
         "success rate",
@@ -1076,16 +1424,23 @@ fn evaluations(w: &mut Writer, all: &[Run]) -> Result<()> {
         for (name, path) in eval_tables(run) {
             let df = tables::read(&path, tables::EVAL)?;
             let trained = summary::column_max(&df, "trained_env_steps")?;
-            tables_of_run.push((trained.unwrap_or(f64::NAN), name, summary::eval_by_planner(&df, &path)?));
+            let described = recorded_settings(&landmark_core::table::read_meta(&path)?);
+            tables_of_run.push((
+                trained.unwrap_or(f64::NAN),
+                name,
+                described,
+                summary::eval_by_planner(&df, &path)?,
+            ));
         }
         tables_of_run.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
-        for (trained, name, settings) in tables_of_run {
+        for (trained, name, described, settings) in tables_of_run {
             for (planner, episodes, rate, mean_steps) in settings {
                 t.push([
                     run.experiment.clone(),
                     run.seed_label(),
                     format!("`{name}`"),
                     if trained.is_finite() { steps(trained) } else { "—".to_string() },
+                    described.clone(),
                     if planner { "on" } else { "off" }.to_string(),
                     episodes.to_string(),
                     format!("{rate:.2}"),
@@ -1503,6 +1858,49 @@ mod tests {
         assert_eq!(checkpoint_eval("eval-far50-test.parquet", "far50-test"), None);
         assert_eq!(checkpoint_eval("eval-test20-1000.csv", "test20"), None);
         assert_eq!(checkpoint_eval("eval-test20-x.parquet", "test20"), None);
+    }
+
+    #[test]
+    fn eval_settings_come_from_metadata_before_file_names() {
+        use landmark_core::table::TableMeta;
+        let meta = |pairs: &str, seed: &str, overrides: &str| {
+            TableMeta::new("eval/2", "antmaze-large")
+                .with("checkpoint_episode", 1500)
+                .with("pairs", pairs)
+                .with("pairs_seed", seed)
+                .with("overrides", overrides)
+        };
+        // The metadata wins over a misleading name; threads are not part of the rule.
+        let got = eval_settings(
+            "eval-test20-999-tau16s.parquet",
+            &meta("far:50", "1", "planner.tau=24 planner.stall_steps=20 train.threads=1"),
+        );
+        assert_eq!(
+            got,
+            Some(EvalSettings {
+                episode: 1500,
+                kind: EvalKind::Validation,
+                rule: "tau=24 stall_steps=20".into(),
+                from_name: false
+            })
+        );
+        let kind =
+            |pairs: &str, seed: &str| eval_settings("x.parquet", &meta(pairs, seed, "")).map(|s| s.kind);
+        assert_eq!(kind("far:50", "2"), Some(EvalKind::FarTest));
+        assert_eq!(kind("test setting", "1"), Some(EvalKind::TestPair));
+        assert_eq!(kind("random:50", "1"), None, "not one of the checkpoint evaluations");
+        // Without settings in the metadata: the file name, and it says so.
+        let old =
+            eval_settings("eval-far50-test-1000-tau24s.parquet", &TableMeta::new("eval/1", "antmaze-large"));
+        assert_eq!(
+            old,
+            Some(EvalSettings {
+                episode: 1000,
+                kind: EvalKind::FarTest,
+                rule: "tau24s".into(),
+                from_name: true
+            })
+        );
     }
 
     #[test]

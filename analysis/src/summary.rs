@@ -180,6 +180,45 @@ pub fn band_by_index(per_seed: &[Vec<(f64, f64)>], resamples: usize, rng_seed: u
     band
 }
 
+/// Trainer evaluations each run is summarised by in every success figure and in the answer
+/// table ([`recent_mean`]): the same statistic for the planner, the same agent without it and
+/// HER alone.
+pub const RECENT_EVALS: usize = 10;
+
+/// The mean of the last `k` values of a curve (all of them where it has fewer), `None` for none.
+pub fn recent_mean(points: &[(f64, f64)], k: usize) -> Option<f64> {
+    let recent: Vec<f64> = points.iter().rev().take(k).map(|p| p.1).collect();
+    (!recent.is_empty()).then(|| mean(&recent))
+}
+
+/// Seeds from which a bootstrap interval over seeds is quoted; below it the report gives the
+/// range over seeds instead (3 seeds have only 10 distinct resamples).
+pub const MIN_SEEDS_FOR_INTERVAL: usize = 5;
+
+/// Hierarchical percentile bootstrap (95%) of the mean of seed means: each resample draws seeds
+/// with replacement, then each drawn seed's values (its evaluations or episodes) with
+/// replacement. `groups` holds each seed's values; empty groups are skipped.
+pub fn hierarchical_ci(groups: &[Vec<f64>], resamples: usize, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    let groups: Vec<&Vec<f64>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    if groups.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = groups.len();
+    let mut means: Vec<f64> = (0..resamples.max(1))
+        .map(|_| {
+            (0..n)
+                .map(|_| {
+                    let g = groups[rng.random_range(0..n)];
+                    (0..g.len()).map(|_| g[rng.random_range(0..g.len())]).sum::<f64>() / g.len() as f64
+                })
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    (quantile(&means, 0.025), quantile(&means, 0.975))
+}
+
 /// Arithmetic mean (NaN for none).
 pub fn mean(values: &[f64]) -> f64 {
     values.iter().sum::<f64>() / values.len() as f64
@@ -378,6 +417,29 @@ mod tests {
         // 0.9 > 0.5 (1), 0.9 = 0.9 (½), 0.5 = 0.5 (½), 0.5 < 0.9 (0): 2 of 4 pairs.
         assert_eq!(probability_of_improvement(&[0.9, 0.5], &[0.5, 0.9]), 0.5);
         assert_eq!(probability_of_improvement(&[1.0, 0.8, 0.6], &[0.7]), 2.0 / 3.0);
+    }
+
+    #[test]
+    fn recent_mean_averages_the_last_k_points() {
+        let pts = [(1.0, 0.0), (2.0, 1.0), (3.0, 0.5), (4.0, 0.0)];
+        assert_eq!(recent_mean(&pts, 2), Some(0.25));
+        assert_eq!(recent_mean(&pts, 10), Some(0.375), "fewer than k: all of them");
+        assert_eq!(recent_mean(&[], 3), None);
+    }
+
+    #[test]
+    fn hierarchical_interval_widens_with_spread_within_seeds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+        // Seeds that agree on every value: no spread at either level.
+        assert_eq!(hierarchical_ci(&[vec![0.5; 4], vec![0.5; 3]], 200, &mut rng), (0.5, 0.5));
+        // Equal seed means, but values that vary within seeds: a plain bootstrap over the seed
+        // means would collapse to a point, the hierarchical one does not.
+        let groups = [vec![0.0, 1.0], vec![1.0, 0.0], vec![0.0, 1.0, 0.5], vec![0.5], vec![1.0, 0.0]];
+        let (lo, hi) = hierarchical_ci(&groups, RESAMPLES, &mut rng);
+        assert!(lo < 0.5 && 0.5 < hi && lo >= 0.0 && hi <= 1.0, "{lo} {hi}");
+        let means: Vec<f64> = groups.iter().map(|g| mean(g)).collect();
+        assert_eq!(bootstrap_ci(&means, RESAMPLES, &mut rng), (0.5, 0.5));
+        assert!(hierarchical_ci(&[vec![]], 10, &mut rng).0.is_nan());
     }
 
     #[test]

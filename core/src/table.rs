@@ -382,6 +382,29 @@ pub fn check_finite(path: &Path, column: &str, values: &[f32], width: usize) -> 
     }
 }
 
+/// The key–value metadata of an opened Parquet file.
+fn meta_of(builder: &ParquetRecordBatchReaderBuilder<File>) -> TableMeta {
+    let mut pairs = BTreeMap::new();
+    if let Some(kvs) = builder.metadata().file_metadata().key_value_metadata() {
+        for kv in kvs {
+            if let Some(v) = &kv.value {
+                pairs.insert(kv.key.clone(), v.clone());
+            }
+        }
+    }
+    TableMeta { pairs }
+}
+
+/// The key–value metadata of the Parquet table at `path`, whatever its schema version (for
+/// readers such as the report that accept every version): an error where it is not Parquet.
+pub fn read_meta(path: &Path) -> Result<TableMeta> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| {
+        Error::table(path, format!("not a readable Parquet file (truncated or corrupt?): {e}"))
+    })?;
+    Ok(meta_of(&builder))
+}
+
 /// A table file opened for reading: it parsed as Parquet and carries the expected schema
 /// version; the columns are checked and read by [`TableFile::read`].
 pub struct TableFile {
@@ -400,15 +423,7 @@ impl TableFile {
         let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| {
             Error::table(path, format!("not a readable Parquet file (truncated or corrupt?): {e}"))
         })?;
-        let mut pairs = BTreeMap::new();
-        if let Some(kvs) = builder.metadata().file_metadata().key_value_metadata() {
-            for kv in kvs {
-                if let Some(v) = &kv.value {
-                    pairs.insert(kv.key.clone(), v.clone());
-                }
-            }
-        }
-        let meta = TableMeta { pairs };
+        let meta = meta_of(&builder);
         for key in [SCHEMA_KEY, ENV_KEY] {
             if meta.get(key).is_none() {
                 return Err(Error::table(path, format!("missing file metadata key `{key}`")));
@@ -688,6 +703,16 @@ mod tests {
         assert_eq!(meta.get(SCHEMA_KEY).map(String::as_str), Some("test/1"));
         assert_eq!(meta.get(ENV_KEY).map(String::as_str), Some("line"));
         assert_eq!(meta.get("k").map(String::as_str), Some("7"));
+        // read_meta reads the same pairs whatever the schema version; not Parquet is an error.
+        let read = read_meta(&path).unwrap();
+        assert_eq!((read.schema(), read.get("k")), ("test/1", Some("7")));
+        fs::write(dir.path().join("x.parquet"), b"not parquet").unwrap();
+        assert!(
+            read_meta(&dir.path().join("x.parquet"))
+                .unwrap_err()
+                .to_string()
+                .contains("not a readable Parquet")
+        );
     }
 
     #[test]

@@ -15,13 +15,24 @@ struct Args {
     /// Output folder (created); index.md is written there.
     #[arg(long, default_value = "report")]
     out: PathBuf,
+    /// Also rewrite the answer block for `--runs` in this Markdown file (README.md's
+    /// `<!-- answer: RUNS -->` … `<!-- /answer -->`); a file without that block is bad input.
+    #[arg(long)]
+    readme: Option<PathBuf>,
 }
 
 /// Parses and ends through `landmark_core::cli`, as the stage binaries do: bad flags exit 2 with
 /// the usage.
 fn main() {
     let args: Args = landmark_core::cli::parse();
-    let code = match landmark_analysis::report::write_report(&args.runs, &args.out) {
+    let written = landmark_analysis::report::write_report(&args.runs, &args.out).and_then(|r| {
+        if let Some(readme) = &args.readme {
+            landmark_analysis::report::update_readme(readme, &args.runs)?;
+            println!("report: rewrote the answer block for {} in {}", args.runs.display(), readme.display());
+        }
+        Ok(r)
+    });
+    let code = match written {
         Ok(r) => {
             println!(
                 "report: wrote {} ({} files, {} missing inputs)",
