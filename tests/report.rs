@@ -155,6 +155,10 @@ fn report_writes_and_links_every_file() {
         "{index}"
     );
     assert!(index.contains("| HER alone | — | 0.25 [0.25, 0.25] | — | 1 |"), "{index}");
+    assert!(
+        index.contains("**The seeds were evaluated at different training budgets:** seed 2 at 4k, seed 1 at 5k; the rows pool them."),
+        "{index}"
+    );
     // The planner run's agent without its planner is a reference row, never the chosen rule.
     assert!(
         index.contains("| same agent, planner off | — | 0.25 [0.25, 0.25] | 0.50 [0.50, 0.50] | 1 |"),

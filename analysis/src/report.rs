@@ -1479,6 +1479,34 @@ fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
     Ok(out)
 }
 
+/// "seed 1 at 310k, seeds 2, 3 at 400k" where the runs' `eval-rule-*` tables were evaluated at
+/// different training budgets (their checkpoints' env steps), `None` where they share one.
+fn rule_budgets(runs: &[Run]) -> Result<Option<String>> {
+    let mut at: BTreeMap<u64, Vec<String>> = BTreeMap::new();
+    for run in runs {
+        let mut trained = None;
+        for entry in std::fs::read_dir(&run.dir).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().to_string();
+            if name.starts_with("eval-rule-") && name.ends_with(".parquet") {
+                let df = tables::read(&entry.path(), tables::EVAL)?;
+                trained = trained.or(summary::column_max(&df, "trained_env_steps")?);
+            }
+        }
+        if let Some(t) = trained {
+            at.entry(t as u64).or_default().push(run.seed_label());
+        }
+    }
+    Ok((at.len() > 1).then(|| {
+        at.iter()
+            .map(|(t, seeds)| {
+                let s = if seeds.len() == 1 { "seed" } else { "seeds" };
+                format!("{s} {} at {}", seeds.join(", "), steps(*t as f64))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }))
+}
+
 /// The rule ablation on held-out far pairs: per experiment, each planner variant's success on the
 /// validation pairs (where the rule is chosen) and on the disjoint test pairs (where it is
 /// reported), with intervals over training seeds and the probability of beating HER alone.
@@ -1571,6 +1599,12 @@ fn rule_ablation(w: &mut Writer, by_exp: &BTreeMap<String, Vec<Run>>) -> Result<
             ]);
         }
         w.md.push_str(&t.to_markdown());
+        if let Some(budgets) = rule_budgets(runs)? {
+            let _ = write!(
+                w.md,
+                "\n**The seeds were evaluated at different training budgets:** {budgets}; the rows pool them.\n"
+            );
+        }
         let _ = write!(
             w.md,
             "\nSuccess per training seed is the share of pairs reached; intervals are 95% percentile bootstrap over seeds ({RESAMPLES} resamples; P(> HER alone) stratified by method, rliable's probability of improvement).\n\n"
