@@ -65,8 +65,40 @@ fn a_crashed_run_is_failed_and_resumed_by_the_next_reproduce() {
     let first = reproduce(dir);
     let err = String::from_utf8_lossy(&first.stderr);
     let out = String::from_utf8_lossy(&first.stdout);
-    let runs = out.lines().filter(|l| l.contains("] start ")).count();
-    assert!(runs >= 20, "{out}");
+    // Every run of the quick profile, exactly: its seeds per experiment and the HER twins.
+    let mut started: Vec<String> = out
+        .lines()
+        .filter_map(|l| l.split("] start ").nth(1))
+        .map(|p| p.rsplit('/').take(2).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("/"))
+        .collect();
+    started.sort();
+    let mut expected = Vec::new();
+    for (name, seeds, her) in [
+        ("reach2d", 3, true),
+        ("fourroom", 3, false),
+        ("push2d", 2, true),
+        ("pointmaze", 1, true),
+        ("antmaze", 1, true),
+        ("antmaze-complex", 1, true),
+        ("acrobot", 1, true),
+        ("fetch-reach-blocked", 1, true),
+        ("fetch-push", 1, true),
+        ("antmaze-large", 1, false),
+        ("antmaze-large-dense", 1, false),
+        ("antmaze-levels", 1, false),
+        ("antmaze-fps", 1, false),
+        ("reach2d-heatmap", 1, false),
+    ] {
+        for seed in 1..=seeds {
+            expected.push(format!("{name}/seed-{seed}"));
+            if her {
+                expected.push(format!("{name}-her/seed-{seed}"));
+            }
+        }
+    }
+    expected.sort();
+    assert_eq!(started, expected, "{out}");
+    let runs = started.len();
     assert_eq!(first.status.code(), Some(1), "{out}\n{err}");
     assert_eq!(err.lines().filter(|l| l.contains("FAILED")).count(), runs, "every crash is counted: {err}");
     assert_eq!(calls(dir, "train resume=0"), runs);
