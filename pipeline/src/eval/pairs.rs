@@ -125,17 +125,40 @@ fn far_pairs(env: &mut dyn GoalEnv, n: usize, r: &mut Rng) -> Result<Vec<Pair>> 
         reference.push(distance(env, &p)?);
     }
     let threshold = quantile(&mut reference, FAR_QUANTILE);
-    let mut far = Vec::with_capacity(n);
-    for _ in 0..n * 1000 {
+    take_far(&name, n, n * FAR_DRAWS_PER_PAIR, threshold, || {
         let p = train_pair(env, r);
-        if distance(env, &p)? > threshold {
+        let d = distance(env, &p)?;
+        Ok((p, d))
+    })
+}
+
+/// Draws allowed per far pair asked for before `far:N` gives up.
+const FAR_DRAWS_PER_PAIR: usize = 1000;
+
+/// The first `n` of at most `draws` draws whose distance exceeds `threshold` (NaN never does);
+/// an error naming `env` and what was found when the draws run out first, never a shorter list.
+fn take_far<T>(
+    env: &str,
+    n: usize,
+    draws: usize,
+    threshold: f32,
+    mut draw: impl FnMut() -> Result<(T, f32)>,
+) -> Result<Vec<T>> {
+    let mut far = Vec::with_capacity(n);
+    for _ in 0..draws {
+        if far.len() == n {
+            break;
+        }
+        let (p, d) = draw()?;
+        if d > threshold {
             far.push(p);
-            if far.len() == n {
-                return Ok(far);
-            }
         }
     }
-    Err(Error::runtime(format!("env `{name}`: found only {} far pairs in {} draws", far.len(), n * 1000)))
+    if far.len() == n {
+        Ok(far)
+    } else {
+        Err(Error::runtime(format!("env `{env}`: found only {} far pairs in {draws} draws", far.len())))
+    }
 }
 
 /// The `q` quantile of the finite values (nearest rank).
@@ -368,6 +391,34 @@ mod tests {
         assert!(msg.contains("row 2: `start` is null"), "{msg}");
         let (_d, path) = write(0, None);
         assert!(read_pairs(&path, 2).unwrap_err().to_string().contains("no pairs in the table"));
+    }
+
+    #[test]
+    fn far_pairs_give_up_with_an_error_when_the_draws_run_out() {
+        // Every draw at the threshold (none beyond it): an error after exactly `draws` draws.
+        let mut calls = 0;
+        let err = take_far("flat", 3, 50, 1.0, || {
+            calls += 1;
+            Ok((calls, 1.0))
+        })
+        .unwrap_err();
+        assert_eq!(calls, 50);
+        assert!(err.to_string().contains("env `flat`: found only 0 far pairs in 50 draws"), "{err}");
+        // Two beyond it in the budget, three asked for: still an error, naming what was found.
+        let mut d = [2.0, f32::NAN, 0.5, 3.0, 0.1].into_iter();
+        let err = take_far("sparse", 3, 5, 1.0, || Ok(((), d.next().unwrap()))).unwrap_err();
+        assert!(err.to_string().contains("found only 2 far pairs in 5 draws"), "{err}");
+        // Enough of them: the first n beyond the threshold, and no draw after the n-th.
+        let mut i = 0;
+        let got = take_far("ok", 2, 100, 1.0, || {
+            i += 1;
+            Ok((i, if i % 3 == 0 { 5.0 } else { 0.0 }))
+        })
+        .unwrap();
+        assert_eq!((got, i), (vec![3, 6], 6));
+        // A failing draw (an env without an oracle) stops it with that error.
+        let err = take_far::<()>("x", 1, 10, 0.0, || Err(Error::input("no oracle"))).unwrap_err();
+        assert!(err.to_string().contains("no oracle"));
     }
 
     #[test]
