@@ -159,11 +159,14 @@ if [ "$mode" = --task ]; then
   index=${3:?--task needs the run index}
   IFS='|' read -r name config seed extra planner <<< "${queue[$index]}"
   if [ -n "${SLURM_JOB_ID:-}" ]; then
-    # Ahead of the time limit Slurm sends USR1 (--signal): requeue, so the task resumes from the
-    # last checkpoint in a new allocation. The chain runs in the background so the trap can fire.
-    trap 'scontrol requeue "${SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}_${SLURM_ARRAY_TASK_ID:-0}"; exit 0' USR1
+    # Ahead of the time limit Slurm sends USR1 (--signal): stop the stage running (SIGTERM: train
+    # writes a checkpoint and exits, which ends the chain), then requeue, so the task resumes
+    # from that checkpoint in a new allocation. The chain runs in the background so the trap can
+    # fire; pkill is procps'.
+    trap 'pkill -TERM -P "$chain"; wait "$chain" || true; scontrol requeue "${SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}_${SLURM_ARRAY_TASK_ID:-0}"; exit 0' USR1
     run_chain "$name" "$config" "$seed" "$extra" "$planner" no &
-    wait $!
+    chain=$!
+    wait "$chain"
   else
     run_chain "$name" "$config" "$seed" "$extra" "$planner" no
   fi

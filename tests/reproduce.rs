@@ -347,3 +347,86 @@ fn eval_snapshot_evaluates_a_checkpoint_on_a_copy_with_the_replay_it_saw() {
     assert_eq!(o.status.code(), Some(2));
     assert!(calls.is_empty() && String::from_utf8_lossy(&o.stderr).contains("part-00001"), "{calls:#?}");
 }
+
+/// A stand-in `train` that records its start, trains "for a minute", and on SIGTERM records a
+/// checkpoint and exits 130 as the real one does.
+const SLOW_TRAIN: &str = r#"#!/bin/bash
+out=""
+while [ $# -gt 0 ]; do case $1 in --out) out=$2; shift;; esac; shift; done
+trap 'echo "checkpoint $out" >> "$CALLS"; exit 130' TERM
+echo "train $out" >> "$CALLS"
+sleep 60 &
+wait $!
+"#;
+
+#[test]
+fn a_slurm_task_requeues_itself_on_usr1_ahead_of_its_time_limit() {
+    use std::io::Read as _;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    stand_ins(
+        dir,
+        &[
+            ("train", SLOW_TRAIN),
+            ("evaluate", EVALUATE),
+            ("build-map", OTHER),
+            ("scontrol", "#!/bin/bash\necho \"scontrol $*\" >> \"$CALLS\"\n"),
+        ],
+    );
+    let path = format!("{}:{}", dir.join("target/debug").display(), std::env::var("PATH").unwrap());
+    let task = |slurm: bool| {
+        let mut cmd = Command::new("bash");
+        cmd.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/reproduce.sh"))
+            .args(["quick", "--task", "0"])
+            .env("CARGO_TARGET_DIR", dir.join("target"))
+            .env("RUNS", dir.join("runs"))
+            .env("CALLS", dir.join("calls.txt"))
+            .env("PATH", &path)
+            .env_remove("SLURM_JOB_ID")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        if slurm {
+            cmd.env("SLURM_JOB_ID", "121").env("SLURM_ARRAY_JOB_ID", "120").env("SLURM_ARRAY_TASK_ID", "0");
+        }
+        cmd.spawn().unwrap()
+    };
+    let wait_for_train = |n: usize| {
+        let t0 = std::time::Instant::now();
+        while calls(dir, "train") < n {
+            assert!(t0.elapsed().as_secs() < 30, "train never started");
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+    };
+    let usr1 = |pid: u32| assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGUSR1) }, 0);
+
+    // Under Slurm: USR1 (sent by --signal=B:USR1@120 to the batch shell) stops train (which
+    // checkpoints), requeues the array task by its array id and ends the task with status 0,
+    // at once rather than after train's minute, and no later stage runs.
+    let mut child = task(true);
+    wait_for_train(1);
+    let t0 = std::time::Instant::now();
+    usr1(child.id());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(0), "{err}");
+    assert!(t0.elapsed().as_secs() < 30, "the task waited for train to end by itself");
+    assert_eq!(calls(dir, "checkpoint"), 1, "train was stopped by SIGTERM: {err}");
+    assert_eq!(calls(dir, "scontrol requeue 120_0"), 1, "{err}");
+    let log = std::fs::read_to_string(dir.join("calls.txt")).unwrap();
+    assert!(
+        log.find("checkpoint").unwrap() < log.find("scontrol").unwrap(),
+        "requeued after the checkpoint: {log}"
+    );
+    assert_eq!(calls(dir, "evaluate") + calls(dir, "build-map"), 0, "the chain stopped at train: {log}");
+
+    // The control: outside Slurm there is no trap, so USR1 kills the task (bash's default), and
+    // nothing is requeued.
+    let mut child = task(false);
+    wait_for_train(2);
+    usr1(child.id());
+    let status = child.wait().unwrap();
+    use std::os::unix::process::ExitStatusExt as _;
+    assert_eq!(status.signal(), Some(libc::SIGUSR1), "{status:?}");
+    assert_eq!(calls(dir, "scontrol"), 1, "no second requeue");
+}
