@@ -556,27 +556,33 @@ fn answer_rows(
             }
             paper::Claim::Table1(row) => {
                 let runs = checkpoints.runs.get(e.name).map(Vec::as_slice).unwrap_or(&[]);
-                let chosen: Vec<Vec<(f64, f64)>> = runs.iter().map(|(_, s)| chosen_test_pair(s)).collect();
-                let mut at = Vec::new();
+                let chosen: Vec<Vec<(f64, f64, u64)>> =
+                    runs.iter().map(|(_, s)| chosen_test_pair(s)).collect();
+                let (mut at, mut cells) = (Vec::new(), Vec::new());
                 for &mark in &paper::LARGE_ANTMAZE_MARKS {
-                    let vals: Vec<f64> = chosen
+                    let evals: Vec<(f64, u64)> = chosen
                         .iter()
-                        .filter_map(|c| c.iter().find(|(t, _)| (t - mark).abs() < 0.5).map(|p| p.1))
+                        .filter_map(|c| c.iter().find(|p| (p.0 - mark).abs() < 0.5).map(|p| (p.1, p.2)))
                         .collect();
-                    if !vals.is_empty() {
-                        at.push((mark, summary::mean(&vals), vals.len()));
+                    if evals.is_empty() {
+                        continue;
                     }
-                }
-                let text = if at.is_empty() {
-                    String::new()
-                } else {
-                    let cells: Vec<String> = at
+                    let rates: Vec<f64> = evals.iter().map(|e| e.0).collect();
+                    // Each seed's episodes as 0/1 outcomes, for the interval within seeds.
+                    let episodes: Vec<Vec<f64>> = evals
                         .iter()
-                        .map(|(m, v, n)| {
-                            format!("{v:.2} at {} ({n} seed{})", steps(*m), if *n == 1 { "" } else { "s" })
+                        .map(|&(r, n)| {
+                            let hits = (r * n as f64).round() as u64;
+                            (0..n).map(|i| if i < hits { 1.0 } else { 0.0 }).collect()
                         })
                         .collect();
-                    format!("test pair ×20, rule chosen on validation: {}", cells.join(", "))
+                    at.push((mark, summary::mean(&rates), rates.len()));
+                    cells.push(format!("{} {}", steps(mark), answer::spread(&rates, &episodes, &mut rng)));
+                }
+                let text = if cells.is_empty() {
+                    String::new()
+                } else {
+                    format!("test pair ×20, rule chosen on validation: {}", cells.join("; "))
                 };
                 let paper_row: Vec<(f64, f64)> =
                     paper::LARGE_ANTMAZE_MARKS.iter().copied().zip(paper::LARGE_ANTMAZE[row].1).collect();
@@ -818,7 +824,7 @@ fn large_antmaze(
                 // A checkpoint at the mark itself: these evaluations are not carried forward.
                 let vals = chosen
                     .iter()
-                    .filter_map(|c| c.iter().find(|(trained, _)| (trained - mark).abs() < 0.5).map(|p| p.1))
+                    .filter_map(|c| c.iter().find(|p| (p.0 - mark).abs() < 0.5).map(|p| p.1))
                     .collect();
                 row.push(cell(vals, runs.len()));
             }
@@ -1040,16 +1046,17 @@ fn checkpoint_choices(scores: &CheckpointScores) -> Vec<(u64, Vec<String>, bool)
     out
 }
 
-/// Per checkpoint with a chosen rule, `(trained env steps, test-pair success)`: the mean over
-/// the chosen rules (more than one only where validation tied).
-fn chosen_test_pair(scores: &CheckpointScores) -> Vec<(f64, f64)> {
+/// Per checkpoint with a chosen rule, `(trained env steps, test-pair success, episodes)`: the
+/// mean over the chosen rules (more than one only where validation tied).
+fn chosen_test_pair(scores: &CheckpointScores) -> Vec<(f64, f64, u64)> {
     let mut out = Vec::new();
     for (episode, chosen, _) in checkpoint_choices(scores) {
         let picked: Vec<&RuleScores> =
             chosen.iter().filter_map(|r| scores.get(&(episode, r.clone()))).collect();
-        let rates: Vec<f64> = picked.iter().filter_map(|s| s.test_pair.map(|t| t.0)).collect();
-        if let (Some(trained), false) = (picked.iter().find_map(|s| s.trained), rates.is_empty()) {
-            out.push((trained, summary::mean(&rates)));
+        let tests: Vec<(f64, u64)> = picked.iter().filter_map(|s| s.test_pair).collect();
+        if let (Some(trained), false) = (picked.iter().find_map(|s| s.trained), tests.is_empty()) {
+            let rates: Vec<f64> = tests.iter().map(|t| t.0).collect();
+            out.push((trained, summary::mean(&rates), tests[0].1));
         }
     }
     out
