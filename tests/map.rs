@@ -708,3 +708,92 @@ fn stages_take_a_checkpoint_overrides_and_threads() {
     let other = sweep(&["--checkpoint", "6"]);
     assert!(String::from_utf8_lossy(&other.stdout).contains("1 cell(s) run"), "{}", stderr(&other));
 }
+
+/// A maze nobody wrote into the code, a loop and two dead ends, with its test goal marked.
+const USER_LAYOUT: &str = r#"["1111111", "1r00001", "1011101", "1010001", "1000101", "111g111", "1111111"]"#;
+
+#[test]
+fn a_user_layout_trains_maps_plans_and_evaluates_through_every_stage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let layout_file = tmp.path().join("loop.txt");
+    let rows: Vec<String> = serde_json::from_str(USER_LAYOUT).unwrap();
+    std::fs::write(&layout_file, format!("# a loop, two dead ends\n{}\n", rows.join("\n"))).unwrap();
+    let layout = format!("env_config.layout=\"{}\"", layout_file.display());
+    let run = tmp.path().join("run");
+    let r = run.to_str().unwrap();
+    let cfg = config(
+        "pointmaze",
+        &[
+            layout.as_str(),
+            "env_config.scale=3",
+            "env_config.test_horizon=60",
+            "env_config.train_horizon=30",
+            "ddpg.hidden=[32, 32]",
+            "train.episodes=6",
+            "train.warmup_episodes=1",
+            "train.updates_per_episode=3",
+            "train.batch_size=32",
+            "train.eval_every=6",
+            "train.eval_episodes=2",
+            "train.checkpoint_every=6",
+            "planner.landmarks=12",
+            "planner.candidates=60",
+            "planner.warmup_episodes=1",
+        ],
+    );
+    // The file is read into the config: the run holds the layout itself.
+    assert_eq!(
+        cfg.env_config.layout,
+        Some(landmark::env::maze_task::LayoutSpec::Rows(rows.clone())),
+        "the layout file's rows, comments dropped"
+    );
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let saved = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(saved.contains(&format!("layout = {USER_LAYOUT}")), "{saved}");
+    std::fs::remove_file(&layout_file).unwrap();
+
+    // Map, plan and evaluate from the run alone: the test pair, far pairs and levels.
+    assert_eq!(build_map_bin(&["--run", r]).status.code(), Some(0));
+    let o = evaluate_bin(&["--run", r, "--episodes", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The test goal is the `g` cell (row 5, column 3), not the free cell farthest from the
+    // start: the episodes' oracle distances are the maze's from the start to that cell.
+    let rows_str: Vec<&str> = rows.iter().map(String::as_str).collect();
+    let maze = landmark::env::maze::Maze::new(landmark::env::maze::Layout::parse(&rows_str).unwrap(), 3.0);
+    let to_goal = maze.shortest_path([0.0, 0.0], maze.cell_center((5, 3)));
+    assert!((to_goal - maze.max_distance()).abs() > 1.0, "the g cell is not the farthest cell");
+    let oracle = eval_f32(&run, "oracle_distance");
+    assert!(oracle.len() == 4 && oracle.iter().all(|d| (d - to_goal).abs() < 0.5), "{oracle:?} vs {to_goal}");
+    let o = evaluate_bin(&["--run", r, "--pairs", "far:4", "--maps", "1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(eval_f32(&run, "oracle_distance").len(), 8, "four far pairs, with and without the planner");
+    let o = evaluate_bin(&["--run", r, "--levels", "--episodes", "1", "--planner", "off"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    // Bad layouts: exit 2 naming the cell, before anything is written.
+    let train = |set: &str| {
+        Command::new(env!("CARGO_BIN_EXE_train"))
+            .env_clear()
+            .args(["--config", experiment("pointmaze").to_str().unwrap(), "--profile", "smoke"])
+            .args(["--set", set, "--out", tmp.path().join("bad").to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    for (set, needle) in [
+        (
+            r#"env_config.layout=["11111", "1r101", "11111"]"#,
+            "cell (row 1, column 3) is free but not reachable",
+        ),
+        (r#"env_config.layout=["1111", "1r1", "1111"]"#, "row 1 has 3 cells, row 0 has 4"),
+        (r#"env_config.layout=["111", "1x1", "1r1", "111"]"#, "cell (row 1, column 1) is `x`"),
+        (r#"env_config.layout=["111", "101", "111"]"#, "needs exactly one start"),
+        (
+            r#"env_config.layout=[[1, 1, 1], [1, "r", 1], [1, 2, 1], [1, 1, 1]]"#,
+            "maze_map cell (row 2, column 1)",
+        ),
+        ("env_config.scale=0.5", "`env_config.scale` = 0.5 is out of range"),
+    ] {
+        assert_exit(&train(set), 2, needle);
+        assert!(!tmp.path().join("bad").exists(), "{set}: nothing written");
+    }
+}

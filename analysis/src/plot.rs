@@ -313,24 +313,61 @@ pub fn landmark_map(path: &Path, fig: &MapFigure) -> Result<()> {
 }
 
 /// Goal-space bounds and walls of the envs whose goal is a plane position, by registry name:
-/// the plane envs (`reach2d`, `push2d`, `plane-open`) and the mazes (`pointmaze`, `antmaze*`).
-/// `None` for envs whose goal space is not the plane (fourroom, acrobot, fetch-*).
-pub fn env_walls(env: &str) -> Option<(Rect, Vec<Rect>)> {
+/// the plane envs (`reach2d`, `push2d`, `plane-open`) and the mazes (`pointmaze`, `antmaze*`),
+/// a maze with the layout and scale its run's `[env_config]` gives (`env_config`, the run's
+/// config table of that name, if any). `Ok(None)` for envs whose goal space is not the plane
+/// (fourroom, acrobot, fetch-*); an error for a layout the config holds that does not parse.
+pub fn env_walls(env: &str, env_config: Option<&toml::Value>) -> Result<Option<(Rect, Vec<Rect>)>> {
     use landmark_core::geometry::{Arena, Rect as R};
     use landmark_core::maze::Maze;
-    use landmark_core::tasks::{MazeTask, plane};
+    use landmark_core::tasks::{LayoutSpec, MazeOptions, MazeTask, plane};
     let rect = |r: &R| [[r.min[0] as f64, r.min[1] as f64], [r.max[0] as f64, r.max[1] as f64]];
     let arena = |a: &Arena| Some((rect(a.bounds()), a.obstacles().iter().map(rect).collect()));
     let maze = |m: &Maze| {
         Some((rect(&m.bounds()), m.layout().wall_cells().map(|c| rect(&m.cell_rect(c))).collect()))
     };
-    match env {
+    Ok(match env {
         "reach2d" | "push2d" => arena(&plane::u_arena()),
         "plane-open" => arena(&plane::open_arena()),
-        "pointmaze" => maze(&MazeTask::pointmaze().maze),
-        "antmaze" => maze(&MazeTask::antmaze().maze),
-        "antmaze-large" => maze(&MazeTask::antmaze_large().maze),
-        "antmaze-complex" => maze(&MazeTask::antmaze_complex().maze),
-        _ => None,
+        name => match MazeTask::by_name(name) {
+            None => None,
+            Some(task) => {
+                let get = |k: &str| env_config.and_then(|t| t.get(k));
+                let layout: Option<LayoutSpec> = get("layout")
+                    .map(|v| v.clone().try_into())
+                    .transpose()
+                    .map_err(|e| Error::input(format!("`env_config.layout` of a `{name}` run: {e}")))?;
+                let options = MazeOptions {
+                    layout: layout.as_ref(),
+                    scale: get("scale")
+                        .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+                        .map(|s| s as f32),
+                    ..MazeOptions::default()
+                };
+                // The walls do not depend on the agent's clearance: none is assumed.
+                maze(&task.with_options(&options, 0.0)?.maze)
+            }
+        },
+    })
+}
+
+#[cfg(test)]
+mod wall_tests {
+    use super::*;
+
+    #[test]
+    fn maze_walls_follow_the_runs_layout_and_scale() {
+        let u = env_walls("pointmaze", None).unwrap().unwrap();
+        assert_eq!((u.0, u.1.len()), ([[-6.0, -6.0], [14.0, 14.0]], 18), "the U-maze at scale 4");
+        let config: toml::Value = toml::from_str(
+            "layout = [\"1111111\", \"1r00001\", \"1011101\", \"1000g01\", \"1111111\"]\nscale = 2.0",
+        )
+        .unwrap();
+        let (bounds, walls) = env_walls("antmaze", Some(&config)).unwrap().unwrap();
+        assert_eq!(walls.len(), 35 - 12, "the layout's wall cells (12 free)");
+        assert_eq!(bounds, [[-3.0, -3.0], [11.0, 7.0]], "7 × 5 cells of side 2, the start at the origin");
+        let bad: toml::Value = toml::from_str("layout = [\"111\", \"101\", \"111\"]").unwrap();
+        assert!(env_walls("pointmaze", Some(&bad)).unwrap_err().to_string().contains("exactly one start"));
+        assert_eq!(env_walls("fourroom", Some(&config)).unwrap(), None);
     }
 }

@@ -1742,7 +1742,10 @@ fn maps(w: &mut Writer, all: &[Run]) -> Result<()> {
     let mut drawn = 0;
     // Runs without a planner (the HER baselines) build no map.
     for run in all.iter().filter(|r| r.config.planner) {
-        let Some((bounds, walls)) = plot::env_walls(&run.config.env) else { continue };
+        let Some((bounds, walls)) = plot::env_walls(&run.config.env, run.config.settings.get("env_config"))?
+        else {
+            continue;
+        };
         let dirs = run.map_dirs();
         if dirs.is_empty() {
             w.missing(

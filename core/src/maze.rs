@@ -50,46 +50,93 @@ pub const LEVELS: u8 = 6;
 /// A layout cell `(row, column)`.
 pub type Cell = (usize, usize);
 
-/// A rectangular grid of wall and free cells with one start cell.
+/// A rectangular grid of wall and free cells with one start cell and optional test-goal cells.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
     rows: usize,
     cols: usize,
     wall: Vec<bool>,
     start: Cell,
+    goals: Vec<Cell>,
 }
 
 impl Layout {
-    /// Parse rows of `1` (wall), `0` (free) and `r` (the start, free): rectangular, exactly one
-    /// start.
+    /// Parse rows of `1` (wall), `0` (free), `r` (the start, free) and `g` (a test goal, free):
+    /// rectangular, exactly one start, and every free cell reachable from the start (through
+    /// free cells sharing a side), so that no train or test goal is unreachable. Errors name
+    /// the row and column (from 0, row 0 at the top of the text).
     pub fn parse(rows: &[&str]) -> Result<Self> {
         let bad = |msg: String| Error::input(format!("maze layout: {msg}"));
-        let cols = rows.first().map_or(0, |r| r.len());
+        let cols = rows.first().map_or(0, |r| r.chars().count());
         if rows.is_empty() || cols == 0 {
             return Err(bad("is empty".into()));
         }
         let mut wall = Vec::with_capacity(rows.len() * cols);
-        let mut starts = Vec::new();
+        let (mut starts, mut goals) = (Vec::new(), Vec::new());
         for (i, row) in rows.iter().enumerate() {
-            if row.len() != cols {
-                return Err(bad(format!("row {i} has {} cells, row 0 has {cols}", row.len())));
+            let n = row.chars().count();
+            if n != cols {
+                return Err(bad(format!("row {i} has {n} cells, row 0 has {cols}: a layout is rectangular")));
             }
             for (j, c) in row.chars().enumerate() {
                 match c {
                     '1' => wall.push(true),
                     '0' => wall.push(false),
-                    'r' => {
+                    'r' | 'g' => {
                         wall.push(false);
-                        starts.push((i, j));
+                        if c == 'r' { &mut starts } else { &mut goals }.push((i, j));
                     }
-                    _ => return Err(bad(format!("cell ({i}, {j}) is `{c}`; cells are 1, 0 or r"))),
+                    _ => {
+                        return Err(bad(format!(
+                            "cell (row {i}, column {j}) is `{c}`; cells are 1, 0, r or g"
+                        )));
+                    }
                 }
             }
         }
-        match starts[..] {
-            [start] => Ok(Layout { rows: rows.len(), cols, wall, start }),
-            _ => Err(bad(format!("needs exactly one start `r`, found {}", starts.len()))),
+        let start = match starts[..] {
+            [start] => start,
+            _ => {
+                let at: Vec<String> = starts.iter().map(|(i, j)| format!("(row {i}, column {j})")).collect();
+                return Err(bad(format!(
+                    "needs exactly one start `r`, found {}{}",
+                    starts.len(),
+                    if at.is_empty() { String::new() } else { format!(" at {}", at.join(", ")) }
+                )));
+            }
+        };
+        let layout = Layout { rows: rows.len(), cols, wall, start, goals };
+        let reached = layout.reachable();
+        if let Some((i, j)) = layout.free_cells().find(|c| !reached[c.0 * cols + c.1]) {
+            let what = if layout.goals.contains(&(i, j)) { "the test goal `g`" } else { "free" };
+            return Err(bad(format!(
+                "cell (row {i}, column {j}) is {what} but not reachable from the start at (row {}, column {}): connect it or make it a wall",
+                start.0, start.1
+            )));
         }
+        Ok(layout)
+    }
+
+    /// Which cells the start reaches through free cells sharing a side, row-major.
+    fn reachable(&self) -> Vec<bool> {
+        let mut seen = vec![false; self.rows * self.cols];
+        let mut stack = vec![self.start];
+        seen[self.start.0 * self.cols + self.start.1] = true;
+        while let Some((i, j)) = stack.pop() {
+            let next = [(i.wrapping_sub(1), j), (i + 1, j), (i, j.wrapping_sub(1)), (i, j + 1)];
+            for c in next {
+                if !self.is_wall(c) && !seen[c.0 * self.cols + c.1] {
+                    seen[c.0 * self.cols + c.1] = true;
+                    stack.push(c);
+                }
+            }
+        }
+        seen
+    }
+
+    /// The test-goal cells (`g`), row-major; empty where the layout names none.
+    pub fn goals(&self) -> &[Cell] {
+        &self.goals
     }
 
     /// Number of rows.
@@ -142,6 +189,8 @@ pub struct Maze {
     /// Start cell → farthest free cell centre, the top of the difficulty scale.
     max_distance: f32,
     farthest: Point,
+    /// The test goal: the farthest `g` cell's centre, else [`Maze::farthest_cell_center`].
+    test_goal: Point,
 }
 
 /// The continuous geometry of a layout at a scale.
@@ -208,12 +257,16 @@ impl Maze {
         let g = Geometry { layout: &layout, scale };
         let arena = g.space(0.0);
         let origin = g.cell_center(layout.start);
-        let (farthest, max_distance) = layout
-            .free_cells()
-            .map(|c| g.cell_center(c))
-            .map(|p| (p, arena.shortest_path(origin, p)))
-            .fold((origin, 0.0), |best, (p, d)| if d.is_finite() && d > best.1 { (p, d) } else { best });
-        Maze { layout, scale, arena, max_distance, farthest }
+        let farthest_of = |cells: &mut dyn Iterator<Item = Cell>| {
+            cells
+                .map(|c| g.cell_center(c))
+                .map(|p| (p, arena.shortest_path(origin, p)))
+                .fold((origin, 0.0), |best, (p, d)| if d.is_finite() && d > best.1 { (p, d) } else { best })
+        };
+        let (farthest, max_distance) = farthest_of(&mut layout.free_cells());
+        let test_goal =
+            if layout.goals.is_empty() { farthest } else { farthest_of(&mut layout.goals.iter().copied()).0 };
+        Maze { layout, scale, arena, max_distance, farthest, test_goal }
     }
 
     fn geometry(&self) -> Geometry<'_> {
@@ -278,6 +331,12 @@ impl Maze {
     /// The free cell centre farthest (by shortest path) from the start.
     pub fn farthest_cell_center(&self) -> Point {
         self.farthest
+    }
+
+    /// The test goal: the centre of the layout's `g` cell farthest from the start, or of the
+    /// farthest free cell where the layout names no goal.
+    pub fn test_goal(&self) -> Point {
+        self.test_goal
     }
 
     /// Shortest-path distance from the start to [`Maze::farthest_cell_center`].
@@ -349,6 +408,139 @@ mod tests {
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() < 1e-4
+    }
+
+    #[test]
+    fn bad_layouts_are_refused_naming_the_cell() {
+        let err = |rows: &[&str]| Layout::parse(rows).unwrap_err().to_string();
+        assert!(err(&["111", "1r1", "11"]).contains("row 2 has 2 cells, row 0 has 3"));
+        assert!(err(&["111", "1r1", "1x1"]).contains("cell (row 2, column 1) is `x`"));
+        assert!(err(&["111", "101", "111"]).contains("needs exactly one start `r`, found 0"));
+        assert!(err(&["1111", "1rr1", "1111"]).contains("found 2 at (row 1, column 1), (row 1, column 2)"));
+        // A free pocket and a goal cut off from the start.
+        let e = err(&["11111", "1r101", "11111"]);
+        assert!(
+            e.contains(
+                "cell (row 1, column 3) is free but not reachable from the start at (row 1, column 1)"
+            ),
+            "{e}"
+        );
+        let e = err(&["11111", "1r1g1", "11111"]);
+        assert!(e.contains("cell (row 1, column 3) is the test goal `g` but not reachable"), "{e}");
+        // Diagonal neighbours do not connect (the corner between two walls is not a passage).
+        let e = err(&["1111", "1r11", "1101", "1111"]);
+        assert!(e.contains("(row 2, column 2)"), "{e}");
+    }
+
+    #[test]
+    fn goal_cells_set_the_test_goal_else_the_farthest_cell() {
+        let m = Maze::new(Layout::parse(&["11111", "1r001", "11101", "1g001", "11111"]).unwrap(), 4.0);
+        assert_eq!(m.layout().goals(), [(3, 1)]);
+        assert_eq!(m.test_goal(), m.cell_center((3, 1)));
+        assert_eq!(m.test_goal(), Maze::u_maze(4.0).farthest_cell_center(), "the U's far end");
+        // Two goals: the farther one from the start is the test goal; none: the farthest cell.
+        let m = Maze::new(Layout::parse(&["11111", "1rg01", "11101", "1g001", "11111"]).unwrap(), 1.0);
+        assert_eq!(m.test_goal(), m.cell_center((3, 1)));
+        assert_eq!(Maze::u_maze(4.0).test_goal(), Maze::u_maze(4.0).farthest_cell_center());
+    }
+
+    /// The shortest free path by an independent method: Dijkstra over a visibility graph of the
+    /// wall cells' corners, a segment being free when none of its pieces between grid lines
+    /// runs through a wall cell's interior or along a seam between two wall cells.
+    fn naive_shortest_path(m: &Maze, a: Point, b: Point) -> f32 {
+        let (l, s) = (m.layout(), m.scale());
+        let (i0, j0) = l.start();
+        // Grid coordinates: column u = x/s + j0 + 0.5, row v = y/s + i0 + 0.5 (cell (i, j) is
+        // [j, j+1] × [i, i+1]).
+        let grid =
+            |p: Point| [p[0] as f64 / s as f64 + j0 as f64 + 0.5, p[1] as f64 / s as f64 + i0 as f64 + 0.5];
+        let wall = |u: f64, v: f64| u < 0.0 || v < 0.0 || l.is_wall((v.floor() as usize, u.floor() as usize));
+        let on_line = |x: f64| (x - x.round()).abs() < 1e-9;
+        let free_segment = |p: [f64; 2], q: [f64; 2]| {
+            let mut ts = vec![0.0, 1.0];
+            for k in 0..2 {
+                let (lo, hi) = (p[k].min(q[k]), p[k].max(q[k]));
+                for line in (lo.ceil() as i64)..=(hi.floor() as i64) {
+                    if (q[k] - p[k]).abs() > 1e-12 {
+                        ts.push((line as f64 - p[k]) / (q[k] - p[k]));
+                    }
+                }
+            }
+            ts.sort_by(f64::total_cmp);
+            ts.windows(2).filter(|w| w[1] - w[0] > 1e-9).all(|w| {
+                let t = 0.5 * (w[0] + w[1]);
+                let (u, v) = (p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]));
+                match (on_line(u), on_line(v)) {
+                    (false, false) => !wall(u, v),
+                    // Along a vertical grid line: free unless both cells beside it are walls.
+                    (true, false) => !(wall(u.round() - 0.5, v) && wall(u.round() + 0.5, v)),
+                    (false, true) => !(wall(u, v.round() - 0.5) && wall(u, v.round() + 0.5)),
+                    (true, true) => true,
+                }
+            })
+        };
+        let (ga, gb) = (grid(a), grid(b));
+        if wall(ga[0], ga[1]) && !(on_line(ga[0]) || on_line(ga[1]))
+            || wall(gb[0], gb[1]) && !(on_line(gb[0]) || on_line(gb[1]))
+        {
+            return f32::INFINITY;
+        }
+        let mut nodes = vec![ga, gb];
+        for (i, j) in l.wall_cells() {
+            for (di, dj) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                let c = [(j + dj) as f64, (i + di) as f64];
+                if !nodes.contains(&c) {
+                    nodes.push(c);
+                }
+            }
+        }
+        let n = nodes.len();
+        let mut dist = vec![f64::INFINITY; n];
+        let mut done = vec![false; n];
+        dist[0] = 0.0;
+        for _ in 0..n {
+            let Some(k) = (0..n)
+                .filter(|&k| !done[k] && dist[k].is_finite())
+                .min_by(|&x, &y| dist[x].total_cmp(&dist[y]))
+            else {
+                break;
+            };
+            done[k] = true;
+            for t in 0..n {
+                if !done[t] && free_segment(nodes[k], nodes[t]) {
+                    let d = dist[k]
+                        + ((nodes[k][0] - nodes[t][0]).powi(2) + (nodes[k][1] - nodes[t][1]).powi(2)).sqrt();
+                    dist[t] = dist[t].min(d);
+                }
+            }
+        }
+        (dist[1] * s as f64) as f32
+    }
+
+    #[test]
+    fn the_oracle_on_user_layouts_equals_an_independent_shortest_path() {
+        // A loop around a central block, two dead ends, a goal cell; and the complex maze.
+        let looped = ["1111111", "1r00001", "1011101", "1010001", "1000101", "111g111", "1111111"];
+        for (m, label) in [
+            (Maze::new(Layout::parse(&looped).unwrap(), 2.0), "loop"),
+            (Maze::complex(), "complex"),
+            (Maze::u_maze(4.0), "u"),
+        ] {
+            let centers: Vec<Point> = m.layout().free_cells().map(|c| m.cell_center(c)).collect();
+            let mut r = rng(7, 0);
+            let space = m.free_space(0.0);
+            let mut points = centers.clone();
+            points.extend((0..6).map(|_| space.sample_free(&mut r)));
+            for (k, &a) in points.iter().enumerate() {
+                for &b in &points[k + 1..] {
+                    let (got, want) = (m.shortest_path(a, b), naive_shortest_path(&m, a, b));
+                    assert!(
+                        (got - want).abs() <= 1e-3 * want.max(1.0),
+                        "{label}: {a:?} → {b:?}: oracle {got}, naive {want}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

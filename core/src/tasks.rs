@@ -1,7 +1,11 @@
 //! The fixed layouts of the envs, for the envs themselves and for anything that draws or
 //! measures them without running one (the report's figures): the 2-D planes' arenas and
-//! constants ([`plane`]), and the facts of each MuJoCo maze task ([`MazeTask`]).
-use crate::maze::Maze;
+//! constants ([`plane`]), and the facts of each MuJoCo maze task ([`MazeTask`]), including
+//! a user's own layout ([`LayoutSpec`], [`MazeOptions`]).
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::maze::{Layout, Maze};
 
 /// The plane of 2DReach and 2DPush (`[0, 15]²` with the U's obstacle) and of `plane-open`.
 pub mod plane {
@@ -100,5 +104,230 @@ impl MazeTask {
             test_horizon: 1500,
             delta: 5.0,
         }
+    }
+}
+
+/// A maze layout given as data (`env_config.layout`): rows of text in this project's cells
+/// (`1` wall, `0` free, `r` the start, `g` a test goal), gymnasium-robotics' `maze_map` (lists of
+/// `1`, `0`, `"r"`, `"g"`), or the path of a text file of rows (`#` starts a comment line).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LayoutSpec {
+    /// Rows of text, e.g. `["11111", "1r001", "11101", "1g001", "11111"]`.
+    Rows(Vec<String>),
+    /// gymnasium-robotics' `maze_map`, e.g. `[[1, 1, 1], [1, "r", 1], …]`.
+    MazeMap(Vec<Vec<MapCell>>),
+    /// A text file of rows, relative to the current folder (`make reproduce` runs from the
+    /// repository root); configs store its rows instead ([`LayoutSpec::resolved`]).
+    File(String),
+}
+
+/// One cell of a gymnasium-robotics `maze_map`: `1`, `0`, `"r"` or `"g"`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MapCell {
+    /// `1` (wall) or `0` (free).
+    Number(i64),
+    /// `"r"`, `"g"` (or `"1"`, `"0"`).
+    Text(String),
+}
+
+impl LayoutSpec {
+    /// The spec with a file read into its rows, so a run's config holds the layout itself.
+    pub fn resolved(&self) -> Result<LayoutSpec> {
+        match self {
+            LayoutSpec::File(path) => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| Error::input(format!("maze layout file `{path}`: {e}")))?;
+                let rows = text
+                    .lines()
+                    .map(str::trim)
+                    .filter(|l| !l.is_empty() && !l.starts_with('#'))
+                    .map(str::to_string)
+                    .collect();
+                Ok(LayoutSpec::Rows(rows))
+            }
+            other => Ok(other.clone()),
+        }
+    }
+
+    /// The parsed layout ([`Layout::parse`]; a file is read first).
+    pub fn layout(&self) -> Result<Layout> {
+        match self.resolved()? {
+            LayoutSpec::Rows(rows) => Layout::parse(&rows.iter().map(String::as_str).collect::<Vec<_>>()),
+            LayoutSpec::MazeMap(cells) => {
+                let mut rows = Vec::with_capacity(cells.len());
+                for (i, row) in cells.iter().enumerate() {
+                    let mut text = String::with_capacity(row.len());
+                    for (j, cell) in row.iter().enumerate() {
+                        text.push(match cell {
+                            MapCell::Number(1) => '1',
+                            MapCell::Number(0) => '0',
+                            MapCell::Text(t) if matches!(t.as_str(), "1" | "0" | "r" | "g") => {
+                                t.chars().next().unwrap_or('?')
+                            }
+                            other => {
+                                return Err(Error::input(format!(
+                                    "maze layout: maze_map cell (row {i}, column {j}) is {other:?}; cells are 1, 0, \"r\" or \"g\""
+                                )));
+                            }
+                        });
+                    }
+                    rows.push(text);
+                }
+                Layout::parse(&rows.iter().map(String::as_str).collect::<Vec<_>>())
+            }
+            LayoutSpec::File(_) => unreachable!("resolved reads files"),
+        }
+    }
+}
+
+/// The `env_config` keys that reshape a maze task: its layout, cell side, success radius δ and
+/// test horizon (each `None` keeps the task's own).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MazeOptions<'a> {
+    /// The layout instead of the task's.
+    pub layout: Option<&'a LayoutSpec>,
+    /// The cell side.
+    pub scale: Option<f32>,
+    /// The success radius δ.
+    pub delta: Option<f32>,
+    /// Steps of a test episode.
+    pub test_horizon: Option<u32>,
+}
+
+impl MazeTask {
+    /// The task registered under `name` (`pointmaze`, `antmaze`, `antmaze-large`,
+    /// `antmaze-complex`), `None` for other names.
+    pub fn by_name(name: &str) -> Option<MazeTask> {
+        Some(match name {
+            "pointmaze" => MazeTask::pointmaze(),
+            "antmaze" => MazeTask::antmaze(),
+            "antmaze-large" => MazeTask::antmaze_large(),
+            "antmaze-complex" => MazeTask::antmaze_complex(),
+            _ => return None,
+        })
+    }
+
+    /// The task with `options` applied. `clearance` is the agent's distance from the walls
+    /// (the cell side must exceed twice it). Out-of-range values are bad input naming the key.
+    pub fn with_options(mut self, options: &MazeOptions, clearance: f32) -> Result<MazeTask> {
+        let key = |k: &str, msg: String| Error::input(format!("`env_config.{k}` {msg}"));
+        if let Some(d) = options.delta {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(key("delta", format!("= {d} is out of range; it must be positive")));
+            }
+            self.delta = d;
+        }
+        if let Some(h) = options.test_horizon {
+            if h == 0 {
+                return Err(key("test_horizon", "= 0 is out of range; it must be at least 1".into()));
+            }
+            self.test_horizon = h;
+        }
+        if let Some(s) = options.scale
+            && !(s.is_finite() && s > 2.0 * clearance)
+        {
+            return Err(key(
+                "scale",
+                format!(
+                    "= {s} is out of range; it must exceed {} (twice the agent's clearance)",
+                    2.0 * clearance
+                ),
+            ));
+        }
+        if options.layout.is_some() || options.scale.is_some() {
+            let layout = match options.layout {
+                Some(spec) => spec.layout()?,
+                None => self.maze.layout().clone(),
+            };
+            self.maze = Maze::new(layout, options.scale.unwrap_or(self.maze.scale()));
+        }
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// gymnasium-robotics' medium maze, with a start and a goal marked.
+    const MEDIUM_ROWS: [&str; 8] =
+        ["11111111", "1r011001", "10010001", "11000111", "10010001", "10100101", "100010g1", "11111111"];
+
+    #[test]
+    fn a_maze_map_reads_as_the_same_rows() {
+        let mut map: Vec<Vec<MapCell>> = MEDIUM_ROWS
+            .iter()
+            .map(|row| {
+                row.chars()
+                    .map(|c| match c {
+                        '1' => MapCell::Number(1),
+                        '0' => MapCell::Number(0),
+                        other => MapCell::Text(other.to_string()),
+                    })
+                    .collect()
+            })
+            .collect();
+        let rows = LayoutSpec::Rows(MEDIUM_ROWS.iter().map(|r| r.to_string()).collect());
+        let layout = rows.layout().unwrap();
+        assert_eq!((layout.start(), layout.goals()), ((1, 1), &[(6, 6)][..]));
+        assert_eq!(LayoutSpec::MazeMap(map.clone()).layout().unwrap(), layout);
+        map[2][2] = MapCell::Number(2);
+        let err = LayoutSpec::MazeMap(map).layout().unwrap_err().to_string();
+        assert!(err.contains("maze_map cell (row 2, column 2) is Number(2)"), "{err}");
+    }
+
+    #[test]
+    fn layout_files_and_options() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("u.txt");
+        std::fs::write(&path, "# the U-maze\n11111\n1r001\n11101\n\n1g001\n11111\n").unwrap();
+        let file = LayoutSpec::File(path.display().to_string());
+        let rows = file.resolved().unwrap();
+        assert_eq!(
+            rows,
+            LayoutSpec::Rows(vec![
+                "11111".into(),
+                "1r001".into(),
+                "11101".into(),
+                "1g001".into(),
+                "11111".into()
+            ])
+        );
+        assert!(
+            LayoutSpec::File("/no/such/maze.txt".into())
+                .layout()
+                .unwrap_err()
+                .to_string()
+                .contains("/no/such/maze.txt")
+        );
+        // Options: a layout at a scale, δ and the test horizon; the task's own otherwise.
+        let options =
+            MazeOptions { layout: Some(&file), scale: Some(2.0), delta: Some(0.5), test_horizon: Some(300) };
+        let t = MazeTask::pointmaze().with_options(&options, 0.5).unwrap();
+        assert_eq!(
+            (t.delta, t.test_horizon, t.maze.scale(), t.maze.test_goal()),
+            (0.5, 300, 2.0, [0.0, 4.0])
+        );
+        let same = MazeTask::antmaze().with_options(&MazeOptions::default(), 1.0).unwrap();
+        assert_eq!((same.maze.scale(), same.delta), (4.0, 2.5));
+        let scaled = MazeTask::antmaze()
+            .with_options(&MazeOptions { scale: Some(8.0), ..Default::default() }, 1.0)
+            .unwrap();
+        assert_eq!(scaled.maze.test_goal(), MazeTask::antmaze_large().maze.test_goal());
+        for (bad, key) in [
+            (
+                MazeOptions { scale: Some(1.5), ..Default::default() },
+                "env_config.scale` = 1.5 is out of range; it must exceed 2",
+            ),
+            (MazeOptions { delta: Some(0.0), ..Default::default() }, "env_config.delta` = 0"),
+            (MazeOptions { delta: Some(f32::NAN), ..Default::default() }, "env_config.delta` = NaN"),
+            (MazeOptions { test_horizon: Some(0), ..Default::default() }, "env_config.test_horizon` = 0"),
+        ] {
+            let err = MazeTask::antmaze().with_options(&bad, 1.0).unwrap_err().to_string();
+            assert!(err.contains(key), "{err}");
+        }
+        assert!(MazeTask::by_name("antmaze-large").is_some() && MazeTask::by_name("reach2d").is_none());
     }
 }

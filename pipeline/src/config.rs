@@ -165,6 +165,10 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         env_config: EnvConfig {
             ant: Some(env::AntModel::default()),
             train_horizon: Some(1),
+            layout: Some(env::maze_task::LayoutSpec::Rows(vec!["r".into()])),
+            scale: Some(1.0),
+            delta: Some(1.0),
+            test_horizon: Some(1),
             ..EnvConfig::default()
         },
         distance: DistanceKind::default(),
@@ -332,7 +336,7 @@ impl ExperimentConfig {
     /// Deserialise a merged table, check it and fill in the learner's table. Errors are prefixed
     /// with `source`, and with the `--set` that set the key when one did.
     fn from_table(table: Table, source: &str, overrides: &[Override]) -> Result<ExperimentConfig> {
-        let config: ExperimentConfig = match table.clone().try_into() {
+        let mut config: ExperimentConfig = match table.clone().try_into() {
             Ok(config) => config,
             Err(e) => {
                 let invalid = blame_type_error(&table)
@@ -340,6 +344,11 @@ impl ExperimentConfig {
                 return Err(blame(invalid, source, overrides));
             }
         };
+        // A layout file is read here, so the run's config.toml holds the layout itself.
+        config.env_config = config
+            .env_config
+            .resolved()
+            .map_err(|e| blame(Invalid::new("env_config.layout", e.to_string()), source, overrides))?;
         config.check().map_err(|e| blame(e, source, overrides))?;
         Ok(config.filled())
     }
@@ -753,7 +762,8 @@ pub fn env_config_from_overrides(overrides: &[String]) -> Result<EnvConfig> {
     let value = table.remove("env_config").unwrap_or_else(|| Value::Table(Table::new()));
     value
         .try_into::<EnvConfig>()
-        .map_err(|e| Error::input(format!("collect --set: {}", e.to_string().trim_end())))
+        .map_err(|e| Error::input(format!("collect --set: {}", e.to_string().trim_end())))?
+        .resolved()
 }
 
 #[cfg(test)]

@@ -89,7 +89,7 @@ pub type AntMaze = MazeEnv<AntAgent>;
 impl PointMaze {
     /// The `pointmaze` env.
     pub fn pointmaze(config: &EnvConfig) -> Result<Self> {
-        let task = MazeTask::pointmaze();
+        let task = MazeTask::pointmaze().with_options(&config.maze_options(), PointAgent::CLEARANCE)?;
         let agent = PointAgent::new(&task.maze)?;
         Ok(MazeEnv::new(task, agent, config))
     }
@@ -162,9 +162,10 @@ impl<A: MazeAgent> MazeEnv<A> {
         self.goal
     }
 
-    /// The test pair: the origin and the free cell centre farthest from it.
+    /// The test pair: the origin and the maze's test goal (its `g` cell, else the free cell
+    /// centre farthest from the start).
     pub fn test_pair(&self) -> (Point, Point) {
-        ([0.0, 0.0], self.maze.farthest_cell_center())
+        ([0.0, 0.0], self.maze.test_goal())
     }
 
     /// Start an episode in `mode` from `start` towards `goal`; both must lie in free space with

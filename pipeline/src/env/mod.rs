@@ -384,6 +384,44 @@ pub struct EnvConfig {
     /// episodes keep theirs). The authors train AntMaze on 200-step episodes and test on 500.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub train_horizon: Option<u32>,
+    /// A maze layout of one's own instead of the env's (maze envs only): rows of `1` wall, `0`
+    /// free, `r` the start, `g` the test goal (else the free cell farthest from the start);
+    /// gymnasium-robotics' `maze_map` lists; or a file of rows (read into the config).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layout: Option<maze_task::LayoutSpec>,
+    /// The maze's cell side instead of the env's (maze envs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f32>,
+    /// The success radius δ instead of the env's (maze envs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delta: Option<f32>,
+    /// Steps of a test episode instead of the env's (maze envs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub test_horizon: Option<u32>,
+}
+
+/// The maze tasks and a user's layouts, from `landmark-core`.
+pub use landmark_core::tasks as maze_task;
+
+impl EnvConfig {
+    /// The maze keys as [`maze_task::MazeOptions`].
+    pub fn maze_options(&self) -> maze_task::MazeOptions<'_> {
+        maze_task::MazeOptions {
+            layout: self.layout.as_ref(),
+            scale: self.scale,
+            delta: self.delta,
+            test_horizon: self.test_horizon,
+        }
+    }
+
+    /// The config with a layout file read into its rows (a run's `config.toml` holds the
+    /// layout itself, so it reproduces without the file).
+    pub fn resolved(mut self) -> Result<Self> {
+        if let Some(spec) = &self.layout {
+            self.layout = Some(spec.resolved()?);
+        }
+        Ok(self)
+    }
 }
 
 /// Names accepted by [`make`].
@@ -405,8 +443,14 @@ pub const NAMES: &[&str] = &[
 /// Build the env registered under `name`.
 pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
     let maze = matches!(name, "pointmaze" | "antmaze" | "antmaze-large" | "antmaze-complex");
-    for (key, set) in [("fixed_start", config.fixed_start), ("train_horizon", config.train_horizon.is_some())]
-    {
+    for (key, set) in [
+        ("fixed_start", config.fixed_start),
+        ("train_horizon", config.train_horizon.is_some()),
+        ("layout", config.layout.is_some()),
+        ("scale", config.scale.is_some()),
+        ("delta", config.delta.is_some()),
+        ("test_horizon", config.test_horizon.is_some()),
+    ] {
         if set && !maze {
             return Err(Error::input(format!("`env_config.{key}` is for the maze envs, not `{name}`")));
         }
@@ -422,9 +466,16 @@ pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
         "reach2d" => Ok(Box::new(plane::Reach2d::new(config))),
         "push2d" => Ok(Box::new(plane::Push2d::new(config))),
         "pointmaze" => Ok(Box::new(maze_env::PointMaze::pointmaze(config)?)),
-        "antmaze" => ant(maze_env::MazeTask::antmaze(), config),
-        "antmaze-large" => ant(maze_env::MazeTask::antmaze_large(), config),
-        "antmaze-complex" => ant(maze_env::MazeTask::antmaze_complex(), config),
+        "antmaze" | "antmaze-large" | "antmaze-complex" => {
+            let task = maze_env::MazeTask::by_name(name).expect("a maze task");
+            ant(
+                task.with_options(
+                    &config.maze_options(),
+                    <maze_env::AntAgent as maze_env::MazeAgent>::CLEARANCE,
+                )?,
+                config,
+            )
+        }
         "acrobot" => Ok(Box::new(acrobot::Acrobot::new(config))),
         "fetch-reach-blocked" => fetch(fetch::FetchTask::reach_blocked(), config),
         "fetch-push" => fetch(fetch::FetchTask::push(), config),
