@@ -796,4 +796,14 @@ fn a_user_layout_trains_maps_plans_and_evaluates_through_every_stage() {
         assert_exit(&train(set), 2, needle);
         assert!(!tmp.path().join("bad").exists(), "{set}: nothing written");
     }
+    assert_exit(&train("env_config.preset=\"d4rl-giant\""), 2, "the presets are: gymnasium-u");
+
+    // A benchmark maze by name: its layout, start and goal, and its suite's AntMaze defaults.
+    let cfg = config("antmaze", &["env_config.preset=\"gymnasium-large\""]);
+    let mut env = landmark::env::make(&cfg.env, &cfg.env_config).unwrap();
+    let spec = env.spec();
+    assert_eq!((spec.delta, spec.train_horizon, spec.test_horizon), (0.45, 1000, 1000));
+    // D4RL's large-maze goal: 6 rows down and 8 columns right of the start, cells of side 4.
+    let test = env.reset(landmark::env::Mode::Test, &mut landmark::rng::rng(0, 0));
+    assert_eq!(test.desired_goal, [32.0, 24.0]);
 }

@@ -338,6 +338,7 @@ pub fn env_walls(env: &str, env_config: Option<&toml::Value>) -> Result<Option<(
                     .transpose()
                     .map_err(|e| Error::input(format!("`env_config.layout` of a `{name}` run: {e}")))?;
                 let options = MazeOptions {
+                    preset: get("preset").and_then(|v| v.as_str()),
                     layout: layout.as_ref(),
                     scale: get("scale")
                         .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))

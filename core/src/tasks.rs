@@ -182,10 +182,85 @@ impl LayoutSpec {
     }
 }
 
-/// The `env_config` keys that reshape a maze task: its layout, cell side, success radius δ and
-/// test horizon (each `None` keeps the task's own).
+/// A benchmark maze of another suite, as a layout in this project's cells with a start `r` and
+/// a test goal `g`, and the defaults its AntMaze uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Preset {
+    /// The name `env_config.preset` takes.
+    pub name: &'static str,
+    /// The layout; `r` and `g` where the suite's evaluation starts and ends.
+    pub rows: &'static [&'static str],
+    /// The suite's AntMaze cell side.
+    pub ant_scale: f32,
+    /// The suite's AntMaze success radius.
+    pub ant_delta: f32,
+    /// The suite's AntMaze episode length (train and test).
+    pub ant_horizon: u32,
+    /// Where the layout and defaults come from.
+    pub source: &'static str,
+}
+
+/// The benchmark mazes: gymnasium-robotics' U, medium and large maps (`maze_map`s of
+/// `gymnasium_robotics/envs/maze/maps.py`, the D4RL mazes; AntMaze `maze_size_scaling` 4, goal
+/// reached within 0.45, `max_episode_steps` 700 / 1000 / 1000), with the start and goal cells
+/// of D4RL's AntMaze evaluation. PointMaze keeps its own cell side, δ and horizons with a
+/// preset: gymnasium's point is a ball of radius 0.1 in cells of side 1, ours has radius 0.5.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "gymnasium-u",
+        rows: &["11111", "1r001", "11101", "1g001", "11111"],
+        ant_scale: 4.0,
+        ant_delta: 0.45,
+        ant_horizon: 700,
+        source: "gymnasium-robotics U_MAZE (AntMaze_UMaze)",
+    },
+    Preset {
+        name: "gymnasium-medium",
+        rows: &[
+            "11111111", "1r011001", "10010001", "11000111", "10010001", "10100101", "100010g1", "11111111",
+        ],
+        ant_scale: 4.0,
+        ant_delta: 0.45,
+        ant_horizon: 1000,
+        source: "gymnasium-robotics MEDIUM_MAZE (AntMaze_Medium; D4RL antmaze-medium)",
+    },
+    Preset {
+        name: "gymnasium-large",
+        rows: &[
+            "111111111111",
+            "1r0001000001",
+            "101101010101",
+            "100000010001",
+            "101111011101",
+            "100101000001",
+            "110101010111",
+            "100100010g01",
+            "111111111111",
+        ],
+        ant_scale: 4.0,
+        ant_delta: 0.45,
+        ant_horizon: 1000,
+        source: "gymnasium-robotics LARGE_MAZE (AntMaze_Large; D4RL antmaze-large)",
+    },
+];
+
+/// The preset named `name`.
+pub fn preset(name: &str) -> Result<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name).ok_or_else(|| {
+        let names: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+        Error::input(format!(
+            "`env_config.preset` = {name:?} is not a preset; the presets are: {}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// The `env_config` keys that reshape a maze task: a preset, its layout, cell side, success
+/// radius δ and test horizon (each `None` keeps the preset's or the task's own).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MazeOptions<'a> {
+    /// A benchmark maze ([`PRESETS`]): its layout and, for AntMaze, its defaults.
+    pub preset: Option<&'a str>,
     /// The layout instead of the task's.
     pub layout: Option<&'a LayoutSpec>,
     /// The cell side.
@@ -213,6 +288,20 @@ impl MazeTask {
     /// (the cell side must exceed twice it). Out-of-range values are bad input naming the key.
     pub fn with_options(mut self, options: &MazeOptions, clearance: f32) -> Result<MazeTask> {
         let key = |k: &str, msg: String| Error::input(format!("`env_config.{k}` {msg}"));
+        let (mut preset_layout, mut preset_scale) = (None, None);
+        if let Some(name) = options.preset {
+            if options.layout.is_some() {
+                return Err(key("preset", "and `env_config.layout` both give a layout; give one".into()));
+            }
+            let p = preset(name)?;
+            preset_layout = Some(LayoutSpec::Rows(p.rows.iter().map(|r| r.to_string()).collect()));
+            if self.name.starts_with("antmaze") {
+                preset_scale = Some(p.ant_scale);
+                self.delta = p.ant_delta;
+                (self.train_horizon, self.test_horizon) = (p.ant_horizon, p.ant_horizon);
+            }
+        }
+        let options = MazeOptions { layout: options.layout.or(preset_layout.as_ref()), ..options.clone() };
         if let Some(d) = options.delta {
             if !(d.is_finite() && d > 0.0) {
                 return Err(key("delta", format!("= {d} is out of range; it must be positive")));
@@ -225,7 +314,8 @@ impl MazeTask {
             }
             self.test_horizon = h;
         }
-        if let Some(s) = options.scale
+        let scale = options.scale.or(preset_scale);
+        if let Some(s) = scale
             && !(s.is_finite() && s > 2.0 * clearance)
         {
             return Err(key(
@@ -236,12 +326,12 @@ impl MazeTask {
                 ),
             ));
         }
-        if options.layout.is_some() || options.scale.is_some() {
+        if options.layout.is_some() || scale.is_some() {
             let layout = match options.layout {
                 Some(spec) => spec.layout()?,
                 None => self.maze.layout().clone(),
             };
-            self.maze = Maze::new(layout, options.scale.unwrap_or(self.maze.scale()));
+            self.maze = Maze::new(layout, scale.unwrap_or(self.maze.scale()));
         }
         Ok(self)
     }
@@ -303,8 +393,13 @@ mod tests {
                 .contains("/no/such/maze.txt")
         );
         // Options: a layout at a scale, δ and the test horizon; the task's own otherwise.
-        let options =
-            MazeOptions { layout: Some(&file), scale: Some(2.0), delta: Some(0.5), test_horizon: Some(300) };
+        let options = MazeOptions {
+            layout: Some(&file),
+            scale: Some(2.0),
+            delta: Some(0.5),
+            test_horizon: Some(300),
+            ..Default::default()
+        };
         let t = MazeTask::pointmaze().with_options(&options, 0.5).unwrap();
         assert_eq!(
             (t.delta, t.test_horizon, t.maze.scale(), t.maze.test_goal()),
@@ -329,5 +424,42 @@ mod tests {
             assert!(err.contains(key), "{err}");
         }
         assert!(MazeTask::by_name("antmaze-large").is_some() && MazeTask::by_name("reach2d").is_none());
+    }
+
+    #[test]
+    fn presets_are_valid_layouts_with_their_suites_defaults() {
+        for p in PRESETS {
+            let layout = Layout::parse(p.rows).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+            assert_eq!(layout.goals().len(), 1, "{}", p.name);
+        }
+        // The U preset is this project's U-maze with the far end marked.
+        assert_eq!(Layout::parse(preset("gymnasium-u").unwrap().rows).unwrap().start(), (1, 1));
+        let large = MazeOptions { preset: Some("gymnasium-large"), ..Default::default() };
+        let ant = MazeTask::antmaze().with_options(&large, 1.0).unwrap();
+        assert_eq!(
+            (ant.maze.scale(), ant.delta, ant.train_horizon, ant.test_horizon),
+            (4.0, 0.45, 1000, 1000)
+        );
+        assert_eq!((ant.maze.layout().rows(), ant.maze.layout().cols()), (9, 12));
+        // D4RL's large goal, 6 rows down and 8 columns right of the start, at scale 4.
+        assert_eq!(ant.maze.test_goal(), [32.0, 24.0]);
+        // Explicit keys win over the preset's; PointMaze keeps its own scale, δ and horizons.
+        let over = MazeOptions {
+            preset: Some("gymnasium-large"),
+            delta: Some(1.0),
+            scale: Some(3.0),
+            ..Default::default()
+        };
+        let ant = MazeTask::antmaze().with_options(&over, 1.0).unwrap();
+        assert_eq!((ant.maze.scale(), ant.delta, ant.test_horizon), (3.0, 1.0, 1000));
+        let point = MazeTask::pointmaze().with_options(&large, 0.51).unwrap();
+        assert_eq!((point.maze.scale(), point.delta, point.test_horizon), (4.0, 2.5, 500));
+        assert_eq!(point.maze.layout(), ant.maze.layout());
+        // Both a preset and a layout, or an unknown preset: refused.
+        let rows = LayoutSpec::Rows(vec!["r".into()]);
+        let both = MazeOptions { preset: Some("gymnasium-u"), layout: Some(&rows), ..Default::default() };
+        assert!(MazeTask::antmaze().with_options(&both, 1.0).unwrap_err().to_string().contains("give one"));
+        let err = preset("ogbench-giant").unwrap_err().to_string();
+        assert!(err.contains("the presets are: gymnasium-u, gymnasium-medium, gymnasium-large"), "{err}");
     }
 }

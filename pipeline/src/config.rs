@@ -166,6 +166,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
             ant: Some(env::AntModel::default()),
             train_horizon: Some(1),
             layout: Some(env::maze_task::LayoutSpec::Rows(vec!["r".into()])),
+            preset: Some(String::new()),
             scale: Some(1.0),
             delta: Some(1.0),
             test_horizon: Some(1),

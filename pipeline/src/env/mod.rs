@@ -389,6 +389,11 @@ pub struct EnvConfig {
     /// gymnasium-robotics' `maze_map` lists; or a file of rows (read into the config).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub layout: Option<maze_task::LayoutSpec>,
+    /// A benchmark maze instead of `layout` ([`maze_task::PRESETS`]: gymnasium-robotics' U,
+    /// medium and large mazes), with its suite's AntMaze cell side, success radius and episode
+    /// length as defaults for the AntMaze envs (maze envs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
     /// The maze's cell side instead of the env's (maze envs only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scale: Option<f32>,
@@ -407,6 +412,7 @@ impl EnvConfig {
     /// The maze keys as [`maze_task::MazeOptions`].
     pub fn maze_options(&self) -> maze_task::MazeOptions<'_> {
         maze_task::MazeOptions {
+            preset: self.preset.as_deref(),
             layout: self.layout.as_ref(),
             scale: self.scale,
             delta: self.delta,
@@ -447,6 +453,7 @@ pub fn make(name: &str, config: &EnvConfig) -> Result<Box<dyn GoalEnv>> {
         ("fixed_start", config.fixed_start),
         ("train_horizon", config.train_horizon.is_some()),
         ("layout", config.layout.is_some()),
+        ("preset", config.preset.is_some()),
         ("scale", config.scale.is_some()),
         ("delta", config.delta.is_some()),
         ("test_horizon", config.test_horizon.is_some()),
