@@ -1477,6 +1477,17 @@ fn rule_success(runs: &[Run], variant: &str, split: &str) -> Result<Vec<f64>> {
             continue;
         }
         let df = tables::read(&path, tables::EVAL)?;
+        // A table that records its pairs must hold the split its name says (seed 1 validation,
+        // 2 test): a table renamed into the wrong split would be a result on the wrong pairs.
+        let want = if split == "validation" { "1" } else { "2" };
+        if let Some(seed) = landmark_core::table::read_meta(&path)?.get("pairs_seed")
+            && seed != want
+        {
+            return Err(Error::table(
+                &path,
+                format!("named as the {split} split (pairs seed {want}) but records pairs seed {seed}"),
+            ));
+        }
         let planned = variant != "her" && variant != AGENT_ALONE;
         if let Some(&(_, _, rate, _)) = summary::eval_by_planner(&df, &path)?.iter().find(|r| r.0 == planned)
         {
