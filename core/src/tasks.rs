@@ -201,9 +201,9 @@ pub struct Preset {
 }
 
 /// The benchmark mazes: gymnasium-robotics' U, medium and large maps (`maze_map`s of
-/// `gymnasium_robotics/envs/maze/maps.py`, the D4RL mazes; AntMaze `maze_size_scaling` 4, goal
-/// reached within 0.45, `max_episode_steps` 700 / 1000 / 1000), with the start and goal cells
-/// of D4RL's AntMaze evaluation. PointMaze keeps its own cell side, δ and horizons with a
+/// `gymnasium_robotics/envs/maze/maps.py`, the D4RL mazes), with the start and goal cells of
+/// D4RL's AntMaze evaluation, D4RL's AntMaze `maze_size_scaling` 4 and `max_episode_steps`
+/// 700 / 1000 / 1000, and gymnasium-robotics' success radius 0.45 (D4RL's is 0.5). PointMaze keeps its own cell side, δ and horizons with a
 /// preset: gymnasium's point is a ball of radius 0.1 in cells of side 1, ours has radius 0.5.
 pub const PRESETS: &[Preset] = &[
     Preset {
