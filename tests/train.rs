@@ -471,18 +471,20 @@ fn sigterm_or_sigint_checkpoints_the_episode_under_way_exits_130_and_resumes_exa
 
 #[test]
 fn a_second_signal_ends_the_run_at_once_with_exit_1() {
-    // Two signals 2 ms apart (closer, the kernel merges them into one): the first asks for a
-    // checkpoint at the end of the episode under way, the second does not wait for it. Should
-    // the episode and its checkpoint beat the second signal (exit 130), the race is run again.
+    // Two signals a gap apart: the first asks for a checkpoint at the end of the episode under
+    // way, the second does not wait for it. Two signals that arrive before the first is
+    // delivered merge into one (on a loaded machine a child may not run for milliseconds), and
+    // an episode and its checkpoint may beat a late second signal (exit 130 either way), so the
+    // race is run again with a longer gap each time.
     let tmp = tempfile::tempdir().unwrap();
     let mut codes = Vec::new();
-    for attempt in 0..3 {
+    for (attempt, gap_ms) in [2, 5, 10, 20, 40, 80].into_iter().enumerate() {
         let run = tmp.path().join(format!("run-{attempt}"));
         let child = spawn_until_checkpoints(&reach_args(&run, false, &KILLED_RUN), &run, 1);
         for _ in 0..2 {
             // SAFETY: kill(2) on our own child's pid.
             assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
-            std::thread::sleep(Duration::from_millis(2));
+            std::thread::sleep(Duration::from_millis(gap_ms));
         }
         let out = child.wait_with_output().unwrap();
         codes.push(out.status.code());
