@@ -29,25 +29,25 @@ fn tiny() -> ExperimentConfig {
     tiny_for(6)
 }
 
-/// The tiny config trained for `episodes` episodes (checkpoints and evaluations every 6).
+/// The tiny budget of these tests (checkpoints and evaluations every 6 episodes).
+const TINY: [&str; 9] = [
+    "ddpg.hidden=[32, 32]",
+    "train.warmup_episodes=1",
+    "train.updates_per_episode=3",
+    "train.batch_size=32",
+    "train.eval_every=6",
+    "train.eval_episodes=2",
+    "train.checkpoint_every=6",
+    "planner.landmarks=20",
+    "planner.candidates=100",
+];
+
+/// The tiny config trained for `episodes` episodes.
 fn tiny_for(episodes: u64) -> ExperimentConfig {
     let episodes = format!("train.episodes={episodes}");
-    config(
-        "reach2d",
-        &[
-            "env=plane-open",
-            "ddpg.hidden=[32, 32]",
-            episodes.as_str(),
-            "train.warmup_episodes=1",
-            "train.updates_per_episode=3",
-            "train.batch_size=32",
-            "train.eval_every=6",
-            "train.eval_episodes=2",
-            "train.checkpoint_every=6",
-            "planner.landmarks=20",
-            "planner.candidates=100",
-        ],
-    )
+    let mut sets = vec!["env=plane-open", episodes.as_str()];
+    sets.extend(TINY);
+    config("reach2d", &sets)
 }
 
 fn bin(exe: &str, args: &[&str]) -> Output {
@@ -724,22 +724,17 @@ fn a_user_layout_trains_maps_plans_and_evaluates_through_every_stage() {
     let cfg = config(
         "pointmaze",
         &[
-            layout.as_str(),
-            "env_config.scale=3",
-            "env_config.test_horizon=60",
-            "env_config.train_horizon=30",
-            "ddpg.hidden=[32, 32]",
-            "train.episodes=6",
-            "train.warmup_episodes=1",
-            "train.updates_per_episode=3",
-            "train.batch_size=32",
-            "train.eval_every=6",
-            "train.eval_episodes=2",
-            "train.checkpoint_every=6",
-            "planner.landmarks=12",
-            "planner.candidates=60",
-            "planner.warmup_episodes=1",
-        ],
+            &[
+                layout.as_str(),
+                "env_config.scale=3",
+                "env_config.test_horizon=60",
+                "env_config.train_horizon=30",
+                "train.episodes=6",
+                "planner.warmup_episodes=1",
+            ][..],
+            &TINY,
+        ]
+        .concat(),
     );
     // The file is read into the config: the run holds the layout itself.
     assert_eq!(

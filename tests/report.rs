@@ -172,25 +172,15 @@ fn a_rule_table_of_the_wrong_split_is_bad_input() {
     let runs = tmp.path().join("quick");
     let d = fixtures::run_dir(&runs, "reach2d", 1, "reach2d", true, 10);
     let rows = [(true, None, true, 10), (true, None, false, 10)];
+    let test_table_of = |pairs_seed: &str| {
+        let settings = [("pairs", "far:2"), ("pairs_seed", pairs_seed)];
+        fixtures::eval_with(&d, "eval-rule-ours-test.parquet", "reach2d", &rows, 500, &settings);
+    };
     // Recorded pairs that agree with the name are read as before.
-    fixtures::eval_with(
-        &d,
-        "eval-rule-ours-test.parquet",
-        "reach2d",
-        &rows,
-        500,
-        &[("pairs", "far:2"), ("pairs_seed", "2")],
-    );
+    test_table_of("2");
     write_report(&runs, &tmp.path().join("out")).unwrap();
     // Validation pairs under a test name: refused, naming the table.
-    fixtures::eval_with(
-        &d,
-        "eval-rule-ours-test.parquet",
-        "reach2d",
-        &rows,
-        500,
-        &[("pairs", "far:2"), ("pairs_seed", "1")],
-    );
+    test_table_of("1");
     let err = write_report(&runs, &tmp.path().join("out")).unwrap_err();
     assert_eq!(err.exit_code(), 2, "{err}");
     assert!(

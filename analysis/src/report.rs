@@ -58,6 +58,8 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     /// One line per missing input.
     pub missing: Vec<String>,
+    /// The answer table's rows (what README's results block for these runs holds).
+    pub answer: Vec<answer::Row>,
 }
 
 struct Writer<'a> {
@@ -384,6 +386,7 @@ pub fn write_report(runs_root: &Path, out: &Path) -> Result<Report> {
     let checkpoints = checkpoint_index(&by_exp)?;
     let rows = answer_rows(&by_exp, &metrics, &checkpoints)?;
     answer_section(&mut w, &rows)?;
+    w.report.answer = rows;
     provenance(&mut w, &by_exp);
     success_curves(&mut w, &metrics)?;
     large_antmaze(&mut w, &metrics, &checkpoints)?;
@@ -420,11 +423,12 @@ pub fn answer_for(runs_root: &Path) -> Result<Vec<answer::Row>> {
 }
 
 /// Rewrites the answer block of `runs` (as given, e.g. `results/paper`) in the Markdown file
-/// `readme` with the answer rendered from `runs` ([`answer::replace_block`]).
-pub fn update_readme(readme: &Path, runs: &Path) -> Result<()> {
+/// `readme` with `rows`, the answer rendered from `runs` ([`Report::answer`];
+/// [`answer::replace_block`]).
+pub fn update_readme(readme: &Path, runs: &Path, rows: &[answer::Row]) -> Result<()> {
     let text = std::fs::read_to_string(readme).map_err(|e| Error::io(readme, e))?;
     let label = runs.display().to_string();
-    let table = answer::table(&answer_for(runs)?).to_markdown();
+    let table = answer::table(rows).to_markdown();
     let new = answer::replace_block(&text, &label, &table).ok_or_else(|| {
         Error::table(readme, format!("no `{}` … `{}` block", answer::block_start(&label), answer::BLOCK_END))
     })?;

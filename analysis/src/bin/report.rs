@@ -27,7 +27,7 @@ fn main() {
     let args: Args = landmark_core::cli::parse();
     let written = landmark_analysis::report::write_report(&args.runs, &args.out).and_then(|r| {
         if let Some(readme) = &args.readme {
-            landmark_analysis::report::update_readme(readme, &args.runs)?;
+            landmark_analysis::report::update_readme(readme, &args.runs, &r.answer)?;
             println!("report: rewrote the answer block for {} in {}", args.runs.display(), readme.display());
         }
         Ok(r)
