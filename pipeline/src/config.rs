@@ -1004,6 +1004,7 @@ episodes = 30
                 "ddpg.critic_head=\"distance\"".into(),
                 "ddpg.next_goal_loss=1.0".into(),
                 "ddpg.lr_halve_every=600000".into(),
+                "ddpg.grad_clip=0.8".into(),
                 "planner.reach_radius=2.5".into(),
                 "planner.direct_within=10".into(),
                 "planner.mix=\"step\"".into(),
@@ -1015,7 +1016,7 @@ episodes = 30
             (d.critic_widths(), d.critic_head, d.next_goal_loss),
             (&[400, 400][..], CriticHead::Distance, 1.0)
         );
-        assert_eq!(d.lr_halve_every, 600_000);
+        assert_eq!((d.lr_halve_every, d.grad_clip), (600_000, 0.8));
         assert_eq!((c.planner.reach_radius, c.planner.direct_within), (Some(2.5), Some(10.0)));
         assert_eq!(c.planner.mix, crate::map::PlanMix::Step);
         // Saved and read back, they stay.

@@ -36,6 +36,9 @@ pub struct Adam {
     pub beta2: f64,
     /// Denominator guard.
     pub eps: f64,
+    /// Largest global gradient norm: above it, every gradient is scaled by
+    /// `max_grad_norm / (norm + 1e-6)` before the step, as PyTorch's `clip_grad_norm_` (0 = off).
+    pub max_grad_norm: f64,
 }
 
 impl Adam {
@@ -45,7 +48,17 @@ impl Adam {
         let zeros = |p: &Tensor| p.zeros_like().set_requires_grad(false);
         let exp_avg = params.iter().map(zeros).collect();
         let exp_avg_sq = params.iter().map(zeros).collect();
-        Adam { params, exp_avg, exp_avg_sq, step: 0, lr, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+        Adam {
+            params,
+            exp_avg,
+            exp_avg_sq,
+            step: 0,
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            max_grad_norm: 0.0,
+        }
     }
 
     /// Clear the gradients of every parameter.
@@ -70,6 +83,7 @@ impl Adam {
         let bias2_sqrt = (1.0 - self.beta2.powi(t)).sqrt();
         let step_size = self.lr / bias1;
         tch::no_grad(|| {
+            self.clip_grad_norm();
             for ((p, m), v) in self.params.iter_mut().zip(&mut self.exp_avg).zip(&mut self.exp_avg_sq) {
                 let g = p.grad();
                 if !g.defined() {
@@ -81,6 +95,25 @@ impl Adam {
                 let _ = p.f_sub_(&(&*m / denom * step_size)).expect("adam parameter update");
             }
         });
+    }
+
+    /// Scale the gradients down to a global norm of `max_grad_norm` where they exceed it.
+    fn clip_grad_norm(&self) {
+        if self.max_grad_norm <= 0.0 {
+            return;
+        }
+        let grads: Vec<Tensor> = self.params.iter().map(Tensor::grad).filter(Tensor::defined).collect();
+        if grads.is_empty() {
+            return;
+        }
+        let norms: Vec<Tensor> = grads.iter().map(|g| g.norm()).collect();
+        let total = Tensor::stack(&norms, 0).norm().double_value(&[]);
+        let coef = self.max_grad_norm / (total + 1e-6);
+        if coef < 1.0 {
+            for mut g in grads {
+                let _ = g.f_mul_scalar_(coef).expect("scaling a gradient");
+            }
+        }
     }
 
     /// A deep copy of the parameters and the state, for [`restore`](Self::restore): an update
@@ -192,6 +225,30 @@ mod tests {
         step(&p, &mut adam, -1.0);
         let want = 1.0 - 0.1 + 0.1 * (0.01 / 0.19);
         assert!((p.double_value(&[0]) - want).abs() < 1e-6, "{} vs {want}", p.double_value(&[0]));
+    }
+
+    #[test]
+    fn gradients_above_the_norm_bound_are_scaled_down_to_it_first() {
+        // Adam ignores a constant scale of every gradient, so the clip shows across steps
+        // whose norms differ: a small step (norm 0.5·√4 = 1, kept) then a large one
+        // (norm 40·2 = 80, scaled to 1). An unclipped Adam fed the scaled second gradient by
+        // hand must land on the same parameters, and one fed the raw gradient elsewhere.
+        let run = |clip: f64, second: f64| {
+            let (p, mut adam) = one_param(4, 0.1);
+            adam.max_grad_norm = clip;
+            step(&p, &mut adam, 0.5);
+            step(&p, &mut adam, second);
+            Vec::<f32>::try_from(&p).unwrap()
+        };
+        let clipped = run(1.0, 40.0);
+        let by_hand = run(0.0, 40.0 / (80.0 + 1e-6));
+        let raw = run(0.0, 40.0);
+        for (c, h) in clipped.iter().zip(&by_hand) {
+            assert!((c - h).abs() < 1e-6, "{clipped:?} vs {by_hand:?}");
+        }
+        assert!((clipped[0] - raw[0]).abs() > 1e-3, "the control: the raw gradient moves otherwise");
+        // Under the bound nothing changes.
+        assert_eq!(run(100.0, 40.0), raw);
     }
 
     #[test]

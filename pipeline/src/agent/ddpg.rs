@@ -44,6 +44,9 @@ pub struct DdpgConfig {
     /// Both learning rates halve every this many updates (0 = constant), as the authors halve
     /// theirs every 3,000 episodes.
     pub lr_halve_every: u64,
+    /// Largest global gradient norm of each network's loss, scaled down to it before the
+    /// Adam step (0 = off); the authors clip both at 0.8 (`ddpg_agent.py`, `clip_grad_norm_`).
+    pub grad_clip: f64,
     /// Target networks track the online ones as `target ← polyak·target + (1 − polyak)·online`.
     pub polyak: f64,
     /// Updates between target-network moves.
@@ -79,6 +82,7 @@ impl Default for DdpgConfig {
             actor_lr: 1e-3,
             critic_lr: 1e-3,
             lr_halve_every: 0,
+            grad_clip: 0.0,
             polyak: 0.95,
             target_update_every: 1,
             action_noise: 0.2,
@@ -107,6 +111,7 @@ impl DdpgConfig {
         in_range("ddpg.next_goal_loss", self.next_goal_loss, Interval::NonNegative)?;
         in_range("ddpg.actor_lr", self.actor_lr, Interval::LearningRate)?;
         in_range("ddpg.critic_lr", self.critic_lr, Interval::LearningRate)?;
+        in_range("ddpg.grad_clip", self.grad_clip, Interval::NonNegative)?;
         in_range("ddpg.polyak", self.polyak, Interval::Polyak)?;
         at_least("ddpg.target_update_every", self.target_update_every.into(), 1)?;
         in_range("ddpg.action_noise", self.action_noise, Interval::NonNegative)?;
@@ -199,8 +204,10 @@ impl Ddpg {
         critic_target_vs.copy(&critic_vs).map_err(copy_err)?;
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let actor_opt = Adam::new(actor_vs.trainable_variables(), cfg.actor_lr);
-        let critic_opt = Adam::new(critic_vs.trainable_variables(), cfg.critic_lr);
+        let mut actor_opt = Adam::new(actor_vs.trainable_variables(), cfg.actor_lr);
+        let mut critic_opt = Adam::new(critic_vs.trainable_variables(), cfg.critic_lr);
+        actor_opt.max_grad_norm = cfg.grad_clip;
+        critic_opt.max_grad_norm = cfg.grad_clip;
         Ok(Ddpg {
             cfg: cfg.clone(),
             gamma,
