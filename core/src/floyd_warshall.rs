@@ -6,22 +6,31 @@
 //! whole distance and next-hop matrices (8 MB at 1,000 nodes) through the cache. The classic
 //! blocked algorithm (Venkataraman et al., 2003) fixes that, but relaxes the off-panel tiles
 //! with the panel's values *after* the whole block, which sums other path splits and so can
-//! differ from the textbook loop in the last bit. This one keeps the textbook's operands:
+//! differ from the textbook loop in the last bit. This one keeps the textbook's operands.
+//! Step `k` updates `D[i][j] ← min(D[i][j], D[i][k] + D[k][j])` with `D[i][k]` and `D[k][j]`
+//! as they stand after step `k − 1`; for a block `K = kb..ke` of steps:
 //!
-//! - Step `k` updates `D[i][j] ← min(D[i][j], D[i][k] + D[k][j])` with `D[i][k]` and
-//!   `D[k][j]` as they stand after step `k − 1`.
-//! - For a block `K = kb..ke`, the panel columns `j ∈ K` only ever read panel columns, so they
-//!   run the textbook steps `k ∈ K` among themselves first, and column `k` is recorded as it
-//!   stands at step `k` (a *snapshot*: `D[·][k]` and its next hops).
-//! - Every other column `j` then runs the steps `k ∈ K` in order on its own: its rows in `K`
-//!   first, which yield `D[k][j]` at step `k` (the column's own entry at that moment), then its
-//!   other rows against the snapshots. The same sums meet the same comparisons, so distances
-//!   and next hops equal the textbook loop's to the bit (property-tested).
+//! 1. The `b × b` diagonal block `D[K][K]` only ever reads itself, so the textbook steps run
+//!    on a copy of it first, recording row `k` at step `k` (`D[k][K]`) and column `k` at step
+//!    `k` (`D[K][k]`). That is `b³` work.
+//! 2. *Snapshots*: column `k` at step `k`, every row, distances and hops. Entry `D[i][k]` meets
+//!    steps `kb..k` only, each with the snapshot `D[i][k′]` and the recorded `D[k′][k]`, so
+//!    each row tile builds its snapshots from the columns' initial values alone
+//!    (`n · b² / 2` work, in registers).
+//! 3. *Pivot values*: for every column `j`, `D[k][j]` at step `k` for each `k ∈ K`. Entry
+//!    `D[k][j]` starts from its initial value and meets `D[k][k′] + D[k′][j]` for the earlier
+//!    steps `k′` in order — a forward substitution of `b² / 2` per column, 16 columns a
+//!    vector. Only the values are needed (the hops come in phase 4).
+//! 4. Every entry of the matrix then takes the block's steps in order against the snapshots
+//!    and its column's pivot values: `n² · b` work in register tiles of `TILE` rows ×
+//!    `COLS` columns that stay in registers for the whole block (a min-plus rank-1 update per
+//!    step, as a matrix-multiply kernel does it), over row panels whose snapshots stay in L2.
 //!
-//! Off-panel work runs in register tiles of `TILE` rows that stay in registers for the whole
-//! block, over row panels whose snapshots stay in L2, compiled for AVX-512 and AVX2 and picked
-//! at run time (the workspace builds for the x86-64 baseline, SSE2). Columns are independent
-//! within a block, so they are split across the rayon pool.
+//! Every entry meets the textbook's sums in the textbook's order, so distances and next hops
+//! equal the textbook loop's to the bit (property-tested). Rows are padded to whole tiles
+//! (unreachable, no hop), so the kernel never takes a slow path for a partial tile. The kernels
+//! are compiled for AVX-512 and AVX2 beside the build's baseline and picked at run time;
+//! columns (phases 3–4) and row tiles (phase 2) are split across the rayon pool.
 //!
 //! Hand-written because no maintained crate offers a min-plus closure with next hops; the
 //! loops are plain Rust that LLVM vectorises, the only `unsafe` is calling the AVX variants
@@ -32,7 +41,7 @@ use rayon::prelude::*;
 /// The next-hop entry for "no path".
 pub const NO_HOP: u32 = u32::MAX;
 
-/// Steps per block: 64 columns of snapshots (distance and hop) for 512 rows are 256 KiB.
+/// Steps per block: 64 steps of snapshots (distance and hop) for 512 rows are 256 KiB.
 pub const BLOCK: usize = 64;
 
 /// Rows of one register tile: two 16-lane AVX-512 vectors of distances and two of hops.
@@ -46,11 +55,19 @@ const COLS: usize = 4;
 /// Rows of one row panel: their snapshots for one block, `ROW_PANEL × BLOCK × 8` bytes, stay in L2.
 const ROW_PANEL: usize = 512;
 
-/// Below this many nodes a block's columns are too little work to split across threads.
+/// Columns phase 3 takes together (one AVX-512 vector).
+const LANES: usize = 16;
+
+/// Below this many nodes a block is too little work to split across threads.
 const PARALLEL_MIN_NODES: usize = 192;
 
-/// Columns one rayon task relaxes at least.
+/// Columns one rayon task takes at least (a multiple of `COLS`).
 const PARALLEL_MIN_COLUMNS: usize = 16;
+
+/// Row tiles one rayon task snapshots at least.
+const PARALLEL_MIN_TILES: usize = 4;
+
+const INF: f32 = f32::INFINITY;
 
 /// The instruction set the kernels are compiled for, narrowest first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -85,8 +102,51 @@ impl Isa {
     }
 }
 
+/// `fn $name(isa, args…)`: `$body(args…)` compiled for `isa` (the AVX variants are the same
+/// code built with wider vectors, called only after `floyd_warshall_with` asserted the CPU
+/// has them).
+macro_rules! for_each_isa {
+    (fn $name:ident => $body:ident($($arg:ident: $ty:ty),* $(,)?)) => {
+        #[allow(clippy::too_many_arguments)]
+        fn $name(isa: Isa, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx512($($arg: $ty),*) {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx2($($arg: $ty),*) {
+                $body($($arg),*)
+            }
+            match isa {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the CPU has AVX-512F (asserted by `floyd_warshall_with`).
+                Isa::Avx512 => unsafe { avx512($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above, AVX2.
+                Isa::Avx2 => unsafe { avx2($($arg),*) },
+                _ => $body($($arg),*),
+            }
+        }
+    };
+}
+
+for_each_isa!(fn snapshot_tiles_isa => snapshot_tiles(
+    work: &Work, q0: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32],
+));
+for_each_isa!(fn pivot_columns_isa => pivot_columns(
+    work: &Work, j0: usize, kb: usize, b: usize, cols: &[f32], out: &mut [f32],
+));
+for_each_isa!(fn relax_columns_isa => relax_columns(
+    d: &mut [f32], h: &mut [u32], s: &[f32], sd: &[f32], sh: &[u32], m: usize, b: usize,
+));
+
 /// Distances and next hops of all pairs of `w` (`(source, destination)`, zero diagonal, no
-/// NaN): blocks of [`BLOCK`] steps, the CPU's best kernels, the current rayon pool.
+/// NaN, no negative cycle): blocks of [`BLOCK`] steps, the
+/// CPU's best kernels, the current rayon pool.
 pub fn floyd_warshall(w: &Mat<f32>) -> (Mat<f32>, Mat<u32>) {
     floyd_warshall_with(w, BLOCK, Isa::best())
 }
@@ -97,33 +157,325 @@ pub fn floyd_warshall_with(w: &Mat<f32>, block: usize, isa: Isa) -> (Mat<f32>, M
     assert!(block >= 1, "a block holds at least one step");
     assert!(isa <= Isa::best(), "{isa:?} is not available on this CPU");
     let n = w.nrows();
-    let mut dist = w.clone();
-    let mut next = initial_hops(w);
+    let mut work = Work::new(w);
     let par = n >= PARALLEL_MIN_NODES && rayon::current_num_threads() > 1;
-    let mut snaps = Snapshots::new(n, block);
-    {
-        let mut dcols = columns_mut(&mut dist);
-        let mut hcols = columns_mut(&mut next);
-        for kb in (0..n).step_by(block) {
-            let ke = (kb + block).min(n);
-            snaps.start(kb, ke);
-            dispatch_panel(isa, &mut dcols[kb..ke], &mut hcols[kb..ke], &mut snaps);
-            let (dl, dr) = dcols.split_at_mut(kb);
-            let (hl, hr) = hcols.split_at_mut(kb);
-            let (dr, hr) = (&mut dr[ke - kb..], &mut hr[ke - kb..]);
-            let snaps = &snaps;
-            for (d, h) in [(dl, hl), (dr, hr)] {
-                if par {
-                    d.par_chunks_mut(PARALLEL_MIN_COLUMNS)
-                        .zip(h.par_chunks_mut(PARALLEL_MIN_COLUMNS))
-                        .for_each(|(d, h)| dispatch_off_panel(isa, d, h, snaps));
-                } else {
-                    dispatch_off_panel(isa, d, h, snaps);
+    let mut blk = Block::new(work.m, n, block);
+    for kb in (0..n).step_by(block) {
+        let ke = (kb + block).min(n);
+        blk.diagonal(&work, kb, ke);
+        blk.snapshots(&work, isa, par);
+        blk.pivots(&work, isa, par);
+        blk.relax(&mut work, isa, par);
+    }
+    work.into_mats()
+}
+
+/// The matrices being closed: column-major, each column padded to `m` rows (a whole number of
+/// tiles) with unreachable rows.
+struct Work {
+    n: usize,
+    m: usize,
+    d: Vec<f32>,
+    h: Vec<u32>,
+}
+
+impl Work {
+    fn new(w: &Mat<f32>) -> Work {
+        let n = w.nrows();
+        let m = n.div_ceil(TILE) * TILE;
+        let hops = initial_hops(w);
+        let mut d = vec![INF; n * m];
+        let mut h = vec![NO_HOP; n * m];
+        for j in 0..n {
+            for i in 0..n {
+                d[j * m + i] = w[(i, j)];
+                h[j * m + i] = hops[(i, j)];
+            }
+        }
+        Work { n, m, d, h }
+    }
+
+    fn into_mats(self) -> (Mat<f32>, Mat<u32>) {
+        let (n, m) = (self.n, self.m);
+        (Mat::from_fn(n, n, |i, j| self.d[j * m + i]), Mat::from_fn(n, n, |i, j| self.h[j * m + i]))
+    }
+}
+
+/// One block's recorded values.
+struct Block {
+    m: usize,
+    n: usize,
+    kb: usize,
+    b: usize,
+    /// `rows[t · b + c]`: `D[kb + t][kb + c]` at step `kb + t` (phase 1).
+    rows: Vec<f32>,
+    /// `cols[t · b + u]`: `D[kb + t][kb + u]` at step `kb + u`, for `u < t` (phase 1).
+    cols: Vec<f32>,
+    /// Snapshots, tile by tile: row `i`'s value at step `kb + t` is at
+    /// `(i / TILE) · b · TILE + t · TILE + i % TILE`, so the kernel reads them in order (and
+    /// 4,000-byte strides between steps would alias in L1) (phase 2).
+    snap_d: Vec<f32>,
+    snap_h: Vec<u32>,
+    /// `pivots[j · b + t]`: `D[kb + t][j]` at step `kb + t` (phase 3).
+    pivots: Vec<f32>,
+}
+
+impl Block {
+    fn new(m: usize, n: usize, block: usize) -> Block {
+        let b = block.min(n.max(1));
+        Block {
+            m,
+            n,
+            kb: 0,
+            b,
+            rows: vec![0.0; b * b],
+            cols: vec![INF; b * b],
+            snap_d: vec![0.0; m * b],
+            snap_h: vec![0; m * b],
+            pivots: vec![0.0; n * b],
+        }
+    }
+
+    /// Phase 1: the textbook steps `kb..ke` on a copy of the diagonal block.
+    fn diagonal(&mut self, work: &Work, kb: usize, ke: usize) {
+        let (m, b) = (self.m, ke - kb);
+        (self.kb, self.b) = (kb, b);
+        // Row-major copy: g[u · b + c] = D[kb + u][kb + c].
+        let mut g = vec![0.0f32; b * b];
+        for c in 0..b {
+            for u in 0..b {
+                g[u * b + c] = work.d[(kb + c) * m + kb + u];
+            }
+        }
+        self.rows.resize(b * b, 0.0);
+        self.cols.resize(b * b, INF);
+        for t in 0..b {
+            self.rows[t * b..(t + 1) * b].copy_from_slice(&g[t * b..(t + 1) * b]);
+            for u in t + 1..b {
+                self.cols[u * b + t] = g[u * b + t];
+            }
+            let row = &self.rows[t * b..(t + 1) * b];
+            for u in 0..b {
+                let x = g[u * b + t];
+                if x == INF {
+                    continue;
+                }
+                for (gc, &r) in g[u * b..(u + 1) * b].iter_mut().zip(row) {
+                    let y = x + r;
+                    if y < *gc {
+                        *gc = y;
+                    }
                 }
             }
         }
     }
-    (dist, next)
+
+    /// Phase 2: every row tile's snapshots.
+    fn snapshots(&mut self, work: &Work, isa: Isa, par: bool) {
+        let (m, kb, b) = (self.m, self.kb, self.b);
+        let rows = &self.rows;
+        let len = b * TILE;
+        let (sd, sh) = (&mut self.snap_d[..m * b], &mut self.snap_h[..m * b]);
+        let tiles = |q0: usize, sd: &mut [f32], sh: &mut [u32]| {
+            snapshot_tiles_isa(isa, work, q0, kb, b, rows, sd, sh)
+        };
+        if par {
+            let chunk = PARALLEL_MIN_TILES * len;
+            sd.par_chunks_mut(chunk)
+                .zip(sh.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(c, (sd, sh))| tiles(c * PARALLEL_MIN_TILES, sd, sh));
+        } else {
+            tiles(0, sd, sh);
+        }
+    }
+
+    /// Phase 3: every column's pivot values.
+    fn pivots(&mut self, work: &Work, isa: Isa, par: bool) {
+        let (kb, b, cols) = (self.kb, self.b, &self.cols);
+        let columns = |j0: usize, out: &mut [f32]| pivot_columns_isa(isa, work, j0, kb, b, cols, out);
+        let out = &mut self.pivots[..self.n * b];
+        if par {
+            out.par_chunks_mut(PARALLEL_MIN_COLUMNS * b)
+                .enumerate()
+                .for_each(|(c, out)| columns(c * PARALLEL_MIN_COLUMNS, out));
+        } else {
+            columns(0, out);
+        }
+    }
+
+    /// Phase 4: the block's steps on every entry.
+    fn relax(&self, work: &mut Work, isa: Isa, par: bool) {
+        let (m, b) = (self.m, self.b);
+        let (sd, sh) = (&self.snap_d[..m * b], &self.snap_h[..m * b]);
+        let pivots = &self.pivots[..self.n * b];
+        let columns = |d: &mut [f32], h: &mut [u32], s: &[f32]| relax_columns_isa(isa, d, h, s, sd, sh, m, b);
+        if par {
+            let cols = PARALLEL_MIN_COLUMNS;
+            work.d
+                .par_chunks_mut(cols * m)
+                .zip(work.h.par_chunks_mut(cols * m))
+                .zip(pivots.par_chunks(cols * b))
+                .for_each(|((d, h), s)| columns(d, h, s));
+        } else {
+            columns(&mut work.d, &mut work.h, pivots);
+        }
+    }
+}
+
+/// Phase 2 for the row tiles from `q0` on whose snapshots `sd`, `sh` hold.
+#[inline(always)]
+fn snapshot_tiles(work: &Work, q0: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32]) {
+    let len = b * TILE;
+    for (dq, (sd, sh)) in sd.chunks_exact_mut(len).zip(sh.chunks_exact_mut(len)).enumerate() {
+        snapshot_tile(work, (q0 + dq) * TILE, kb, b, rows, sd, sh);
+    }
+}
+
+/// Phase 3 for the columns from `j0` on whose pivot values `out` holds (`b` per column), 16
+/// columns a vector: `D[kb + t][j]` starts from its initial value and meets the steps
+/// `u < t` in order, `cols[t · b + u] + D[kb + u][j]` at step `u` each, as in the textbook.
+#[inline(always)]
+fn pivot_columns(work: &Work, j0: usize, kb: usize, b: usize, cols: &[f32], out: &mut [f32]) {
+    let m = work.m;
+    // sv[t][c]: row kb + t of the group's column c (absent columns +∞, which never win).
+    let mut sv = vec![[INF; LANES]; b];
+    for (g, out) in out.chunks_mut(LANES * b).enumerate() {
+        let (w, jg) = (out.len() / b, j0 + g * LANES);
+        for (c, col) in work.d[jg * m..].chunks(m).take(w).enumerate() {
+            for (t, row) in sv.iter_mut().enumerate() {
+                row[c] = col[kb + t];
+            }
+        }
+        for row in &mut sv {
+            row[w..].fill(INF);
+        }
+        for t in 1..b {
+            let (done, rest) = sv.split_at_mut(t);
+            let mut acc = rest[0];
+            for (&p, su) in cols[t * b..t * b + t].iter().zip(done.iter()) {
+                for c in 0..LANES {
+                    let x = p + su[c];
+                    acc[c] = if x < acc[c] { x } else { acc[c] };
+                }
+            }
+            rest[0] = acc;
+        }
+        for (c, s) in out.chunks_exact_mut(b).enumerate() {
+            for (t, st) in s.iter_mut().enumerate() {
+                *st = sv[t][c];
+            }
+        }
+    }
+}
+
+/// Phase 2 for the tile of rows `r..r + TILE`: column `kb + t` at step `kb + t` for each `t`,
+/// from its initial value and the earlier steps' snapshots (`sd`, `sh`, written here).
+#[inline(always)]
+fn snapshot_tile(work: &Work, r: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32]) {
+    let m = work.m;
+    for t in 0..b {
+        let at = (kb + t) * m + r;
+        let mut vd: [f32; TILE] = work.d[at..at + TILE].try_into().expect("a tile");
+        let mut vh: [u32; TILE] = work.h[at..at + TILE].try_into().expect("a tile");
+        let (done_d, rest_d) = sd.split_at_mut(t * TILE);
+        let (done_h, rest_h) = sh.split_at_mut(t * TILE);
+        for (u, (pd, ph)) in done_d.chunks_exact(TILE).zip(done_h.chunks_exact(TILE)).enumerate() {
+            let (pd, ph) = (pd.try_into().expect("a tile"), ph.try_into().expect("a tile"));
+            relax_lanes(&mut vd, &mut vh, pd, ph, rows[u * b + t]);
+        }
+        rest_d[..TILE].copy_from_slice(&vd);
+        rest_h[..TILE].copy_from_slice(&vh);
+    }
+}
+
+/// Phase 4 on a run of whole columns (`d`, `h`: column-major, `m` rows each; `s`: their pivot
+/// values, `b` per column): a row panel at a time, four columns at a time in register tiles.
+#[inline(always)]
+fn relax_columns(d: &mut [f32], h: &mut [u32], s: &[f32], sd: &[f32], sh: &[u32], m: usize, b: usize) {
+    let len = b * TILE;
+    for p0 in (0..m).step_by(ROW_PANEL) {
+        let p1 = (p0 + ROW_PANEL).min(m);
+        for ((dg, hg), sg) in d.chunks_mut(COLS * m).zip(h.chunks_mut(COLS * m)).zip(s.chunks(COLS * b)) {
+            for r in (p0..p1).step_by(TILE) {
+                let q = r / TILE;
+                let (tsd, tsh) = (&sd[q * len..(q + 1) * len], &sh[q * len..(q + 1) * len]);
+                if sg.len() == COLS * b {
+                    relax_tiles(dg, hg, m, r, tsd, tsh, sg, b);
+                } else {
+                    for ((dj, hj), sj) in dg.chunks_mut(m).zip(hg.chunks_mut(m)).zip(sg.chunks(b)) {
+                        relax_tile(&mut dj[r..r + TILE], &mut hj[r..r + TILE], tsd, tsh, sj);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Rows `r..r + TILE` of `COLS` columns (`d`, `h`: `m` rows each) through every step of the
+/// block, held in registers: `d[c][i] ← min(d[c][i], sd[t][i] + s[c][t])`, hops alike, with
+/// `sd`, `sh` the tile's snapshots and `s` the columns' pivot values (`b` per column). `s = +∞`
+/// needs no skip (the sum stays `+∞`, which never wins). One local array per column (not an
+/// array of them), so that LLVM keeps each in registers.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn relax_tiles(
+    d: &mut [f32],
+    h: &mut [u32],
+    m: usize,
+    r: usize,
+    sd: &[f32],
+    sh: &[u32],
+    s: &[f32],
+    b: usize,
+) {
+    let tile = |c: usize| -> ([f32; TILE], [u32; TILE]) {
+        let at = c * m + r;
+        (d[at..at + TILE].try_into().expect("a tile"), h[at..at + TILE].try_into().expect("a tile"))
+    };
+    let ((mut d0, mut h0), (mut d1, mut h1), (mut d2, mut h2), (mut d3, mut h3)) =
+        (tile(0), tile(1), tile(2), tile(3));
+    let (s0, s1, s2, s3) = (&s[..b], &s[b..2 * b], &s[2 * b..3 * b], &s[3 * b..4 * b]);
+    let snaps = sd.chunks_exact(TILE).zip(sh.chunks_exact(TILE));
+    for (((((sd, sh), &a0), &a1), &a2), &a3) in snaps.zip(s0).zip(s1).zip(s2).zip(s3) {
+        let (sd, sh): (&[f32; TILE], &[u32; TILE]) =
+            (sd.try_into().expect("a tile"), sh.try_into().expect("a tile"));
+        relax_lanes(&mut d0, &mut h0, sd, sh, a0);
+        relax_lanes(&mut d1, &mut h1, sd, sh, a1);
+        relax_lanes(&mut d2, &mut h2, sd, sh, a2);
+        relax_lanes(&mut d3, &mut h3, sd, sh, a3);
+    }
+    for (c, (dt, ht)) in [(d0, h0), (d1, h1), (d2, h2), (d3, h3)].iter().enumerate() {
+        let at = c * m + r;
+        d[at..at + TILE].copy_from_slice(dt);
+        h[at..at + TILE].copy_from_slice(ht);
+    }
+}
+
+/// [`relax_tiles`] for one column's tile (the columns left over from fours).
+#[inline(always)]
+fn relax_tile(d: &mut [f32], h: &mut [u32], sd: &[f32], sh: &[u32], s: &[f32]) {
+    let mut dt: [f32; TILE] = (&*d).try_into().expect("a tile");
+    let mut ht: [u32; TILE] = (&*h).try_into().expect("a tile");
+    for ((sd, sh), &a) in sd.chunks_exact(TILE).zip(sh.chunks_exact(TILE)).zip(s) {
+        relax_lanes(&mut dt, &mut ht, sd.try_into().expect("a tile"), sh.try_into().expect("a tile"), a);
+    }
+    d.copy_from_slice(&dt);
+    h.copy_from_slice(&ht);
+}
+
+/// One step on one tile: `d[i] ← min(d[i], sd[i] + s)`, `k`'s hop where that is strictly
+/// shorter (strict, so zero-weight cycles never replace a hop).
+#[inline(always)]
+fn relax_lanes(d: &mut [f32; TILE], h: &mut [u32; TILE], sd: &[f32; TILE], sh: &[u32; TILE], s: f32) {
+    for i in 0..TILE {
+        let x = sd[i] + s;
+        // An all-ones mask where the path through k wins: LLVM vectorises these bit selects,
+        // while `if better { sh[i] } else { h[i] }` stays scalar.
+        let better = ((x < d[i]) as u32).wrapping_neg();
+        d[i] = f32::from_bits((x.to_bits() & better) | (d[i].to_bits() & !better));
+        h[i] = (sh[i] & better) | (h[i] & !better);
+    }
 }
 
 /// The textbook loop over a row-major `n × n` matrix (`d[i * n + j]` is `i → j`, zero
@@ -172,250 +524,6 @@ pub(crate) fn columns_mut<T>(m: &mut Mat<T>) -> Vec<&mut [T]> {
         .collect()
 }
 
-/// One block's snapshots: for each step `kb + t`, column `kb + t` (distances and next hops) as
-/// it stood at that step. Laid out tile by tile, so that the tile kernel reads them in order:
-/// row `i`'s value at step `t` is at `(i / TILE) · b · TILE + t · TILE + i % TILE`, `b` the
-/// block's length (and 4,000-byte strides between steps would alias in L1).
-struct Snapshots {
-    kb: usize,
-    ke: usize,
-    n: usize,
-    d: Vec<f32>,
-    h: Vec<u32>,
-    /// Column `k` while it is recorded (the panel relaxes against it, and it is one of them).
-    col_d: Vec<f32>,
-    col_h: Vec<u32>,
-}
-
-impl Snapshots {
-    fn new(n: usize, block: usize) -> Self {
-        let len = n.div_ceil(TILE) * block.min(n) * TILE;
-        Snapshots {
-            kb: 0,
-            ke: 0,
-            n,
-            d: vec![0.0; len],
-            h: vec![0; len],
-            col_d: vec![0.0; n],
-            col_h: vec![0; n],
-        }
-    }
-
-    /// Begin the block of steps `kb..ke`.
-    fn start(&mut self, kb: usize, ke: usize) {
-        (self.kb, self.ke) = (kb, ke);
-    }
-
-    fn steps(&self) -> usize {
-        self.ke - self.kb
-    }
-
-    /// Record column `k = kb + t` (`col_d`, `col_h` hold it) as step `t`'s snapshot.
-    fn record(&mut self, t: usize) {
-        let b = self.steps();
-
-        for (q, (cd, ch)) in self.col_d.chunks(TILE).zip(self.col_h.chunks(TILE)).enumerate() {
-            let at = q * b * TILE + t * TILE;
-            self.d[at..at + cd.len()].copy_from_slice(cd);
-            self.h[at..at + ch.len()].copy_from_slice(ch);
-        }
-    }
-
-    /// Tile `q`'s snapshots, `b · TILE` values: step `t`'s are at `t · TILE..`.
-    fn tile(&self, q: usize) -> (&[f32], &[u32]) {
-        let len = self.steps() * TILE;
-        (&self.d[q * len..(q + 1) * len], &self.h[q * len..(q + 1) * len])
-    }
-}
-
-// The AVX variants are the generic code compiled with wider vectors; they are called only
-// after `Isa::best()` found the features (asserted in `floyd_warshall_with`).
-fn dispatch_panel(isa: Isa, d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &mut Snapshots) {
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX-512F (checked by the caller's assertion).
-        Isa::Avx512 => unsafe { panel_avx512(d, h, snaps) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 (checked by the caller's assertion).
-        Isa::Avx2 => unsafe { panel_avx2(d, h, snaps) },
-        _ => panel(d, h, snaps),
-    }
-}
-
-fn dispatch_off_panel(isa: Isa, d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &Snapshots) {
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `dispatch_panel`.
-        Isa::Avx512 => unsafe { off_panel_avx512(d, h, snaps) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `dispatch_panel`.
-        Isa::Avx2 => unsafe { off_panel_avx2(d, h, snaps) },
-        _ => off_panel(d, h, snaps),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn panel_avx512(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &mut Snapshots) {
-    panel(d, h, snaps)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn panel_avx2(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &mut Snapshots) {
-    panel(d, h, snaps)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn off_panel_avx512(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &Snapshots) {
-    off_panel(d, h, snaps)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn off_panel_avx2(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &Snapshots) {
-    off_panel(d, h, snaps)
-}
-
-/// The textbook steps `kb..ke` on the panel columns `kb..ke` (`d[c − kb]` is column `c`),
-/// recording each step's column `k` before it is used.
-#[inline(always)]
-fn panel(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &mut Snapshots) {
-    let kb = snaps.kb;
-    for t in 0..snaps.steps() {
-        let k = kb + t;
-        snaps.col_d.copy_from_slice(d[t]);
-        snaps.col_h.copy_from_slice(h[t]);
-        snaps.record(t);
-        for (dc, hc) in d.iter_mut().zip(h.iter_mut()) {
-            let s = dc[k];
-            relax(dc, hc, &snaps.col_d, &snaps.col_h, s);
-        }
-    }
-}
-
-/// The parts of row tile `q` in `lo..hi`, as `(first row, end row)`.
-fn tile_part(q: usize, lo: usize, hi: usize) -> (usize, usize) {
-    ((q * TILE).max(lo), ((q + 1) * TILE).min(hi))
-}
-
-/// Steps `kb..ke` on columns outside the panel: each column's panel rows first (they give
-/// `D[k][j]` at step `k`), then its other rows, a row panel at a time, against the snapshots.
-#[inline(always)]
-fn off_panel(d: &mut [&mut [f32]], h: &mut [&mut [u32]], snaps: &Snapshots) {
-    let (kb, ke, n, b) = (snaps.kb, snaps.ke, snaps.n, snaps.steps());
-    let (k_first, k_last) = (kb / TILE, (ke - 1) / TILE);
-    // D[k][j] at step k for each column of this chunk, `b` per column.
-    let mut at_step = vec![f32::INFINITY; b * d.len()];
-    for ((dj, hj), s) in d.iter_mut().zip(h.iter_mut()).zip(at_step.chunks_exact_mut(b)) {
-        for t in 0..b {
-            s[t] = dj[kb + t];
-            for q in k_first..=k_last {
-                let (r, e) = tile_part(q, kb, ke);
-                let (sd, sh) = snaps.tile(q);
-                let at = t * TILE + r - q * TILE;
-                relax(&mut dj[r..e], &mut hj[r..e], &sd[at..at + e - r], &sh[at..at + e - r], s[t]);
-            }
-        }
-    }
-    let tiles = n.div_ceil(TILE);
-    for q0 in (0..tiles).step_by(ROW_PANEL / TILE) {
-        let q1 = (q0 + ROW_PANEL / TILE).min(tiles);
-        for ((dg, hg), sg) in d.chunks_mut(COLS).zip(h.chunks_mut(COLS)).zip(at_step.chunks(COLS * b)) {
-            for q in q0..q1 {
-                let (sd, sh) = snaps.tile(q);
-                for (lo, hi) in [(0, kb), (ke, n)] {
-                    let (r, e) = tile_part(q, lo, hi);
-                    if r >= e {
-                        continue;
-                    }
-                    if e - r == TILE && dg.len() == COLS {
-                        relax_tiles(dg, hg, r, sd, sh, sg, b);
-                        continue;
-                    }
-                    let off = r - q * TILE;
-                    for ((dj, hj), s) in dg.iter_mut().zip(hg.iter_mut()).zip(sg.chunks_exact(b)) {
-                        for (t, &st) in s.iter().enumerate() {
-                            let at = t * TILE + off;
-                            relax(&mut dj[r..e], &mut hj[r..e], &sd[at..at + e - r], &sh[at..at + e - r], st);
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Rows `r..r + TILE` of `COLS` columns through every step of the block, held in registers:
-/// `d[c][i] ← min(d[c][i], sd[t][i] + s[c][t])`, hops alike, with `sd`, `sh` the tile's
-/// snapshots and `s` the columns' `D[k][j]` at each step (`b` per column). A min-plus rank-1
-/// update per step, as a matrix-multiply kernel does it; `s = +∞` needs no skip (the sum
-/// stays `+∞`, which never wins). One local array per column (not an array of them), so that
-/// LLVM keeps each in registers.
-#[inline(always)]
-fn relax_tiles(
-    d: &mut [&mut [f32]],
-    h: &mut [&mut [u32]],
-    r: usize,
-    sd: &[f32],
-    sh: &[u32],
-    s: &[f32],
-    b: usize,
-) {
-    let tile = |c: usize| -> ([f32; TILE], [u32; TILE]) {
-        (d[c][r..r + TILE].try_into().expect("a tile"), h[c][r..r + TILE].try_into().expect("a tile"))
-    };
-    let ((mut d0, mut h0), (mut d1, mut h1), (mut d2, mut h2), (mut d3, mut h3)) =
-        (tile(0), tile(1), tile(2), tile(3));
-    let (s0, s1, s2, s3) = (&s[..b], &s[b..2 * b], &s[2 * b..3 * b], &s[3 * b..4 * b]);
-    let snaps = sd.chunks_exact(TILE).zip(sh.chunks_exact(TILE));
-    for (((((sd, sh), &a0), &a1), &a2), &a3) in snaps.zip(s0).zip(s1).zip(s2).zip(s3) {
-        let (sd, sh): (&[f32; TILE], &[u32; TILE]) =
-            (sd.try_into().expect("a tile"), sh.try_into().expect("a tile"));
-        relax_lanes(&mut d0, &mut h0, sd, sh, a0);
-        relax_lanes(&mut d1, &mut h1, sd, sh, a1);
-        relax_lanes(&mut d2, &mut h2, sd, sh, a2);
-        relax_lanes(&mut d3, &mut h3, sd, sh, a3);
-    }
-    for (c, (dt, ht)) in [(d0, h0), (d1, h1), (d2, h2), (d3, h3)].iter().enumerate() {
-        d[c][r..r + TILE].copy_from_slice(dt);
-        h[c][r..r + TILE].copy_from_slice(ht);
-    }
-}
-
-/// One step on one tile: `d[i] ← min(d[i], sd[i] + s)`, `k`'s hop where that is strictly shorter.
-#[inline(always)]
-fn relax_lanes(d: &mut [f32; TILE], h: &mut [u32; TILE], sd: &[f32; TILE], sh: &[u32; TILE], s: f32) {
-    for i in 0..TILE {
-        let x = sd[i] + s;
-        let better = ((x < d[i]) as u32).wrapping_neg();
-        d[i] = f32::from_bits((x.to_bits() & better) | (d[i].to_bits() & !better));
-        h[i] = (sh[i] & better) | (h[i] & !better);
-    }
-}
-
-/// One step on one column slice: `dj[i] ← min(dj[i], dk[i] + s)` with `s = D[k][j]`, taking
-/// `k`'s next hop where the path through `k` is strictly shorter (strict, so zero-weight cycles
-/// never replace a hop).
-#[inline(always)]
-fn relax(dj: &mut [f32], hj: &mut [u32], dk: &[f32], hk: &[u32], s: f32) {
-    if s == f32::INFINITY {
-        return;
-    }
-    let m = dj.len();
-    let (hj, dk, hk) = (&mut hj[..m], &dk[..m], &hk[..m]);
-    for i in 0..m {
-        let c = dk[i] + s;
-        let d = dj[i];
-        // An all-ones mask where the path through k wins: LLVM vectorises these bit selects,
-        // while `if better { hk[i] } else { hj[i] }` stays scalar.
-        let better = ((c < d) as u32).wrapping_neg();
-        dj[i] = f32::from_bits((c.to_bits() & better) | (d.to_bits() & !better));
-        hj[i] = (hk[i] & better) | (hj[i] & !better);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
@@ -444,13 +552,15 @@ mod tests {
         }
     }
 
-    /// Weights with a zero diagonal: a share missing, some zero, the rest real in [0, 10).
+    /// Weights with a zero diagonal: a share missing, some `+0` and some `−0`, the rest real in
+    /// [0, 10).
     fn weights(max_n: usize) -> impl Strategy<Value = Mat<f32>> {
         (1..=max_n).prop_flat_map(|n| {
             prop::collection::vec((0u8..10, 0.0f32..10.0), n * n).prop_map(move |cells| {
                 Mat::from_fn(n, n, |i, j| match cells[i * n + j] {
                     _ if i == j => 0.0,
-                    (0..=3, _) => INF,
+                    (0..=2, _) => INF,
+                    (3, _) => -0.0,
                     (4, _) => 0.0,
                     (_, x) => x,
                 })
