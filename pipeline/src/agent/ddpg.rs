@@ -409,8 +409,14 @@ impl Agent for Ddpg {
         let before = self.critic_opt.snapshot();
         self.critic_opt.backward_step(&critic_loss);
 
+        // The actor's loss needs gradients through the critic's activations, not for its
+        // weights: the critic is frozen while the graph is built, which skips one matrix
+        // product per critic layer in the backward pass (and leaves the actor's gradients as
+        // they were, bit for bit).
+        self.critic_vs.freeze();
         let pi = self.actor.forward(&x).tanh();
         let q_pi = self.q(&self.critic, &Tensor::cat(&[&x, &pi], 1));
+        self.critic_vs.unfreeze();
         let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
         let actor =
             finite_loss("DDPG actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
