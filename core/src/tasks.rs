@@ -203,7 +203,11 @@ pub struct Preset {
 /// The benchmark mazes: gymnasium-robotics' U, medium and large maps (`maze_map`s of
 /// `gymnasium_robotics/envs/maze/maps.py`, the D4RL mazes), with the start and goal cells of
 /// D4RL's AntMaze evaluation, D4RL's AntMaze `maze_size_scaling` 4 and `max_episode_steps`
-/// 700 / 1000 / 1000, and gymnasium-robotics' success radius 0.45 (D4RL's is 0.5). PointMaze keeps its own cell side, δ and horizons with a
+/// 700 / 1000 / 1000, and gymnasium-robotics' success radius 0.45 (D4RL's is 0.5); and
+/// OGBench's medium, large and giant maps (`ogbench/locomaze/maze.py`: the first two are the
+/// D4RL mazes again), each with its `task1` start and goal, OGBench's `maze_unit` 4, the ant's
+/// `goal_tol` 0.5 and `max_episode_steps` 1000 (OGBench evaluates five start–goal tasks per
+/// maze; a preset marks the first). PointMaze keeps its own cell side, δ and horizons with a
 /// preset: gymnasium's point is a ball of radius 0.1 in cells of side 1, ours has radius 0.5.
 pub const PRESETS: &[Preset] = &[
     Preset {
@@ -241,6 +245,55 @@ pub const PRESETS: &[Preset] = &[
         ant_delta: 0.45,
         ant_horizon: 1000,
         source: "gymnasium-robotics LARGE_MAZE (AntMaze_Large; D4RL antmaze-large)",
+    },
+    Preset {
+        name: "ogbench-medium",
+        rows: &[
+            "11111111", "1r011001", "10010001", "11000111", "10010001", "10100101", "100010g1", "11111111",
+        ],
+        ant_scale: 4.0,
+        ant_delta: 0.5,
+        ant_horizon: 1000,
+        source: "OGBench antmaze-medium-v0 (locomaze/maze.py `medium`, task1 (1, 1) → (6, 6))",
+    },
+    Preset {
+        name: "ogbench-large",
+        rows: &[
+            "111111111111",
+            "1r0001000001",
+            "101101010101",
+            "100000010001",
+            "101111011101",
+            "100101000001",
+            "110101010111",
+            "1001000100g1",
+            "111111111111",
+        ],
+        ant_scale: 4.0,
+        ant_delta: 0.5,
+        ant_horizon: 1000,
+        source: "OGBench antmaze-large-v0 (locomaze/maze.py `large`, task1 (1, 1) → (7, 10))",
+    },
+    Preset {
+        name: "ogbench-giant",
+        rows: &[
+            "1111111111111111",
+            "1r10000001100001",
+            "1010110101001101",
+            "1000100100010001",
+            "1011101111110101",
+            "1000100010000101",
+            "1110101001010111",
+            "1000100100010001",
+            "1010101111110101",
+            "1011100010001101",
+            "10000010001000g1",
+            "1111111111111111",
+        ],
+        ant_scale: 4.0,
+        ant_delta: 0.5,
+        ant_horizon: 1000,
+        source: "OGBench antmaze-giant-v0 (locomaze/maze.py `giant`, task1 (1, 1) → (10, 14))",
     },
 ];
 
@@ -459,7 +512,16 @@ mod tests {
         let rows = LayoutSpec::Rows(vec!["r".into()]);
         let both = MazeOptions { preset: Some("gymnasium-u"), layout: Some(&rows), ..Default::default() };
         assert!(MazeTask::antmaze().with_options(&both, 1.0).unwrap_err().to_string().contains("give one"));
-        let err = preset("ogbench-giant").unwrap_err().to_string();
-        assert!(err.contains("the presets are: gymnasium-u, gymnasium-medium, gymnasium-large"), "{err}");
+        let err = preset("ogbench-huge").unwrap_err().to_string();
+        assert!(
+            err.contains("the presets are: gymnasium-u, gymnasium-medium, gymnasium-large, ogbench-medium"),
+            "{err}"
+        );
+        // OGBench's giant maze and its task1 goal, 9 rows down and 13 columns right of the start.
+        let giant = MazeOptions { preset: Some("ogbench-giant"), ..Default::default() };
+        let ant = MazeTask::antmaze().with_options(&giant, 1.0).unwrap();
+        assert_eq!((ant.maze.layout().rows(), ant.maze.layout().cols()), (12, 16));
+        assert_eq!((ant.delta, ant.test_horizon), (0.5, 1000));
+        assert_eq!(ant.maze.test_goal(), [52.0, 36.0]);
     }
 }
