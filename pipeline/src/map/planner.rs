@@ -96,20 +96,34 @@ pub fn build_map(
     };
     let (obs, goals) = (rows(&cand_obs, od), rows(&cand_goal, gd));
     let sources = picked.iter().map(|&i| cand_src[i]).collect();
+    let estimates = landmark_estimates(agent, k, &obs, &goals, kind, cfg.precision)?;
+    let (kept, paths) = connect(&estimates, cfg)?;
+    Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
+}
 
-    // Row i·k + j asks for d(l_i, l_j): landmark i's observation with landmark j's goal.
+/// The network's distance estimates `d(l_i, l_j)` between `k` landmarks given by their
+/// observations (`k · obs_dim` values) and achieved goals (`k · goal_dim`): one batched call of
+/// `k²` rows, row `i·k + j` landmark `i`'s observation with landmark `j`'s goal.
+pub fn landmark_estimates(
+    agent: &dyn Agent,
+    k: usize,
+    obs: &[f32],
+    goals: &[f32],
+    kind: DistanceKind,
+    precision: Precision,
+) -> Result<Weights> {
+    let od = obs.len() / k.max(1);
+    let gd = goals.len() / k.max(1);
     let mut pair_obs = Vec::with_capacity(k * k * od);
     let mut pair_goal = Vec::with_capacity(k * k * gd);
     for i in 0..k {
         for _ in 0..k {
             pair_obs.extend_from_slice(&obs[i * od..(i + 1) * od]);
         }
-        pair_goal.extend_from_slice(&goals);
+        pair_goal.extend_from_slice(goals);
     }
-    let d = distances(agent, &pair_obs, &pair_goal, kind, cfg.precision)?;
-    let estimates = Weights::from_row_major(k, &d)?;
-    let (kept, paths) = connect(&estimates, cfg)?;
-    Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
+    let d = distances(agent, &pair_obs, &pair_goal, kind, precision)?;
+    Weights::from_row_major(k, &d)
 }
 
 /// The graph a planner trusts from landmark distance `estimates`: edges raised to `min_edge`,
