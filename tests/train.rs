@@ -287,6 +287,82 @@ fn a_resume_with_a_changed_config_is_refused() {
 }
 
 #[test]
+fn a_fork_continues_exactly_as_its_source_would_have_and_records_what_changed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, source) = (tmp.path().join("whole"), tmp.path().join("source"));
+    let mut a = Trainer::open(&small_reach(&[]), &whole, false).unwrap();
+    a.run(None, &ProgressBar::hidden()).unwrap();
+    let mut s = Trainer::open(&small_reach(&[]), &source, false).unwrap();
+    s.run(Some(8), &ProgressBar::hidden()).unwrap();
+    drop(s);
+    let source_replay = replay_of(&source);
+
+    // Unchanged, forked at episode 4 (the source went on to 8): the fork ends as the whole run.
+    let same = tmp.path().join("same");
+    assert_eq!(train::fork::fork(&source, Some(4), &same, &small_reach(&[])).unwrap(), 4);
+    let mut f = Trainer::open(&small_reach(&[]), &same, true).unwrap();
+    assert_eq!(f.progress().episode, 4);
+    f.run(None, &ProgressBar::hidden()).unwrap();
+    assert_same_run(&same, &whole);
+    assert_same_learner(a.agent(), f.agent(), "reach2d");
+    let text = std::fs::read_to_string(same.join("config.toml")).unwrap();
+    assert!(
+        text.contains(&format!("# landmark.forked_from = {} at episode 4; changed: none", source.display())),
+        "{text}"
+    );
+    // The source is untouched: its checkpoints and replay as they were.
+    let kept: Vec<u64> = train::checkpoints(&source).unwrap().iter().map(|(e, _)| *e).collect();
+    assert_eq!(kept, [4, 8]);
+    assert_eq!(replay_of(&source), source_replay);
+
+    // Changed: the key is recorded, the saved config has it, and the learner goes elsewhere.
+    let lower = small_reach(&["ddpg.actor_lr=0.0002"]);
+    let changed = tmp.path().join("changed");
+    train::fork::fork(&source, None, &changed, &lower).unwrap();
+    let text = std::fs::read_to_string(changed.join("config.toml")).unwrap();
+    assert!(text.contains("at episode 8; changed: ddpg.actor_lr\n"), "{text}");
+    assert_eq!(ExperimentConfig::load_resolved(&changed).unwrap(), lower);
+    let mut g = Trainer::open(&lower, &changed, true).unwrap();
+    assert_eq!(g.progress().episode, 8);
+    g.run(None, &ProgressBar::hidden()).unwrap();
+    let (obs, goals) = probes("reach2d");
+    assert_ne!(
+        a.agent().values(&obs, &goals, Precision::F32).unwrap(),
+        g.agent().values(&obs, &goals, Precision::F32).unwrap(),
+        "the control: another learning rate from episode 8 on changes the learner"
+    );
+
+    // Into a folder that holds a run, or from a checkpoint the source does not keep: refused.
+    drop((f, g));
+    let err = train::fork::fork(&source, Some(4), &same, &small_reach(&[])).unwrap_err();
+    assert!(err.exit_code() == 2 && err.to_string().contains("already holds a run"), "{err}");
+    let err = train::fork::fork(&source, Some(6), &tmp.path().join("none"), &small_reach(&[])).unwrap_err();
+    assert!(err.to_string().contains("no checkpoint at episode 6 (it keeps: 4, 8)"), "{err}");
+}
+
+#[test]
+fn the_binary_forks_a_run_and_resumes_without_a_config() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (source, fork) = (tmp.path().join("source"), tmp.path().join("fork"));
+    let sets =
+        ["train.episodes=8", "train.checkpoint_every=4", "train.eval_every=4", "train.eval_episodes=1"];
+    let o = train_with(&reach_args(&source, false, &sets));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (src, out) = (source.to_str().unwrap(), fork.to_str().unwrap());
+    let o = train_bin(&["--fork-from", src, "--fork-at", "4", "--set", "ddpg.polyak=0.99", "--out", out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(train::latest_checkpoint(&fork).unwrap().0, 8, "the fork trained on to the budget");
+    assert_eq!(ExperimentConfig::load_resolved(&fork).unwrap().ddpg().polyak, 0.99);
+    // More episodes, from the run's own config.
+    let o = train_bin(&["--out", out, "--resume", "--set", "train.episodes=12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(train::latest_checkpoint(&fork).unwrap().0, 12);
+    // A missing config with neither flag is a usage error.
+    let o = train_bin(&["--out", out]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
 fn a_run_stopped_on_request_between_evaluations_resumes_exactly() {
     let tmp = tempfile::tempdir().unwrap();
     let (whole, split) = (tmp.path().join("whole"), tmp.path().join("split"));

@@ -190,6 +190,15 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
     Table::try_from(&full).expect("the default config serialises to TOML")
 });
 
+/// Where a run came from (this binary's provenance), as the comment lines that open its
+/// `config.toml`: the file's values stay the config alone.
+fn provenance_lines() -> String {
+    landmark_core::provenance::entries()
+        .iter()
+        .map(|(k, v)| format!("# {k} = {}\n", v.replace('\n', " ")))
+        .collect()
+}
+
 impl ExperimentConfig {
     /// Load the config file at `path` with budget profile `profile` (one of [`PROFILES`]) and
     /// `--set key=value` overrides applied in order.
@@ -244,11 +253,20 @@ impl ExperimentConfig {
     /// provenance (`# landmark.revision = …`, [`landmark_core::provenance::entries`]). Only `train.warm_start` may be
     /// absent, when it is unset (TOML has no null).
     pub fn save_resolved(&self, run: &Path) -> Result<()> {
-        // Where the run came from, as comments: the file's values stay the config alone.
-        let mut text: String = landmark_core::provenance::entries()
-            .iter()
-            .map(|(k, v)| format!("# {k} = {}\n", v.replace('\n', " ")))
-            .collect();
+        let text = provenance_lines() + &self.to_toml()?;
+        table::write_file_atomic(&Self::resolved_path(run), text.as_bytes())
+    }
+
+    /// Save this config as the resolved config of `run`, forked from run `from` at checkpoint
+    /// `episode` with the keys `changed` differing from `from`'s: this binary's provenance, a
+    /// line naming the fork, then the values.
+    pub fn save_forked(&self, run: &Path, from: &Path, episode: u64, changed: &[String]) -> Result<()> {
+        let mut text = provenance_lines();
+        let changed = if changed.is_empty() { "none".to_string() } else { changed.join(", ") };
+        text.push_str(&format!(
+            "# landmark.forked_from = {} at episode {episode}; changed: {changed}\n",
+            from.display()
+        ));
         text.push_str(&self.to_toml()?);
         table::write_file_atomic(&Self::resolved_path(run), text.as_bytes())
     }

@@ -11,9 +11,10 @@ use landmark::stages::train::Trainer;
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Experiment config, e.g. experiments/reach2d.toml.
-    #[arg(long)]
-    config: PathBuf,
+    /// Experiment config, e.g. experiments/reach2d.toml. Without it, `--resume` continues with
+    /// the run's own `config.toml` and `--fork-from` starts from the source run's.
+    #[arg(long, required_unless_present_any = ["resume", "fork_from"])]
+    config: Option<PathBuf>,
     /// Budget profile from the config.
     #[arg(long, default_value = "quick", value_parser = landmark::config::PROFILES.to_vec())]
     profile: String,
@@ -24,16 +25,33 @@ struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Continue from the last checkpoint in the run folder.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "fork_from")]
     resume: bool,
+    /// Start `--out` from this run's checkpoint (`--fork-at`, else its latest) with the source
+    /// run's config and the `--set` overrides, e.g. a lower learning rate from 1M steps on; the
+    /// replay is hard-linked, the source is not touched.
+    #[arg(long, conflicts_with = "config")]
+    fork_from: Option<PathBuf>,
+    /// The source checkpoint's episode for `--fork-from`.
+    #[arg(long, requires = "fork_from")]
+    fork_at: Option<u64>,
 }
 
 fn main() {
     let args: Args = landmark::cli::parse();
     landmark::cli::run(|| {
-        let config = ExperimentConfig::load(&args.config, &args.profile, &args.config_flags.overrides())?;
+        let overrides = args.config_flags.overrides();
+        let config = match (&args.config, &args.fork_from) {
+            (Some(path), _) => ExperimentConfig::load(path, &args.profile, &overrides)?,
+            (None, Some(from)) => ExperimentConfig::load_resolved_with(from, &overrides)?,
+            (None, None) => ExperimentConfig::load_resolved_with(&args.out, &overrides)?,
+        };
         landmark::run::set_threads(config.train.threads);
-        let mut trainer = Trainer::open(&config, &args.out, args.resume)?;
+        if let Some(from) = &args.fork_from {
+            let at = landmark::run::fork::fork(from, args.fork_at, &args.out, &config)?;
+            tracing::info!("forked {} at episode {at} into {}", from.display(), args.out.display());
+        }
+        let mut trainer = Trainer::open(&config, &args.out, args.resume || args.fork_from.is_some())?;
         trainer.stop_on(landmark::cli::stop_flag()?);
         let bar = landmark::cli::progress(config.train.episodes, "episodes");
         let s = trainer.run(None, &bar)?;

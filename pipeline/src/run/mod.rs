@@ -1,6 +1,7 @@
 //! A run folder: its layout (`landmark_core::layout`, re-exported here: [`checkpoint_dir`],
 //! [`map_dir`], ...), how to open a checkpoint's learner and replay ([`load`]), and the lock
-//! that keeps two writers off one folder ([`lock`]).
+//! that keeps two writers off one folder ([`lock`]), and a run started from another's
+//! checkpoint ([`fork`]).
 //!
 //! ```text
 //! RUN/config.toml                the resolved config (every value explicit)
@@ -14,6 +15,7 @@
 //!                                 with --out NAME.parquet: NAME.parquet, NAME-i-of-n.parquet)
 //! RUN/.lock                      the run-folder lock
 //! ```
+pub mod fork;
 pub mod load;
 pub mod lock;
 
