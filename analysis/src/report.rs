@@ -34,8 +34,9 @@ pub const CURVES: &[&str] = &[
     "antmaze-large",
     "antmaze-large-dense",
 ];
-/// Experiments without a HER twin; their setting variants (`<exp>-<variant>`) have none either.
-const NO_HER: &[&str] = &["fourroom", "antmaze-large", "antmaze-large-dense"];
+/// Experiments without a HER twin yet; their setting variants (`<exp>-<variant>`) have none
+/// either. (Large AntMaze's HER-alone run is issue 34's; drop these once it lands.)
+const NO_HER: &[&str] = &["antmaze-large", "antmaze-large-dense"];
 
 /// Whether experiment `name` has a HER-alone twin `<name>-her` to draw beside it.
 fn has_her_twin(name: &str) -> bool {
@@ -1848,9 +1849,11 @@ mod tests {
     fn variants_of_experiments_without_her_have_no_twin() {
         assert!(has_her_twin("antmaze") && has_her_twin("antmaze-complex") && has_her_twin("pointmaze"));
         assert!(!has_her_twin("antmaze-large") && !has_her_twin("antmaze-large-l2-0"));
-        assert!(!has_her_twin("fourroom-small") && !has_her_twin("antmaze-large-dense"));
+        assert!(!has_her_twin("antmaze-large-dense-l2-0") && !has_her_twin("antmaze-large-dense"));
+        // FourRoom has its HER twin (`fourroom-her`), drawn beside it.
+        assert!(has_her_twin("fourroom") && has_her_twin("fourroom-small"));
         // A name that merely shares a prefix is not a variant.
-        assert!(has_her_twin("fourrooms") && has_her_twin("antmaze-larger"));
+        assert!(has_her_twin("antmaze-larger"));
     }
 
     #[test]
