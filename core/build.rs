@@ -8,6 +8,10 @@ use std::process::Command;
 
 fn git(args: &[&str]) -> Option<String> {
     let out = Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().ok()?;
+    if !out.status.success() {
+        let why = String::from_utf8_lossy(&out.stderr);
+        println!("cargo:warning=git {} failed: {}", args.join(" "), why.trim());
+    }
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
@@ -21,14 +25,22 @@ fn main() {
     };
     println!("cargo:rustc-env=LANDMARK_GIT_REVISION={}", revision.as_deref().unwrap_or("unknown"));
     println!("cargo:rustc-env=LANDMARK_GIT_DIRTY={}", dirty.as_deref().unwrap_or("unknown"));
-    if let Some(git_dir) = git(&["rev-parse", "--absolute-git-dir"]) {
-        let dir = Path::new(&git_dir);
-        for file in ["HEAD", "index"] {
-            println!("cargo:rerun-if-changed={}", dir.join(file).display());
+    match git(&["rev-parse", "--absolute-git-dir"]) {
+        Some(git_dir) => {
+            let dir = Path::new(&git_dir);
+            for file in ["HEAD", "index"] {
+                println!("cargo:rerun-if-changed={}", dir.join(file).display());
+            }
+            if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
+                println!("cargo:rerun-if-changed={}", dir.join(branch).display());
+            }
         }
-        if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
-            println!("cargo:rerun-if-changed={}", dir.join(branch).display());
-        }
+        // Git failed (or this is no checkout): watch where the workspace's HEAD would be, so a
+        // build once git works again records the revision instead of keeping `unknown`.
+        None => println!(
+            "cargo:rerun-if-changed={}",
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../.git/HEAD").display()
+        ),
     }
     println!("cargo:rerun-if-changed=build.rs");
 }
