@@ -1,11 +1,13 @@
 //! DDPG update throughput: the same update as bench/ddpg_update.py (3 × 256 ReLU actor and
 //! critic, batch 256, obs 10 / goal 3 / action 4), timed as the best of 3 runs of 500 updates.
 //!
-//! `cargo bench --bench ddpg_update [-- THREADS]` (default 2 threads).
+//! `cargo bench --bench ddpg_update [-- THREADS]` (default 2 threads). The update also runs in
+//! mixed bfloat16 (`ddpg.update_precision = "bf16"`) beside it, where the CPU has bfloat16
+//! natively (or always with `BENCH_BF16=1`).
 use std::time::Instant;
 
-use landmark::agent::DdpgConfig;
 use landmark::agent::{Agent, ddpg::Ddpg};
+use landmark::agent::{DdpgConfig, Precision};
 use landmark::env::{ActionSpace, BoxSpace, EnvSpec, RewardKind};
 use landmark::replay::{ActionKind, Batch, BatchActions};
 use rand::Rng as _;
@@ -23,7 +25,6 @@ fn main() {
     println!("{}", common::machine());
     let threads: i32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(2);
     tch::set_num_threads(threads);
-    tch::manual_seed(0);
     let spec = EnvSpec {
         name: "bench".into(),
         observation: BoxSpace::uniform(OBS, -10.0, 10.0),
@@ -34,9 +35,35 @@ fn main() {
         delta: 0.05,
         reward: RewardKind::Sparse,
     };
-    // Normalisation is off in the Python reference, so it is off here too.
-    let cfg = DdpgConfig { hidden: vec![256, 256, 256], normalize: false, ..DdpgConfig::default() };
-    let mut agent = Ddpg::new(&cfg, &spec, 0.98, tch::Device::Cpu).expect("ddpg");
+    let mut precisions = vec![Precision::F32];
+    if Precision::Auto.on_this_cpu() == Precision::Bf16 || std::env::var_os("BENCH_BF16").is_some() {
+        precisions.push(Precision::Bf16);
+    }
+    for precision in precisions {
+        // Normalisation is off in the Python reference, so it is off here too.
+        let cfg = DdpgConfig {
+            hidden: vec![256, 256, 256],
+            normalize: false,
+            update_precision: precision,
+            ..DdpgConfig::default()
+        };
+        let best = time_updates(&cfg, &spec);
+        let label = match precision {
+            Precision::F32 => String::new(),
+            p => format!(", {p:?} updates"),
+        };
+        println!(
+            "rust-tch threads={threads}{label}: {:.3} ms/update (best of 3 x {})",
+            best * 1e3,
+            common::sized(UPDATES, 2)
+        );
+    }
+}
+
+/// Seconds per update of a learner with `cfg` on a fixed random batch: best of 3 runs.
+fn time_updates(cfg: &DdpgConfig, spec: &EnvSpec) -> f64 {
+    tch::manual_seed(0);
+    let mut agent = Ddpg::new(cfg, spec, 0.98, tch::Device::Cpu).expect("ddpg");
 
     let mut r = landmark::rng::rng(0, 0);
     let mut noise = |n: usize| (0..n).map(|_| r.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
@@ -59,5 +86,5 @@ fn main() {
         }
         best = best.min(t0.elapsed().as_secs_f64() / updates as f64);
     }
-    println!("rust-tch threads={threads}: {:.3} ms/update (best of 3 x {updates})", best * 1e3);
+    best
 }

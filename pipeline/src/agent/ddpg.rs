@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor, nn, nn::Module};
 
 use super::adam::Adam;
-use super::mlp::{Bf16Copies, bf16_copy, mlp};
+use super::mlp::{Bf16Copies, Layers, bf16_copy, mlp};
 use super::normalizer::Normalizer;
 use super::tensors::{self, rows};
 use super::{
@@ -44,6 +44,10 @@ pub struct DdpgConfig {
     /// Both learning rates halve every this many updates (0 = constant), as the authors halve
     /// theirs every 3,000 episodes.
     pub lr_halve_every: u64,
+    /// The precision of the updates' matrix products: `f32`, or `bf16` (mixed precision: bfloat16
+    /// products and activations, `f32` weights, gradients, Adam and losses), or `auto` (bf16
+    /// where the CPU has it natively). Acting and the planner are unaffected.
+    pub update_precision: Precision,
     /// Largest global gradient norm of each network's loss, scaled down to it before the
     /// Adam step (0 = off); the authors clip both at 0.8 (`ddpg_agent.py`, `clip_grad_norm_`).
     pub grad_clip: f64,
@@ -82,6 +86,7 @@ impl Default for DdpgConfig {
             actor_lr: 1e-3,
             critic_lr: 1e-3,
             lr_halve_every: 0,
+            update_precision: Precision::F32,
             grad_clip: 0.0,
             polyak: 0.95,
             target_update_every: 1,
@@ -156,6 +161,18 @@ pub struct Ddpg {
     critic_opt: Adam,
     state: DdpgState,
     bf16: Bf16Copies,
+    /// The four networks' layers for bfloat16 updates (actor, actor target, critic, critic
+    /// target), when `update_precision` resolves to bf16 on this CPU.
+    bf16_layers: Option<[Layers; 4]>,
+}
+
+/// The four networks, in the order of [`Ddpg`]'s `bf16_layers`.
+#[derive(Clone, Copy)]
+enum Net {
+    Actor,
+    ActorTarget,
+    Critic,
+    CriticTarget,
 }
 
 /// The parts of a DDPG learner that are not tensors, saved as JSON in checkpoints.
@@ -208,6 +225,18 @@ impl Ddpg {
         let mut critic_opt = Adam::new(critic_vs.trainable_variables(), cfg.critic_lr);
         actor_opt.max_grad_norm = cfg.grad_clip;
         critic_opt.max_grad_norm = cfg.grad_clip;
+        let bf16_layers = match cfg.update_precision.on_this_cpu() {
+            Precision::Bf16 => {
+                let (a, c) = (cfg.hidden.len() + 1, cfg.critic_widths().len() + 1);
+                Some([
+                    Layers::of(&actor_vs, a)?,
+                    Layers::of(&actor_target_vs, a)?,
+                    Layers::of(&critic_vs, c)?,
+                    Layers::of(&critic_target_vs, c)?,
+                ])
+            }
+            _ => None,
+        };
         Ok(Ddpg {
             cfg: cfg.clone(),
             gamma,
@@ -233,6 +262,7 @@ impl Ddpg {
                 updates: 0,
             },
             bf16: Bf16Copies::default(),
+            bf16_layers,
         })
     }
 
@@ -302,7 +332,21 @@ impl Ddpg {
 
     /// `Q` of `critic` on `[obs, goal, action]` rows, in `f32` whatever the weights' kind.
     fn q(&self, critic: &nn::Sequential, input: &Tensor) -> Tensor {
-        let out = critic.forward(input).to_kind(Kind::Float);
+        self.head(critic.forward(input))
+    }
+
+    /// Network `which` on `x` in the updates' precision.
+    fn update_forward(&self, which: Net, x: &Tensor) -> Tensor {
+        match &self.bf16_layers {
+            Some(layers) => layers[which as usize].forward_bf16(x),
+            None => [&self.actor, &self.actor_target, &self.critic, &self.critic_target][which as usize]
+                .forward(x),
+        }
+    }
+
+    /// `Q` from the critic's raw output, in `f32`.
+    fn head(&self, out: Tensor) -> Tensor {
+        let out = out.to_kind(Kind::Float);
         match self.cfg.critic_head {
             CriticHead::Q => out,
             CriticHead::Distance => ((out * self.gamma.ln()).exp() - 1.0) / (1.0 - self.gamma),
@@ -392,15 +436,16 @@ impl Agent for Ddpg {
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
         let target = tch::no_grad(|| {
-            let a_next = self.actor_target.forward(&x_next).tanh();
-            let q_next = self.q(&self.critic_target, &Tensor::cat(&[&x_next, &a_next], 1));
+            let a_next = self.update_forward(Net::ActorTarget, &x_next).tanh();
+            let q_next =
+                self.head(self.update_forward(Net::CriticTarget, &Tensor::cat(&[&x_next, &a_next], 1)));
             td_target(r, q_next, self.gamma, self.cfg.clip_target)
         });
-        let q = self.q(&self.critic, &Tensor::cat(&[&x, &a], 1));
+        let q = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&x, &a], 1)));
         let mut critic_loss = (q - target).square().mean(None);
         if self.cfg.next_goal_loss > 0.0 {
             let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
-            let q_reached = self.q(&self.critic, &Tensor::cat(&[&reached, &a], 1));
+            let q_reached = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&reached, &a], 1)));
             critic_loss += q_reached.square().mean(None) * self.cfg.next_goal_loss;
         }
         let critic = finite_loss("DDPG critic", &critic_loss)?;
@@ -414,8 +459,8 @@ impl Agent for Ddpg {
         // product per critic layer in the backward pass (and leaves the actor's gradients as
         // they were, bit for bit).
         self.critic_vs.freeze();
-        let pi = self.actor.forward(&x).tanh();
-        let q_pi = self.q(&self.critic, &Tensor::cat(&[&x, &pi], 1));
+        let pi = self.update_forward(Net::Actor, &x).tanh();
+        let q_pi = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&x, &pi], 1)));
         self.critic_vs.unfreeze();
         let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
         let actor =
@@ -594,6 +639,40 @@ mod tests {
             let (ea, eb) = (next_goal_error(&a, &batch), next_goal_error(&b, &batch));
             assert!(ea < 0.2 * eb, "with the term {ea}, without {eb}");
         }
+    }
+
+    #[test]
+    fn bf16_updates_follow_the_f32_ones_within_bfloat16_rounding() {
+        let (spec, batch) = reach2d_batch();
+        let f32_cfg = DdpgConfig::default();
+        let bf16_cfg = DdpgConfig { update_precision: Precision::Bf16, ..f32_cfg.clone() };
+        let mut a = Ddpg::new(&f32_cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let mut b = Ddpg::new(&bf16_cfg, &spec, 0.98, Device::Cpu).unwrap();
+        assert!(a.bf16_layers.is_none() && b.bf16_layers.is_some());
+        for (to, from) in [
+            (&mut b.actor_vs, &a.actor_vs),
+            (&mut b.actor_target_vs, &a.actor_target_vs),
+            (&mut b.critic_vs, &a.critic_vs),
+            (&mut b.critic_target_vs, &a.critic_target_vs),
+        ] {
+            to.copy(from).unwrap();
+        }
+        let (obs, goals) = (&batch.obs, &batch.goal);
+        let before = a.values(obs, goals, Precision::F32).unwrap();
+        let (mut la, mut lb) = (Vec::new(), Vec::new());
+        for _ in 0..20 {
+            la.push(a.update(&batch).unwrap().critic);
+            lb.push(b.update(&batch).unwrap().critic);
+        }
+        // The same losses to bfloat16's ~3 significant digits at first, not bit for bit.
+        assert!((la[0] - lb[0]).abs() < 0.02 * la[0].abs(), "first critic loss f32 {} bf16 {}", la[0], lb[0]);
+        assert_ne!(la, lb, "the bf16 updates ran in bf16");
+        // After 20 updates both moved the values the same way, to within a small share of the move.
+        let (va, vb) =
+            (a.values(obs, goals, Precision::F32).unwrap(), b.values(obs, goals, Precision::F32).unwrap());
+        let moved: f32 = va.iter().zip(&before).map(|(x, y)| (x - y).abs()).sum();
+        let apart: f32 = va.iter().zip(&vb).map(|(x, y)| (x - y).abs()).sum();
+        assert!(moved > 0.0 && apart < 0.2 * moved, "moved {moved}, f32 and bf16 apart {apart}");
     }
 
     #[test]

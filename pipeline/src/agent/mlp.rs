@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: linear layers with ReLU between them.
 use std::cell::RefCell;
 
-use tch::nn;
+use tch::{Kind, Tensor, nn};
 
 use crate::error::{Error, Result};
 
@@ -15,6 +15,42 @@ pub fn mlp(path: &nn::Path, input: i64, hidden: &[i64], output: i64) -> nn::Sequ
         width = *h;
     }
     seq.add(nn::linear(path / format!("l{}", hidden.len()), width, output, Default::default()))
+}
+
+/// The linear layers of an [`mlp`] (weights and biases, shared with its `VarStore`), for a
+/// forward pass in another precision.
+#[derive(Debug)]
+pub struct Layers(Vec<(Tensor, Tensor)>);
+
+impl Layers {
+    /// The `layers` linear layers `l0`, `l1`, … of the MLP built on `vs.root()`.
+    pub fn of(vs: &nn::VarStore, layers: usize) -> Result<Layers> {
+        let vars = vs.variables();
+        let get = |name: String| {
+            vars.get(&name)
+                .map(Tensor::shallow_clone)
+                .ok_or_else(|| Error::input(format!("the network has no `{name}`")))
+        };
+        (0..layers)
+            .map(|i| Ok((get(format!("l{i}.weight"))?, get(format!("l{i}.bias"))?)))
+            .collect::<Result<_>>()
+            .map(Layers)
+    }
+
+    /// The MLP's forward pass with its matrix products in bfloat16: the input and each layer's
+    /// weight and bias are cast (casts are differentiable, so gradients reach the `f32` weights
+    /// in `f32`), the ReLUs run on bfloat16 and the output comes back as `f32`. Mixed precision
+    /// as PyTorch's CPU autocast does it, which tch does not reach (its `autocast` is CUDA's).
+    pub fn forward_bf16(&self, x: &Tensor) -> Tensor {
+        let mut h = x.to_kind(Kind::BFloat16);
+        for (i, (w, b)) in self.0.iter().enumerate() {
+            h = h.linear(&w.to_kind(Kind::BFloat16), Some(b.to_kind(Kind::BFloat16)));
+            if i + 1 < self.0.len() {
+                h = h.relu();
+            }
+        }
+        h.to_kind(Kind::Float)
+    }
 }
 
 /// bfloat16 copies of a learner's networks for the planner's distance calls, made on first use
