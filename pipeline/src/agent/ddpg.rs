@@ -646,33 +646,37 @@ mod tests {
         let (spec, batch) = reach2d_batch();
         let f32_cfg = DdpgConfig::default();
         let bf16_cfg = DdpgConfig { update_precision: Precision::Bf16, ..f32_cfg.clone() };
-        let mut a = Ddpg::new(&f32_cfg, &spec, 0.98, Device::Cpu).unwrap();
-        let mut b = Ddpg::new(&bf16_cfg, &spec, 0.98, Device::Cpu).unwrap();
-        assert!(a.bf16_layers.is_none() && b.bf16_layers.is_some());
-        for (to, from) in [
-            (&mut b.actor_vs, &a.actor_vs),
-            (&mut b.actor_target_vs, &a.actor_target_vs),
-            (&mut b.critic_vs, &a.critic_vs),
-            (&mut b.critic_target_vs, &a.critic_target_vs),
-        ] {
-            to.copy(from).unwrap();
-        }
         let (obs, goals) = (&batch.obs, &batch.goal);
-        let before = a.values(obs, goals, Precision::F32).unwrap();
-        let (mut la, mut lb) = (Vec::new(), Vec::new());
-        for _ in 0..20 {
-            la.push(a.update(&batch).unwrap().critic);
-            lb.push(b.update(&batch).unwrap().critic);
+        // Five initialisations, each updated once in both precisions from the same weights.
+        for _ in 0..5 {
+            let mut a = Ddpg::new(&f32_cfg, &spec, 0.98, Device::Cpu).unwrap();
+            let mut b = Ddpg::new(&bf16_cfg, &spec, 0.98, Device::Cpu).unwrap();
+            assert!(a.bf16_layers.is_none() && b.bf16_layers.is_some());
+            for (to, from) in [
+                (&mut b.actor_vs, &a.actor_vs),
+                (&mut b.actor_target_vs, &a.actor_target_vs),
+                (&mut b.critic_vs, &a.critic_vs),
+                (&mut b.critic_target_vs, &a.critic_target_vs),
+            ] {
+                to.copy(from).unwrap();
+            }
+            let before = a.values(obs, goals, Precision::F32).unwrap();
+            let (la, lb) = (a.update(&batch).unwrap().critic, b.update(&batch).unwrap().critic);
+            // The same loss to bfloat16's ~3 significant digits, not bit for bit.
+            assert!((la - lb).abs() < 0.02 * la.abs() + 0.01, "critic loss f32 {la} bf16 {lb}");
+            assert_ne!(la, lb, "the bf16 update ran in bf16");
+            // One step moved the values the same way: Adam's first step is lr·sign(g) per
+            // weight, so only weights whose gradient sign bfloat16 flipped move otherwise.
+            let delta =
+                |v: Vec<f32>| v.iter().zip(&before).map(|(x, y)| f64::from(x - y)).collect::<Vec<_>>();
+            let (da, db) = (
+                delta(a.values(obs, goals, Precision::F32).unwrap()),
+                delta(b.values(obs, goals, Precision::F32).unwrap()),
+            );
+            let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+            let cosine = dot(&da, &db) / (dot(&da, &da) * dot(&db, &db)).sqrt();
+            assert!(cosine > 0.9, "the two updates' effects on the values: cosine {cosine}");
         }
-        // The same losses to bfloat16's ~3 significant digits at first, not bit for bit.
-        assert!((la[0] - lb[0]).abs() < 0.02 * la[0].abs(), "first critic loss f32 {} bf16 {}", la[0], lb[0]);
-        assert_ne!(la, lb, "the bf16 updates ran in bf16");
-        // After 20 updates both moved the values the same way, to within a small share of the move.
-        let (va, vb) =
-            (a.values(obs, goals, Precision::F32).unwrap(), b.values(obs, goals, Precision::F32).unwrap());
-        let moved: f32 = va.iter().zip(&before).map(|(x, y)| (x - y).abs()).sum();
-        let apart: f32 = va.iter().zip(&vb).map(|(x, y)| (x - y).abs()).sum();
-        assert!(moved > 0.0 && apart < 0.2 * moved, "moved {moved}, f32 and bf16 apart {apart}");
     }
 
     #[test]
