@@ -1,8 +1,8 @@
 //! How fast a landmark map goes stale while the networks train: the question behind
 //! `planner.refresh_every` (reuse a map for K episodes instead of rebuilding it each time).
 //!
-//! From the latest checkpoint of a run (`BENCH_RUN=<run folder>`: its config and checkpoint are
-//! copied, its replay shards hard-linked, into a temporary folder, so the run is not touched)
+//! From the latest checkpoint of a run (`BENCH_RUN=<run folder>`: forked into a temporary
+//! folder with `landmark::run::fork`, replay hard-linked, so the run is not touched)
 //! or, without one, a fresh run of `EXPERIMENT`'s paper config trained `WARM` episodes, it
 //! builds one map, then trains `BENCH_EPISODES` more episodes (default 20) one at a time and
 //! after each recomputes the network's distances between the same landmarks. Per episode since
@@ -24,32 +24,6 @@ mod common;
 
 /// Episodes a fresh run trains before its map is built (past the planner's warm-up).
 const WARM: u64 = 25;
-
-/// A copy of `run` in `to` that a trainer can resume: the config, the latest checkpoint, and
-/// hard links to the replay shards.
-fn copy_run(run: &Path, to: &Path) {
-    std::fs::create_dir_all(to.join("checkpoints")).expect("the copy's folders");
-    std::fs::copy(run.join("config.toml"), to.join("config.toml")).expect("the run's config");
-    let mut ckpts: Vec<_> = std::fs::read_dir(run.join("checkpoints"))
-        .expect("the run's checkpoints")
-        .map(|e| e.expect("a checkpoint entry").path())
-        .filter(|p| p.join("trainer.json").exists())
-        .collect();
-    ckpts.sort();
-    let last = ckpts.pop().expect("the run has a checkpoint");
-    let dest = to.join("checkpoints").join(last.file_name().expect("a checkpoint name"));
-    std::fs::create_dir_all(&dest).expect("the checkpoint copy");
-    for f in std::fs::read_dir(&last).expect("the checkpoint's files") {
-        let f = f.expect("a checkpoint file").path();
-        std::fs::copy(&f, dest.join(f.file_name().expect("a file name"))).expect("copying a checkpoint file");
-    }
-    std::fs::create_dir_all(to.join("replay")).expect("the replay folder");
-    for f in std::fs::read_dir(run.join("replay")).expect("the run's replay") {
-        let f = f.expect("a replay entry").path();
-        std::fs::hard_link(&f, to.join("replay").join(f.file_name().expect("a shard name")))
-            .expect("linking a replay shard");
-    }
-}
 
 /// The share of ordered pairs `i ≠ j` whose kept edge (finite after the τ clip) differs.
 fn flipped(a: &Weights, b: &Weights) -> f64 {
@@ -102,38 +76,24 @@ fn main() {
     let bar = ProgressBar::hidden();
     let (mut trainer, config) = match std::env::var_os("BENCH_RUN") {
         Some(src) => {
+            // A fork of the run at its latest checkpoint (replay hard-linked), with room for
+            // the measured episodes whatever budget the run had.
             let src = Path::new(&src);
-            copy_run(src, &run);
-            let mut config = ExperimentConfig::load_resolved(&run).expect("the run's config");
-            let mut trainer = Trainer::open(&config, &run, true).expect("resuming the copy");
-            // Room for the measured episodes, whatever budget the run had.
-            config.train.episodes = trainer.progress().episode + episodes;
-            drop(trainer);
-            trainer = Trainer::open(&config, &run, true).expect("resuming the copy with the longer budget");
-            println!("{}: from {} at episode {}", config.env, src.display(), trainer.progress().episode);
+            let (_, ckpt) = landmark::run::latest_checkpoint(src).expect("the run's latest checkpoint");
+            let at = landmark::run::read_progress(&ckpt).expect("its counters").episode;
+            let budget = format!("train.episodes={}", at + episodes);
+            let config = ExperimentConfig::load_resolved_with(src, &[budget]).expect("the run's config");
+            landmark::run::fork::fork(src, None, &run, &config).expect("a fork of the run");
+            let trainer = Trainer::open(&config, &run, true).expect("resuming the fork");
+            println!("{}: from {} at episode {at}", config.env, src.display());
             (trainer, config)
         }
         None => {
             let name = std::env::args().skip(1).find(|a| !a.starts_with('-')).unwrap_or("antmaze".into());
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../experiments/{name}.toml"));
             let warm = common::sized(WARM, 3);
-            let mut sets = vec![
-                format!("train.episodes={}", warm + episodes),
-                format!("train.eval_every={}", warm + episodes),
-                format!("train.checkpoint_every={}", warm + episodes),
-                "train.keep_every=0".to_string(),
-                "train.threads=1".to_string(),
-                format!("planner.warmup_episodes={}", warm.min(2)),
-            ];
-            if common::smoke() {
-                let tiny = [
-                    "train.updates_per_episode=2",
-                    "train.eval_episodes=1",
-                    "planner.eval_maps=1",
-                    "planner.landmarks=8",
-                ];
-                sets.extend(tiny.map(String::from));
-            }
+            let mut sets = common::fresh_run_overrides(warm + episodes);
+            sets.push(format!("planner.warmup_episodes={}", warm.min(2)));
             let config = ExperimentConfig::load(&path, "paper", &sets).expect("the bench overrides");
             let mut trainer = Trainer::open(&config, &run, false).expect("a trainer");
             trainer.run(Some(warm), &bar).expect("warm-up episodes");

@@ -44,25 +44,11 @@ fn measure(name: &str, episodes: u64) -> f64 {
     let paper = ExperimentConfig::load(&path, "paper", &[]).expect("the experiment's paper config");
     let warm = common::sized(WARM, 3);
     let total = warm + episodes;
-    let mut sets = vec![
-        format!("train.episodes={total}"),
-        format!("train.eval_every={total}"),
-        format!("train.checkpoint_every={total}"),
-        // Kept checkpoints (AntMaze keeps every 500th) would not fall on the bench's cadence.
-        "train.keep_every=0".to_string(),
+    let mut sets = common::fresh_run_overrides(total);
+    sets.extend([
         "train.warmup_episodes=2".to_string(),
         format!("planner.warmup_episodes={}", warm.min(paper.planner.warmup_episodes)),
-        "train.threads=1".to_string(),
-    ];
-    if common::smoke() {
-        let tiny = [
-            "train.updates_per_episode=2",
-            "train.eval_episodes=1",
-            "planner.eval_maps=1",
-            "planner.landmarks=8",
-        ];
-        sets.extend(tiny.map(String::from));
-    }
+    ]);
     let config = ExperimentConfig::load(&path, "paper", &sets).expect("the bench overrides");
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().expect("a temporary run folder");

@@ -588,6 +588,18 @@ mod tests {
         (spec, batch)
     }
 
+    /// `from`'s four networks' weights into `to`.
+    fn copy_weights(to: &mut Ddpg, from: &Ddpg) {
+        for (t, f) in [
+            (&mut to.actor_vs, &from.actor_vs),
+            (&mut to.actor_target_vs, &from.actor_target_vs),
+            (&mut to.critic_vs, &from.critic_vs),
+            (&mut to.critic_target_vs, &from.critic_target_vs),
+        ] {
+            t.copy(f).unwrap();
+        }
+    }
+
     /// Mean `Q(s, a, ag′)²` over `batch`: how far the critic puts the position each action reached.
     fn next_goal_error(agent: &Ddpg, batch: &Batch) -> f64 {
         let BatchActions::Continuous(actions) = &batch.action else { unreachable!() };
@@ -623,14 +635,7 @@ mod tests {
             let mut a = Ddpg::new(&with, &spec, 0.98, Device::Cpu).unwrap();
             let without = DdpgConfig { next_goal_loss: 0.0, ..with.clone() };
             let mut b = Ddpg::new(&without, &spec, 0.98, Device::Cpu).unwrap();
-            for (to, from) in [
-                (&mut b.actor_vs, &a.actor_vs),
-                (&mut b.actor_target_vs, &a.actor_target_vs),
-                (&mut b.critic_vs, &a.critic_vs),
-                (&mut b.critic_target_vs, &a.critic_target_vs),
-            ] {
-                to.copy(from).unwrap();
-            }
+            copy_weights(&mut b, &a);
             assert_eq!(next_goal_error(&a, &batch), next_goal_error(&b, &batch));
             for _ in 0..100 {
                 a.update(&batch).unwrap();
@@ -652,14 +657,7 @@ mod tests {
             let mut a = Ddpg::new(&f32_cfg, &spec, 0.98, Device::Cpu).unwrap();
             let mut b = Ddpg::new(&bf16_cfg, &spec, 0.98, Device::Cpu).unwrap();
             assert!(a.bf16_layers.is_none() && b.bf16_layers.is_some());
-            for (to, from) in [
-                (&mut b.actor_vs, &a.actor_vs),
-                (&mut b.actor_target_vs, &a.actor_target_vs),
-                (&mut b.critic_vs, &a.critic_vs),
-                (&mut b.critic_target_vs, &a.critic_target_vs),
-            ] {
-                to.copy(from).unwrap();
-            }
+            copy_weights(&mut b, &a);
             let before = a.values(obs, goals, Precision::F32).unwrap();
             let (la, lb) = (a.update(&batch).unwrap().critic, b.update(&batch).unwrap().critic);
             // The same loss to bfloat16's ~3 significant digits, not bit for bit.
