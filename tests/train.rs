@@ -13,10 +13,12 @@ use landmark::agent::{self, Agent, tensors};
 use landmark::config::ExperimentConfig;
 use landmark::env::{self, Mode};
 use landmark::error::Error;
+use landmark::eval::pairs::PairSource;
 use landmark::metrics::MetricsLog;
 use landmark::replay::{self, Episode};
 use landmark::rng::rng;
 use landmark::run as train;
+use landmark::stages::evaluate::{EvalOptions, PlannerSetting, evaluate};
 use landmark::stages::train::Trainer;
 
 fn experiment(name: &str) -> PathBuf {
@@ -769,6 +771,61 @@ fn her_ddpg_learns_an_open_plane() {
     assert!(rates.iter().all(|r| r.0 == 1.0), "plane-open corner-to-corner success {rates:?}");
     assert!(mean(rates.iter().map(|r| r.1)) >= 0.9, "plane-open train-mode success {rates:?}");
     assert!(rates.iter().all(|r| r.1 >= 0.7), "plane-open train-mode success {rates:?}");
+}
+
+/// Far pairs per learner in [`the_planner_beats_her_alone_on_held_out_far_2dreach_pairs_learn`].
+const FAR_PAIRS: usize = 30;
+
+/// Success of `run`'s final learner on [`FAR_PAIRS`] held-out far pairs (pairs seed 2; the
+/// budget and bars were chosen on seed 1's), with one fresh map when `planner`, greedy HER alone
+/// otherwise.
+fn far_pair_success(run: &Path, planner: bool) -> f64 {
+    let mut o = EvalOptions::new(if planner { PlannerSetting::On } else { PlannerSetting::Off });
+    o.pairs = Some(PairSource::Far(FAR_PAIRS));
+    o.pairs_seed = 2;
+    o.maps = planner.then_some(1);
+    evaluate(run, &o, &ProgressBar::hidden()).unwrap().success_rate(planner).unwrap()
+}
+
+// The paper's claim on its first env (Fig. 4a): on 2DReach's far pairs, from one arm of the U to
+// the other, the planner over landmarks gets there sooner than HER alone. Both learners train on
+// the same budget and seeds, the planner's run planning in its training episodes too, as in the
+// paper. A smaller learner than the paper's (3 × 128, batch 128) keeps each run to about a
+// minute. The budget is where the planner's lead is widest: on the 30 validation pairs (seed 1)
+// at 120 episodes, seeds 1–4 scored 0.67 / 0.77 / 1.00 / 0.97 with the planner against 0.40 /
+// 0.33 / 0.30 / 0.17 alone, and under MKL_CBWR=AVX2 (seed 1) 0.47 against 0.60: a seed can lose,
+// so the bars are on the means over three seeds, below the worst three-seed mean measured
+// (BENCHMARKS.md, "Learning tests across numerics"). By 160 episodes HER alone catches up on
+// some seeds (0.87, 1.00).
+#[test]
+fn the_planner_beats_her_alone_on_held_out_far_2dreach_pairs_learn() {
+    let sets = [
+        "train.episodes=120",
+        "train.eval_every=120",
+        "train.eval_episodes=1",
+        "ddpg.hidden=[128, 128, 128]",
+        "train.batch_size=128",
+    ];
+    let (mut planned, mut alone) = (Vec::new(), Vec::new());
+    for seed in [1u64, 2, 3] {
+        for planner in [true, false] {
+            let tmp = tempfile::tempdir().unwrap();
+            let run = tmp.path().join("run");
+            let (seed, enabled) = (format!("train.seed={seed}"), format!("planner.enabled={planner}"));
+            let mut all = sets.to_vec();
+            all.extend([seed.as_str(), enabled.as_str()]);
+            Trainer::open(&config("reach2d", &all), &run, false)
+                .unwrap()
+                .run(None, &ProgressBar::hidden())
+                .unwrap();
+            let rate = far_pair_success(&run, planner);
+            if planner { planned.push(rate) } else { alone.push(rate) }
+        }
+    }
+    let (p, h) = (mean(planned.iter().copied()), mean(alone.iter().copied()));
+    eprintln!("far-pair success: planner {planned:?} (mean {p:.2}), HER alone {alone:?} (mean {h:.2})");
+    assert!(p >= 0.55, "far-pair success with the planner: {planned:?}");
+    assert!(p - h >= 0.15, "far-pair success: planner {planned:?}, HER alone {alone:?}");
 }
 
 #[test]
