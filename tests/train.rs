@@ -19,7 +19,7 @@ use landmark::replay::{self, Episode};
 use landmark::rng::rng;
 use landmark::run as train;
 use landmark::stages::evaluate::{EvalOptions, PlannerSetting, evaluate};
-use landmark::stages::train::Trainer;
+use landmark::stages::train::{TrainSummary, Trainer};
 
 fn experiment(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(format!("{name}.toml"))
@@ -699,19 +699,26 @@ fn distances_convert_values_by_hand_computed_rules() {
     assert_eq!(d, v.iter().map(|v| -v.min(0.0)).collect::<Vec<_>>());
 }
 
+/// Train `name`'s config with `sets` and `train.seed=seed` into `RUN = tmp/run`, a fresh
+/// temporary folder; returns the folder's guard, RUN and the run's summary.
+fn train_small(name: &str, sets: &[&str], seed: u64) -> (tempfile::TempDir, PathBuf, TrainSummary) {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let seed = format!("train.seed={seed}");
+    let mut all = sets.to_vec();
+    all.push(seed.as_str());
+    let summary =
+        Trainer::open(&config(name, &all), &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    (tmp, run, summary)
+}
+
 /// Train `name`'s config on a small instance with each of `seeds` and return the final test
 /// and train-mode success rates, one pair per seed.
 fn learn(name: &str, sets: &[&str], seeds: &[u64]) -> Vec<(f64, f64)> {
     seeds
         .iter()
-        .map(|seed| {
-            let tmp = tempfile::tempdir().unwrap();
-            let seed = format!("train.seed={seed}");
-            let mut all = sets.to_vec();
-            all.push(seed.as_str());
-            let cfg = config(name, &all);
-            let mut t = Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap();
-            let s = t.run(None, &ProgressBar::hidden()).unwrap();
+        .map(|&seed| {
+            let (_tmp, _, s) = train_small(name, sets, seed);
             (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
         })
         .collect()
@@ -809,15 +816,10 @@ fn the_planner_beats_her_alone_on_held_out_far_2dreach_pairs_learn() {
     let (mut planned, mut alone) = (Vec::new(), Vec::new());
     for seed in [1u64, 2, 3] {
         for planner in [true, false] {
-            let tmp = tempfile::tempdir().unwrap();
-            let run = tmp.path().join("run");
-            let (seed, enabled) = (format!("train.seed={seed}"), format!("planner.enabled={planner}"));
+            let enabled = format!("planner.enabled={planner}");
             let mut all = sets.to_vec();
-            all.extend([seed.as_str(), enabled.as_str()]);
-            Trainer::open(&config("reach2d", &all), &run, false)
-                .unwrap()
-                .run(None, &ProgressBar::hidden())
-                .unwrap();
+            all.push(enabled.as_str());
+            let (_tmp, run, _) = train_small("reach2d", &all, seed);
             let rate = far_pair_success(&run, planner);
             if planner { planned.push(rate) } else { alone.push(rate) }
         }
