@@ -8,7 +8,7 @@
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Set only in a child run of this test binary: then its finaliser aborts, as a crashing
 /// library finaliser would.
@@ -73,51 +73,69 @@ fn clean_exit(exe: &str, args: &[&str]) -> Output {
     out
 }
 
+/// One case of [`stage_binaries_never_die_by_signal`]: a short `train` run in `tmp`, the same
+/// run resumed once finished, `build-map` when it plans, and `evaluate`.
+fn run_case(tmp: &Path, round: u32, config: &str, planner: bool, threads: u32) {
+    let run = tmp.join(format!("{config}-{planner}-{threads}-{round}"));
+    let run_s = run.to_str().unwrap();
+    let seed = format!("train.seed={}", round + 1);
+    let threads = format!("train.threads={threads}");
+    let planner_set = format!("planner.enabled={planner}");
+    let cfg = experiment(config);
+    let mut args = vec!["--config", cfg.as_str(), "--out", run_s];
+    for set in [
+        "train.episodes=12",
+        "train.warmup_episodes=2",
+        "train.updates_per_episode=10",
+        "train.checkpoint_every=6",
+        "train.eval_every=6",
+        "train.eval_episodes=2",
+        "planner.warmup_episodes=4",
+        "planner.eval_maps=1",
+        seed.as_str(),
+        threads.as_str(),
+        planner_set.as_str(),
+    ] {
+        args.extend(["--set", set]);
+    }
+    clean_exit(env!("CARGO_BIN_EXE_train"), &args);
+    // A finished run resumed exits at once, through the same teardown.
+    args.push("--resume");
+    clean_exit(env!("CARGO_BIN_EXE_train"), &args);
+    if planner {
+        clean_exit(env!("CARGO_BIN_EXE_build-map"), &["--run", run_s]);
+    }
+    let setting = if planner { "both" } else { "off" };
+    clean_exit(env!("CARGO_BIN_EXE_evaluate"), &["--run", run_s, "--planner", setting, "--episodes", "2"]);
+}
+
 #[test]
 fn stage_binaries_never_die_by_signal() {
     let tmp = tempfile::tempdir().unwrap();
-    let mut runs = 0;
+    let mut cases = Vec::new();
     for round in 0..3u32 {
         for (config, planner) in [("reach2d", true), ("reach2d", false), ("fourroom", false)] {
             for threads in [1, 2] {
-                let run = tmp.path().join(format!("{config}-{planner}-{threads}-{round}"));
-                let run_s = run.to_str().unwrap();
-                let seed = format!("train.seed={}", round + 1);
-                let threads = format!("train.threads={threads}");
-                let planner_set = format!("planner.enabled={planner}");
-                let cfg = experiment(config);
-                let mut args = vec!["--config", cfg.as_str(), "--out", run_s];
-                for set in [
-                    "train.episodes=12",
-                    "train.warmup_episodes=2",
-                    "train.updates_per_episode=10",
-                    "train.checkpoint_every=6",
-                    "train.eval_every=6",
-                    "train.eval_episodes=2",
-                    "planner.warmup_episodes=4",
-                    "planner.eval_maps=1",
-                    seed.as_str(),
-                    threads.as_str(),
-                    planner_set.as_str(),
-                ] {
-                    args.extend(["--set", set]);
-                }
-                clean_exit(env!("CARGO_BIN_EXE_train"), &args);
-                // A finished run resumed exits at once, through the same teardown.
-                args.push("--resume");
-                clean_exit(env!("CARGO_BIN_EXE_train"), &args);
-                if planner {
-                    clean_exit(env!("CARGO_BIN_EXE_build-map"), &["--run", run_s]);
-                }
-                let setting = if planner { "both" } else { "off" };
-                clean_exit(
-                    env!("CARGO_BIN_EXE_evaluate"),
-                    &["--run", run_s, "--planner", setting, "--episodes", "2"],
-                );
-                runs += 1;
+                cases.push((round, config, planner, threads));
             }
         }
     }
+    // Two cases at a time: each is a chain of short processes, mostly libtorch's start-up.
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                while let Some(&(round, config, planner, threads)) =
+                    cases.get(next.fetch_add(1, Ordering::SeqCst))
+                {
+                    run_case(tmp.path(), round, config, planner, threads);
+                    done.fetch_add(1, Ordering::SeqCst);
+                }
+            });
+        }
+    });
+    let runs = done.into_inner();
     assert_eq!(runs, 18);
     // Help, and bad flags (exit 2), end the same way.
     for exe in [env!("CARGO_BIN_EXE_train"), env!("CARGO_BIN_EXE_evaluate"), env!("CARGO_BIN_EXE_ablate")] {

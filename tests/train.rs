@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
@@ -712,16 +712,43 @@ fn train_small(name: &str, sets: &[&str], seed: u64) -> (tempfile::TempDir, Path
     (tmp, run, summary)
 }
 
+/// `f` of each of `items`, in their order, computed two at a time. The learning tests' runs
+/// are independent and single-threaded (`train.threads = 1`), so each result is what a run
+/// alone gives; two at once keep both cores of a small machine busy to the end of the suite,
+/// where these long tests would otherwise run alone.
+fn two_at_a_time<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let mut out: Vec<Option<R>> = items.iter().map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(item) = items.get(i) else { break };
+                        mine.push((i, f(item)));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        for worker in workers {
+            for (i, r) in worker.join().expect("a learning run panicked") {
+                out[i] = Some(r);
+            }
+        }
+    });
+    out.into_iter().map(|r| r.expect("every item computed")).collect()
+}
+
 /// Train `name`'s config on a small instance with each of `seeds` and return the final test
 /// and train-mode success rates, one pair per seed.
 fn learn(name: &str, sets: &[&str], seeds: &[u64]) -> Vec<(f64, f64)> {
-    seeds
-        .iter()
-        .map(|&seed| {
-            let (_tmp, _, s) = train_small(name, sets, seed);
-            (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
-        })
-        .collect()
+    two_at_a_time(seeds, |&seed| {
+        let (_tmp, _, s) = train_small(name, sets, seed);
+        (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
+    })
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> f64 {
@@ -813,17 +840,17 @@ fn the_planner_beats_her_alone_on_held_out_far_2dreach_pairs_learn() {
         "ddpg.hidden=[128, 128, 128]",
         "train.batch_size=128",
     ];
-    let (mut planned, mut alone) = (Vec::new(), Vec::new());
-    for seed in [1u64, 2, 3] {
-        for planner in [true, false] {
-            let enabled = format!("planner.enabled={planner}");
-            let mut all = sets.to_vec();
-            all.push(enabled.as_str());
-            let (_tmp, run, _) = train_small("reach2d", &all, seed);
-            let rate = far_pair_success(&run, planner);
-            if planner { planned.push(rate) } else { alone.push(rate) }
-        }
-    }
+    let runs: Vec<(u64, bool)> =
+        [1u64, 2, 3].into_iter().flat_map(|seed| [(seed, true), (seed, false)]).collect();
+    let rates = two_at_a_time(&runs, |&(seed, planner)| {
+        let enabled = format!("planner.enabled={planner}");
+        let mut all = sets.to_vec();
+        all.push(enabled.as_str());
+        let (_tmp, run, _) = train_small("reach2d", &all, seed);
+        far_pair_success(&run, planner)
+    });
+    let planned: Vec<f64> = rates.iter().step_by(2).copied().collect();
+    let alone: Vec<f64> = rates.iter().skip(1).step_by(2).copied().collect();
     let (p, h) = (mean(planned.iter().copied()), mean(alone.iter().copied()));
     eprintln!("far-pair success: planner {planned:?} (mean {p:.2}), HER alone {alone:?} (mean {h:.2})");
     assert!(p >= 0.55, "far-pair success with the planner: {planned:?}");

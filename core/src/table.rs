@@ -21,10 +21,11 @@ use arrow::array::{
 };
 use arrow::datatypes::{ArrowPrimitiveType, DataType, Field, FieldRef, SchemaRef};
 use arrow::record_batch::{RecordBatch, RecordBatchReader};
+use parquet::arrow::ArrowSchemaConverter;
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::Compression;
+use parquet::basic::{Compression, Type as PhysicalType};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
@@ -118,10 +119,21 @@ impl TableWriter {
         }
         let tmp = tmp_path(path);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let props = WriterProperties::builder()
+        let mut props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
-            .set_key_value_metadata(Some(meta.to_key_values()))
-            .build();
+            .set_key_value_metadata(Some(meta.to_key_values()));
+        // No dictionary for floating-point columns (observations, goals, actions, values):
+        // their values hardly repeat, so the encoder would hash every value into a dictionary
+        // it then abandons. That was most of a replay shard's write time (`table_io` bench).
+        let leaves = ArrowSchemaConverter::new()
+            .convert(&schema)
+            .map_err(|e| Error::caused(format!("{}: schema has no Parquet form", path.display()), e))?;
+        for column in leaves.columns() {
+            if matches!(column.physical_type(), PhysicalType::FLOAT | PhysicalType::DOUBLE) {
+                props = props.set_column_dictionary_enabled(column.path().clone(), false);
+            }
+        }
+        let props = props.build();
         // The metadata goes in the Arrow schema too (stored in the footer's `ARROW:schema`), where
         // `pyarrow.parquet.read_schema(f).metadata` and most readers look for it.
         let metadata: std::collections::HashMap<String, String> = meta.pairs.clone().into_iter().collect();
@@ -713,6 +725,25 @@ mod tests {
                 .to_string()
                 .contains("not a readable Parquet")
         );
+    }
+
+    #[test]
+    fn float_columns_are_written_without_a_dictionary_and_integers_with_one() {
+        // Repeated values, which a dictionary would encode if it were on for the floats.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        sample(&path, &[1.0; 2000]).unwrap();
+        let reader =
+            parquet::file::serialized_reader::SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+        use parquet::file::reader::FileReader;
+        let group = reader.metadata().row_group(0);
+        let dictionary = |name: &str| {
+            let column = group.columns().iter().find(|c| c.column_path().parts()[0] == name).unwrap();
+            column.dictionary_page_offset().is_some()
+        };
+        // The control: the same writer still uses a dictionary where it is on.
+        assert!(dictionary("id"), "the integer column has a dictionary");
+        assert!(!dictionary("v"), "the float column has no dictionary");
     }
 
     #[test]
