@@ -22,11 +22,12 @@ test: setup
 	BENCH_SMOKE=1 $(CARGO) test --workspace --bench '*'
 	@bash scripts/test-slurm.sh
 
-# For development: every test but the learning tests (their names hold `learn`), the stage
-# binaries' signal sweep (`stage_binaries_never_die_by_signal`, 45 s), benches and Slurm.
+# For development: every test but the learning tests (their names hold `learn`), the tests
+# that signal or kill whole training runs (the stage binaries' signal sweep, kill -9, SIGTERM /
+# SIGINT and the second signal: 40 s, 26 s, 40 s and 13 s on 2 cores), benches and Slurm.
 # `make test` stays the full suite and the README's (and CI's) test command.
 test-fast: setup
-	$(CARGO) test --workspace -- --skip learn --skip never_die_by_signal
+	$(CARGO) test --workspace -- --skip learn --skip never_die_by_signal --skip kill_9 --skip sigterm_or_sigint --skip second_signal
 
 reproduce: build
 	@ENGINE=$(ENGINE) bash scripts/reproduce.sh $(PROFILE)

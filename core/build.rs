@@ -7,7 +7,14 @@ use std::path::Path;
 use std::process::Command;
 
 fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().ok()?;
+    // `--no-optional-locks`: `git status` would otherwise refresh the index it is watched by,
+    // and every build after it would rerun this script and recompile the crates above it.
+    let out = Command::new("git")
+        .arg("--no-optional-locks")
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()?;
     if !out.status.success() {
         let why = String::from_utf8_lossy(&out.stderr);
         println!("cargo:warning=git {} failed: {}", args.join(" "), why.trim());
