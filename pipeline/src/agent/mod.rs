@@ -15,6 +15,7 @@ use crate::rng::Rng;
 pub mod adam;
 pub mod ddpg;
 pub mod dqn;
+pub mod hiro;
 pub mod mkl;
 pub mod mlp;
 pub mod normalizer;
