@@ -217,6 +217,19 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn a_resumed_td3_run_equals_an_uninterrupted_one() {
+    // Twin critics, delayed actor steps and target noise drawn by update count: all must
+    // come back from a checkpoint.
+    let td3 = [
+        "ddpg.twin_critics=true",
+        "ddpg.policy_delay=2",
+        "ddpg.target_update_every=2",
+        "ddpg.target_noise=0.2",
+    ];
+    assert_resume_exact(&small_reach(&td3), "reach2d");
+}
+
+#[test]
 fn a_resumed_dqn_run_equals_an_uninterrupted_one() {
     let cfg = config(
         "fourroom",

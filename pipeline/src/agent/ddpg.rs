@@ -8,7 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor, nn, nn::Module};
 
-use super::adam::Adam;
+use super::adam::{Adam, AdamSnapshot};
 use super::mlp::{Bf16Copies, Layers, bf16_copy, mlp};
 use super::normalizer::Normalizer;
 use super::tensors::{self, rows};
@@ -74,6 +74,21 @@ pub struct DdpgConfig {
     /// function everywhere; the observation still says where the agent is.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relative_goal: Option<Vec<usize>>,
+    /// TD3's twin critics (Fujimoto et al. 2018): a second critic trained on the same targets,
+    /// the target taking the smaller of the two target critics' values; the actor, the values
+    /// and the planner's distances read the first. Both critics share one Adam, whose gradient
+    /// clip then bounds their joint norm (as TD3's reference code, one module holding both).
+    pub twin_critics: bool,
+    /// TD3's delayed policy updates: the actor steps on every this-many-th update (1 = every
+    /// update; TD3 uses 2, with `target_update_every` 2 for its delayed target moves).
+    pub policy_delay: u32,
+    /// TD3's target policy smoothing: Gaussian noise of this standard deviation (unit-box units)
+    /// on the target actor's action, clipped to `±target_noise_clip` (0 = off; TD3 0.2 and 0.5).
+    /// Drawn from the RNG stream of the training seed and the update count, so a resumed run
+    /// draws the same noise.
+    pub target_noise: f64,
+    /// Bound on the target policy smoothing noise (TD3 0.5).
+    pub target_noise_clip: f64,
 }
 
 impl Default for DdpgConfig {
@@ -97,6 +112,10 @@ impl Default for DdpgConfig {
             normalize: true,
             norm_clip: 5.0,
             relative_goal: None,
+            twin_critics: false,
+            policy_delay: 1,
+            target_noise: 0.0,
+            target_noise_clip: 0.5,
         }
     }
 }
@@ -122,7 +141,10 @@ impl DdpgConfig {
         in_range("ddpg.action_noise", self.action_noise, Interval::NonNegative)?;
         in_range("ddpg.random_eps", self.random_eps, Interval::Probability)?;
         in_range("ddpg.action_l2", self.action_l2, Interval::NonNegative)?;
-        in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)
+        in_range("ddpg.norm_clip", self.norm_clip.into(), Interval::Positive)?;
+        at_least("ddpg.policy_delay", self.policy_delay.into(), 1)?;
+        in_range("ddpg.target_noise", self.target_noise, Interval::NonNegative)?;
+        in_range("ddpg.target_noise_clip", self.target_noise_clip, Interval::NonNegative)
     }
 }
 
@@ -157,23 +179,40 @@ pub struct Ddpg {
     critic: nn::Sequential,
     critic_target_vs: nn::VarStore,
     critic_target: nn::Sequential,
+    /// TD3's second critic and its target, with `twin_critics`.
+    twin: Option<Twin>,
     actor_opt: Adam,
     critic_opt: Adam,
     state: DdpgState,
     bf16: Bf16Copies,
-    /// The four networks' layers for bfloat16 updates (actor, actor target, critic, critic
-    /// target), when `update_precision` resolves to bf16 on this CPU.
-    bf16_layers: Option<[Layers; 4]>,
+    /// The networks' layers for bfloat16 updates, in [`Net`]'s order (the twin's last, when
+    /// there is one), when `update_precision` resolves to bf16 on this CPU.
+    bf16_layers: Option<Vec<Layers>>,
+    /// The training seed, for the target policy smoothing noise's RNG streams.
+    seed: u64,
 }
 
-/// The four networks, in the order of [`Ddpg`]'s `bf16_layers`.
+/// TD3's second critic and its target network.
+struct Twin {
+    vs: nn::VarStore,
+    net: nn::Sequential,
+    target_vs: nn::VarStore,
+    target: nn::Sequential,
+}
+
+/// The networks, in the order of [`Ddpg`]'s `bf16_layers`.
 #[derive(Clone, Copy)]
 enum Net {
     Actor,
     ActorTarget,
     Critic,
     CriticTarget,
+    Critic2,
+    Critic2Target,
 }
+
+/// The RNG stream of the target policy smoothing noise, or'ed with the update count.
+const STREAM_TARGET_NOISE: u64 = 13 << 60;
 
 /// The parts of a DDPG learner that are not tensors, saved as JSON in checkpoints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -221,19 +260,37 @@ impl Ddpg {
         critic_target_vs.copy(&critic_vs).map_err(copy_err)?;
         actor_target_vs.freeze();
         critic_target_vs.freeze();
+        let twin = match cfg.twin_critics {
+            true => {
+                let (vs, net) = critic_net();
+                let (mut target_vs, target) = critic_net();
+                target_vs.copy(&vs).map_err(copy_err)?;
+                target_vs.freeze();
+                Some(Twin { vs, net, target_vs, target })
+            }
+            false => None,
+        };
         let mut actor_opt = Adam::new(actor_vs.trainable_variables(), cfg.actor_lr);
-        let mut critic_opt = Adam::new(critic_vs.trainable_variables(), cfg.critic_lr);
+        let mut critic_params = critic_vs.trainable_variables();
+        if let Some(t) = &twin {
+            critic_params.extend(t.vs.trainable_variables());
+        }
+        let mut critic_opt = Adam::new(critic_params, cfg.critic_lr);
         actor_opt.max_grad_norm = cfg.grad_clip;
         critic_opt.max_grad_norm = cfg.grad_clip;
         let bf16_layers = match cfg.update_precision.on_this_cpu() {
             Precision::Bf16 => {
                 let (a, c) = (cfg.hidden.len() + 1, cfg.critic_widths().len() + 1);
-                Some([
+                let mut layers = vec![
                     Layers::of(&actor_vs, a)?,
                     Layers::of(&actor_target_vs, a)?,
                     Layers::of(&critic_vs, c)?,
                     Layers::of(&critic_target_vs, c)?,
-                ])
+                ];
+                if let Some(t) = &twin {
+                    layers.extend([Layers::of(&t.vs, c)?, Layers::of(&t.target_vs, c)?]);
+                }
+                Some(layers)
             }
             _ => None,
         };
@@ -254,6 +311,7 @@ impl Ddpg {
             critic,
             critic_target_vs,
             critic_target,
+            twin,
             actor_opt,
             critic_opt,
             state: DdpgState {
@@ -263,7 +321,14 @@ impl Ddpg {
             },
             bf16: Bf16Copies::default(),
             bf16_layers,
+            seed: 0,
         })
+    }
+
+    /// The same learner drawing its target policy smoothing noise from training seed `seed`.
+    pub fn seeded(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
     }
 
     /// Updates taken so far.
@@ -339,8 +404,17 @@ impl Ddpg {
     fn update_forward(&self, which: Net, x: &Tensor) -> Tensor {
         match &self.bf16_layers {
             Some(layers) => layers[which as usize].forward_bf16(x),
-            None => [&self.actor, &self.actor_target, &self.critic, &self.critic_target][which as usize]
-                .forward(x),
+            None => {
+                let twin = || self.twin.as_ref().expect("a twin critic with `twin_critics`");
+                match which {
+                    Net::Actor => self.actor.forward(x),
+                    Net::ActorTarget => self.actor_target.forward(x),
+                    Net::Critic => self.critic.forward(x),
+                    Net::CriticTarget => self.critic_target.forward(x),
+                    Net::Critic2 => twin().net.forward(x),
+                    Net::Critic2Target => twin().target.forward(x),
+                }
+            }
         }
     }
 
@@ -391,12 +465,60 @@ impl Ddpg {
         tch::no_grad(|| tensors::to_vec(&self.actor.forward(&self.inputs(obs, goals)).tanh()))
     }
 
+    /// The TD targets `r + γ·Q′(s′, π′(s′, g) [+ noise], g)` of a batch whose next inputs are
+    /// `x_next`: `Q′` the target critic, or the smaller of the two target critics' values with
+    /// `twin_critics`; the noise is TD3's target policy smoothing, with `target_noise`.
+    fn td_targets(&self, x_next: &Tensor, r: Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let mut a_next = self.update_forward(Net::ActorTarget, x_next).tanh();
+            if self.cfg.target_noise > 0.0 {
+                let mut rng = crate::rng::rng(self.seed, STREAM_TARGET_NOISE | self.state.updates);
+                let bound = self.cfg.target_noise_clip;
+                let noise: Vec<f32> = (0..a_next.numel())
+                    .map(|_| {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        (self.cfg.target_noise * z).clamp(-bound, bound) as f32
+                    })
+                    .collect();
+                a_next = (a_next + rows(&noise, self.action_dim, self.device)).clamp(-1.0, 1.0);
+            }
+            let xa = Tensor::cat(&[x_next, &a_next], 1);
+            let mut q_next = self.head(self.update_forward(Net::CriticTarget, &xa));
+            if self.twin.is_some() {
+                q_next = q_next.minimum(&self.head(self.update_forward(Net::Critic2Target, &xa)));
+            }
+            td_target(r, q_next, self.gamma, self.cfg.clip_target)
+        })
+    }
+
+    /// The actor's step on inputs `x`, after the critics' step whose optimiser state before it
+    /// is `before` (restored should the actor's loss fail, so a failed update changes nothing).
+    fn actor_step(&mut self, x: &Tensor, before: &AdamSnapshot) -> Result<f64> {
+        // The actor's loss needs gradients through the critic's activations, not for its
+        // weights: the critic is frozen while the graph is built, which skips one matrix
+        // product per critic layer in the backward pass (and leaves the actor's gradients as
+        // they were, bit for bit).
+        self.critic_vs.freeze();
+        let pi = self.update_forward(Net::Actor, x).tanh();
+        let q_pi = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[x, &pi], 1)));
+        self.critic_vs.unfreeze();
+        let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
+        let actor =
+            finite_loss("DDPG actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(before))?;
+        self.actor_opt.backward_step(&actor_loss);
+        Ok(actor)
+    }
+
     fn state_tensors(&self) -> BTreeMap<String, Tensor> {
         let mut out = BTreeMap::new();
         tensors::export(&mut out, "actor", &self.actor_vs);
         tensors::export(&mut out, "actor_target", &self.actor_target_vs);
         tensors::export(&mut out, "critic", &self.critic_vs);
         tensors::export(&mut out, "critic_target", &self.critic_target_vs);
+        if let Some(t) = &self.twin {
+            tensors::export(&mut out, "critic2", &t.vs);
+            tensors::export(&mut out, "critic2_target", &t.target_vs);
+        }
         tensors::insert_prefixed(&mut out, "actor_opt", self.actor_opt.state());
         tensors::insert_prefixed(&mut out, "critic_opt", self.critic_opt.state());
         out
@@ -435,45 +557,37 @@ impl Agent for Ddpg {
         let x_next = self.inputs(&batch.next_obs, &batch.goal);
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
-        let target = tch::no_grad(|| {
-            let a_next = self.update_forward(Net::ActorTarget, &x_next).tanh();
-            let q_next =
-                self.head(self.update_forward(Net::CriticTarget, &Tensor::cat(&[&x_next, &a_next], 1)));
-            td_target(r, q_next, self.gamma, self.cfg.clip_target)
-        });
-        let q = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&x, &a], 1)));
-        let mut critic_loss = (q - target).square().mean(None);
-        if self.cfg.next_goal_loss > 0.0 {
-            let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
-            let q_reached = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&reached, &a], 1)));
-            critic_loss += q_reached.square().mean(None) * self.cfg.next_goal_loss;
-        }
+        let target = self.td_targets(&x_next, r);
+        let critics: &[Net] = if self.twin.is_some() { &[Net::Critic, Net::Critic2] } else { &[Net::Critic] };
+        let one_critic = |net: Net| {
+            let q = self.head(self.update_forward(net, &Tensor::cat(&[&x, &a], 1)));
+            let mut loss = (q - &target).square().mean(None);
+            if self.cfg.next_goal_loss > 0.0 {
+                let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
+                let q_reached = self.head(self.update_forward(net, &Tensor::cat(&[&reached, &a], 1)));
+                loss += q_reached.square().mean(None) * self.cfg.next_goal_loss;
+            }
+            loss
+        };
+        // TD3 sums the two critics' losses (one optimiser over both).
+        let critic_loss = critics.iter().map(|&net| one_critic(net)).reduce(|a, b| a + b).expect("a critic");
         let critic = finite_loss("DDPG critic", &critic_loss)?;
         // The actor's loss reads the stepped critic; should it fail, the critic's step is taken
         // back, so a failed update changes nothing (the `Agent` contract).
         let before = self.critic_opt.snapshot();
         self.critic_opt.backward_step(&critic_loss);
-
-        // The actor's loss needs gradients through the critic's activations, not for its
-        // weights: the critic is frozen while the graph is built, which skips one matrix
-        // product per critic layer in the backward pass (and leaves the actor's gradients as
-        // they were, bit for bit).
-        self.critic_vs.freeze();
-        let pi = self.update_forward(Net::Actor, &x).tanh();
-        let q_pi = self.head(self.update_forward(Net::Critic, &Tensor::cat(&[&x, &pi], 1)));
-        self.critic_vs.unfreeze();
-        let actor_loss = -q_pi.mean(None) + pi.square().mean(None) * self.cfg.action_l2;
-        let actor =
-            finite_loss("DDPG actor", &actor_loss).inspect_err(|_| self.critic_opt.restore(&before))?;
-        self.actor_opt.backward_step(&actor_loss);
-
-        count_update(
-            &mut self.state.updates,
-            self.cfg.target_update_every,
-            self.cfg.polyak,
-            &[(&self.actor_target_vs, &self.actor_vs), (&self.critic_target_vs, &self.critic_vs)],
-        );
-        Ok(Losses { critic, actor: Some(actor) })
+        // TD3's delayed policy updates: the actor steps on every `policy_delay`-th update only.
+        let actor = match self.state.updates.is_multiple_of(u64::from(self.cfg.policy_delay)) {
+            true => Some(self.actor_step(&x, &before)?),
+            false => None,
+        };
+        let mut pairs =
+            vec![(&self.actor_target_vs, &self.actor_vs), (&self.critic_target_vs, &self.critic_vs)];
+        if let Some(t) = &self.twin {
+            pairs.push((&t.target_vs, &t.vs));
+        }
+        count_update(&mut self.state.updates, self.cfg.target_update_every, self.cfg.polyak, &pairs);
+        Ok(Losses { critic, actor })
     }
 
     fn observe(&mut self, episode: &Episode) {
@@ -517,6 +631,10 @@ impl Agent for Ddpg {
         tensors::import(&saved, "actor_target", &self.actor_target_vs, &file)?;
         tensors::import(&saved, "critic", &self.critic_vs, &file)?;
         tensors::import(&saved, "critic_target", &self.critic_target_vs, &file)?;
+        if let Some(t) = &self.twin {
+            tensors::import(&saved, "critic2", &t.vs, &file)?;
+            tensors::import(&saved, "critic2_target", &t.target_vs, &file)?;
+        }
         self.actor_opt.load_state(&tensors::sub(&saved, "actor_opt"), &file)?;
         self.critic_opt.load_state(&tensors::sub(&saved, "critic_opt"), &file)?;
         if state.obs_norm.dim() != self.obs_dim || state.goal_norm.dim() != self.goal_dim {
@@ -735,5 +853,109 @@ mod tests {
                 "{err}"
             );
         }
+    }
+
+    fn td3(cfg: DdpgConfig) -> DdpgConfig {
+        DdpgConfig { twin_critics: true, policy_delay: 2, target_noise: 0.2, ..cfg }
+    }
+
+    /// The TD targets of `batch` for `agent` as [`Ddpg::update`] computes them.
+    fn targets_of(agent: &Ddpg, batch: &Batch) -> Vec<f32> {
+        let x_next = agent.inputs(&batch.next_obs, &batch.goal);
+        tensors::to_vec(&agent.td_targets(&x_next, rows(&batch.reward, 1, agent.device)))
+    }
+
+    #[test]
+    fn twin_critics_target_the_smaller_target_value() {
+        let (spec, batch) = reach2d_batch();
+        let cfg = DdpgConfig { twin_critics: true, clip_target: false, ..DdpgConfig::default() };
+        let mut agent = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        // Run as built, then with the two target critics' weights swapped: whichever is lower,
+        // one of the two runs takes its minimum from each, so reading either critic alone fails.
+        for swap in [false, true] {
+            if swap {
+                let width = (agent.obs_dim + agent.goal_dim + agent.action_dim) as i64;
+                let mut keep = nn::VarStore::new(Device::Cpu);
+                let _ = mlp(&keep.root(), width, agent.cfg.critic_widths(), 1);
+                keep.copy(&agent.critic_target_vs).unwrap();
+                let twin = agent.twin.as_mut().unwrap();
+                agent.critic_target_vs.copy(&twin.target_vs).unwrap();
+                twin.target_vs.copy(&keep).unwrap();
+            }
+            // By hand: r + γ · min(Q′₁, Q′₂) at the target actor's action.
+            let x_next = agent.inputs(&batch.next_obs, &batch.goal);
+            let (q1, q2) = tch::no_grad(|| {
+                let a = agent.actor_target.forward(&x_next).tanh();
+                let xa = Tensor::cat(&[&x_next, &a], 1);
+                let t = agent.twin.as_ref().unwrap();
+                (tensors::to_vec(&agent.critic_target.forward(&xa)), tensors::to_vec(&t.target.forward(&xa)))
+            });
+            assert_ne!(q1, q2, "the critics were initialised apart");
+            let by_hand: Vec<f32> =
+                q1.iter().zip(&q2).zip(&batch.reward).map(|((a, b), r)| r + 0.98 * a.min(*b)).collect();
+            let got = targets_of(&agent, &batch);
+            assert!(
+                got.iter().zip(&by_hand).all(|(g, h)| (g - h).abs() < 1e-5),
+                "{got:?} against {by_hand:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn target_smoothing_noise_is_seeded_by_the_update_count_and_off_at_zero() {
+        let (spec, batch) = reach2d_batch();
+        let plain = Ddpg::new(&DdpgConfig::default(), &spec, 0.98, Device::Cpu).unwrap();
+        let mut noisy =
+            Ddpg::new(&DdpgConfig { target_noise: 0.2, ..DdpgConfig::default() }, &spec, 0.98, Device::Cpu)
+                .unwrap()
+                .seeded(7);
+        copy_weights(&mut noisy, &plain);
+        let (a, b) = (targets_of(&noisy, &batch), targets_of(&noisy, &batch));
+        assert_eq!(a, b, "the same seed and update count draw the same noise");
+        assert_ne!(a, targets_of(&plain, &batch), "the noise moves the targets");
+        noisy.state.updates = 1;
+        assert_ne!(a, targets_of(&noisy, &batch), "another update draws other noise");
+        noisy.state.updates = 0;
+        noisy.cfg.target_noise = 0.0;
+        assert_eq!(targets_of(&noisy, &batch), targets_of(&plain, &batch), "no noise at 0");
+    }
+
+    #[test]
+    fn the_actor_steps_on_every_policy_delay_th_update() {
+        let (spec, batch) = reach2d_batch();
+        let mut agent = Ddpg::new(&td3(DdpgConfig::default()), &spec, 0.98, Device::Cpu).unwrap();
+        let (obs, goals) = (&batch.obs[..spec.obs_dim() * 8], &batch.goal[..spec.goal_dim() * 8]);
+        let mut stepped = Vec::new();
+        for _ in 0..5 {
+            let before = agent.policy_unit(obs, goals);
+            let losses = agent.update(&batch).unwrap();
+            let moved = agent.policy_unit(obs, goals) != before;
+            assert_eq!(losses.actor.is_some(), moved, "an actor loss exactly when the actor moved");
+            stepped.push(moved);
+        }
+        assert_eq!(stepped, [true, false, true, false, true]);
+        assert_eq!((agent.critic_opt.steps(), agent.actor_opt.steps()), (5, 3));
+    }
+
+    #[test]
+    fn a_td3_learner_saves_and_loads_both_critics() {
+        let (spec, batch) = reach2d_batch();
+        let mut a = Ddpg::new(&td3(DdpgConfig::default()), &spec, 0.98, Device::Cpu).unwrap();
+        for _ in 0..3 {
+            a.update(&batch).unwrap();
+        }
+        let dir = tempfile::tempdir().unwrap();
+        a.save(dir.path()).unwrap();
+        let mut b = Ddpg::new(&td3(DdpgConfig::default()), &spec, 0.98, Device::Cpu).unwrap();
+        b.load(dir.path()).unwrap();
+        // The same next update from both: the twin, its target and the shared Adam came back.
+        assert_eq!(targets_of(&a, &batch), targets_of(&b, &batch));
+        assert_eq!(a.update(&batch).unwrap().critic, b.update(&batch).unwrap().critic);
+        // A checkpoint without the twin is refused by a twin learner, naming the tensor.
+        let single = Ddpg::new(&DdpgConfig::default(), &spec, 0.98, Device::Cpu).unwrap();
+        let plain = tempfile::tempdir().unwrap();
+        single.save(plain.path()).unwrap();
+        let err = b.load(plain.path()).unwrap_err();
+        assert!(err.to_string().contains("critic2"), "{err}");
     }
 }

@@ -331,7 +331,7 @@ pub fn build(
     let _guard = INIT.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     tch::manual_seed(seed as i64);
     match learner {
-        LearnerConfig::Ddpg(cfg) => Ok(Box::new(ddpg::Ddpg::new(cfg, spec, gamma, device)?)),
+        LearnerConfig::Ddpg(cfg) => Ok(Box::new(ddpg::Ddpg::new(cfg, spec, gamma, device)?.seeded(seed))),
         LearnerConfig::Dqn(cfg) => Ok(Box::new(dqn::Dqn::new(cfg, spec, gamma, device)?)),
     }
 }
