@@ -42,6 +42,7 @@ fn main() {
             actions: Actions::Continuous(values(steps * spec.action.dim())),
             reward: vec![-1.0; steps],
             is_success: vec![false; steps],
+            subgoals: None,
         })
         .collect();
     let dir = tempfile::tempdir().expect("a temporary folder");

@@ -778,8 +778,10 @@ mod tests {
             copy_weights(&mut b, &a);
             let before = a.values(obs, goals, Precision::F32).unwrap();
             let (la, lb) = (a.update(&batch).unwrap().critic, b.update(&batch).unwrap().critic);
-            // The same loss to bfloat16's ~3 significant digits, not bit for bit.
-            assert!((la - lb).abs() < 0.02 * la.abs() + 0.01, "critic loss f32 {la} bf16 {lb}");
+            // The same loss to within bfloat16's rounding, not bit for bit: bfloat16 keeps 8
+            // bits of mantissa, and over three layers of 256-wide products the two losses
+            // were measured up to 2.4% apart (1 in 6 random initialisations beyond 2%).
+            assert!((la - lb).abs() < 0.05 * la.abs() + 0.01, "critic loss f32 {la} bf16 {lb}");
             assert_ne!(la, lb, "the bf16 update ran in bf16");
             // One step moved the values the same way: Adam's first step is lr·sign(g) per
             // weight, so only weights whose gradient sign bfloat16 flipped move otherwise.

@@ -37,6 +37,9 @@ pub struct Episode {
     pub reward: Vec<f32>,
     /// Whether each transition ended within δ of the desired goal, `T`.
     pub is_success: Vec<bool>,
+    /// The subgoal in force at each transition, `T · goal_dim`, in replays that record it
+    /// ([`ReplaySpec::subgoals`]).
+    pub subgoals: Option<Vec<f32>>,
 }
 
 impl Episode {
@@ -117,6 +120,18 @@ impl Episode {
             }
             _ => return Err(bad(format!("actions are not {}", spec.action.name()))),
         }
+        match (&self.subgoals, spec.subgoals) {
+            (Some(g), true) if g.len() != t * spec.goal_dim => {
+                return Err(bad(format!(
+                    "`subgoal` holds {} values, expected {}",
+                    g.len(),
+                    t * spec.goal_dim
+                )));
+            }
+            (Some(_), true) | (None, false) => {}
+            (None, true) => return Err(bad("has no subgoals; the replay records them".into())),
+            (Some(_), false) => return Err(bad("has subgoals; the replay does not record them".into())),
+        }
         let floats: [(&str, &[f32]); 4] = [
             ("obs", &self.obs),
             ("achieved_goal", &self.achieved_goal),
@@ -127,7 +142,8 @@ impl Episode {
             Actions::Continuous(a) => Some(("action", a.as_slice())),
             Actions::Discrete(_) => None,
         };
-        for (name, values) in floats.into_iter().chain(continuous) {
+        let subgoals = self.subgoals.as_deref().map(|g| ("subgoal", g));
+        for (name, values) in floats.into_iter().chain(continuous).chain(subgoals) {
             if let Some(v) = values.iter().find(|v| !v.is_finite()) {
                 return Err(Error::NonFinite(format!("episode {} holds {v} in `{name}`", self.id)));
             }
@@ -170,6 +186,8 @@ impl EpisodeBuilder {
                 actions,
                 reward: Vec::new(),
                 is_success: Vec::new(),
+                // A hierarchical agent's acting loop knows the subgoals and attaches them.
+                subgoals: None,
             },
             action: spec.action,
             goal: reset.desired_goal.clone(),

@@ -86,6 +86,11 @@ pub struct ReplaySpec {
     pub goal_dim: usize,
     /// The action layout.
     pub action: ActionKind,
+    /// Whether each transition records the subgoal in force, the absolute point in the goal
+    /// space that a hierarchical agent's low level was steering to (HIRO runs; off for every
+    /// other agent, whose shards have no such column).
+    #[serde(default)]
+    pub subgoals: bool,
 }
 
 impl ReplaySpec {
@@ -96,6 +101,7 @@ impl ReplaySpec {
             obs_dim: spec.obs_dim(),
             goal_dim: spec.goal_dim(),
             action: ActionKind::from(&spec.action),
+            subgoals: false,
         }
     }
 

@@ -82,6 +82,9 @@ fn columns(spec: &ReplaySpec) -> Vec<(&'static str, ColumnType)> {
         ("next_achieved_goal", ColumnType::vector(spec.goal_dim)),
         ("is_success", ColumnType::Exact(DataType::Boolean)),
     ]
+    .into_iter()
+    .chain(spec.subgoals.then(|| ("subgoal", ColumnType::vector(spec.goal_dim))))
+    .collect()
 }
 
 fn arrow_schema(spec: &ReplaySpec) -> Schema {
@@ -89,7 +92,8 @@ fn arrow_schema(spec: &ReplaySpec) -> Schema {
         ActionKind::Discrete { .. } => Field::new("action", DataType::Int32, false),
         ActionKind::Continuous { dim } => table::vector_field("action", dim),
     };
-    Schema::new(vec![
+    let subgoal = spec.subgoals.then(|| table::vector_field("subgoal", spec.goal_dim));
+    let fields: Vec<Field> = vec![
         Field::new("episode", DataType::UInt64, false),
         Field::new("t", DataType::UInt32, false),
         table::vector_field("obs", spec.obs_dim),
@@ -100,15 +104,21 @@ fn arrow_schema(spec: &ReplaySpec) -> Schema {
         table::vector_field("next_obs", spec.obs_dim),
         table::vector_field("next_achieved_goal", spec.goal_dim),
         Field::new("is_success", DataType::Boolean, false),
-    ])
+    ];
+    Schema::new(fields.into_iter().chain(subgoal).collect::<Vec<_>>())
 }
 
 fn meta(spec: &ReplaySpec) -> TableMeta {
-    TableMeta::new(REPLAY_SCHEMA, &spec.env)
+    let mut meta = TableMeta::new(REPLAY_SCHEMA, &spec.env)
         .with("obs_dim", spec.obs_dim)
         .with("goal_dim", spec.goal_dim)
         .with("action_dim", spec.action.dim())
-        .with("action_space", spec.action.name())
+        .with("action_space", spec.action.name());
+    // Only where they are recorded: every other replay's shards stay as they were.
+    if spec.subgoals {
+        meta.insert("subgoals", true);
+    }
+    meta
 }
 
 /// The record batch of `episodes`, one row per transition in episode order.
@@ -126,6 +136,7 @@ fn to_batch(spec: &ReplaySpec, episodes: &[&Episode]) -> Result<RecordBatch> {
     let mut continuous = Vec::new();
     let mut reward = Vec::with_capacity(rows);
     let mut success = Vec::with_capacity(rows);
+    let mut subgoals = Vec::new();
     let mut ids = HashSet::new();
     for e in episodes {
         e.validate(spec)?;
@@ -148,12 +159,13 @@ fn to_batch(spec: &ReplaySpec, episodes: &[&Episode]) -> Result<RecordBatch> {
         }
         reward.extend_from_slice(&e.reward);
         success.extend_from_slice(&e.is_success);
+        subgoals.extend_from_slice(e.subgoals.as_deref().unwrap_or_default());
     }
     let action: ArrayRef = match spec.action {
         ActionKind::Discrete { .. } => Arc::new(Int32Array::from(discrete)),
         ActionKind::Continuous { dim } => Arc::new(table::vector_array(&continuous, dim)),
     };
-    let arrays: Vec<ArrayRef> = vec![
+    let mut arrays: Vec<ArrayRef> = vec![
         Arc::new(UInt64Array::from(episode)),
         Arc::new(UInt32Array::from(t)),
         Arc::new(table::vector_array(&obs, od)),
@@ -165,6 +177,9 @@ fn to_batch(spec: &ReplaySpec, episodes: &[&Episode]) -> Result<RecordBatch> {
         Arc::new(table::vector_array(&next_ag, gd)),
         Arc::new(BooleanArray::from(success)),
     ];
+    if spec.subgoals {
+        arrays.push(Arc::new(table::vector_array(&subgoals, gd)));
+    }
     RecordBatch::try_new(Arc::new(arrow_schema(spec)), arrays)
         .map_err(|e| Error::caused("cannot assemble replay batch", e))
 }
@@ -201,11 +216,23 @@ fn spec_of(file: &TableFile) -> Result<ReplaySpec> {
             ));
         }
     };
+    // Shards written before subgoals existed have no such key: they record none.
+    let subgoals = match file.meta().get("subgoals") {
+        None | Some("false") => false,
+        Some("true") => true,
+        Some(other) => {
+            return Err(Error::table(
+                file.path(),
+                format!("file metadata `subgoals` = `{other}`, expected `true` or `false`"),
+            ));
+        }
+    };
     Ok(ReplaySpec {
         env: file.meta().env().to_string(),
         obs_dim: positive("obs_dim")?,
         goal_dim: positive("goal_dim")?,
         action,
+        subgoals,
     })
 }
 
@@ -236,6 +263,7 @@ pub fn read_shard(path: &Path) -> Result<(ReplaySpec, Vec<Episode>)> {
     let next_ag = table.vectors("next_achieved_goal", gd)?;
     let reward = table.finite_f32("reward")?;
     let success = table.bools("is_success")?;
+    let subgoals = if spec.subgoals { Some(table.vectors("subgoal", gd)?) } else { None };
     let actions = match spec.action {
         ActionKind::Discrete { n } => {
             let a = table.primitive::<Int32Type>("action")?;
@@ -289,6 +317,7 @@ pub fn read_shard(path: &Path) -> Result<(ReplaySpec, Vec<Episode>)> {
             },
             reward: Vec::with_capacity(len),
             is_success: Vec::with_capacity(len),
+            subgoals: subgoals.as_ref().map(|_| Vec::with_capacity(len * gd)),
         };
         for (k, &r) in run.iter().enumerate() {
             if k > 0 {
@@ -317,6 +346,9 @@ pub fn read_shard(path: &Path) -> Result<(ReplaySpec, Vec<Episode>)> {
             }
             e.reward.push(reward[r]);
             e.is_success.push(success[r]);
+            if let (Some(dst), Some(src)) = (&mut e.subgoals, &subgoals) {
+                dst.extend_from_slice(&src[r * gd..(r + 1) * gd]);
+            }
         }
         let last = run[len - 1];
         e.obs.extend_from_slice(&next_obs[last * od..(last + 1) * od]);
@@ -438,7 +470,13 @@ mod tests {
     use crate::rng::rng;
 
     fn continuous_spec() -> ReplaySpec {
-        ReplaySpec { env: "plane".into(), obs_dim: 4, goal_dim: 2, action: ActionKind::Continuous { dim: 3 } }
+        ReplaySpec {
+            env: "plane".into(),
+            obs_dim: 4,
+            goal_dim: 2,
+            action: ActionKind::Continuous { dim: 3 },
+            subgoals: false,
+        }
     }
 
     fn bits(e: &Episode) -> Vec<u32> {
@@ -487,6 +525,35 @@ mod tests {
     #[test]
     fn round_trip_is_exact_for_continuous_actions() {
         round_trip(&continuous_spec());
+    }
+
+    #[test]
+    fn subgoals_round_trip_where_recorded_and_nowhere_else() {
+        let spec = ReplaySpec { subgoals: true, ..continuous_spec() };
+        round_trip(&spec);
+        let dir = tempfile::tempdir().unwrap();
+        let path = shard_path(dir.path(), 0);
+        write_shard(&path, &spec, &[coded_episode(1, 4, &spec)]).unwrap();
+        let file = TableFile::open(&path, REPLAY_SCHEMA).unwrap();
+        assert_eq!(file.meta().get("subgoals"), Some("true"));
+        // A replay without them: no column, no key, so its shards are as they always were.
+        let plain = continuous_spec();
+        let other = shard_path(dir.path(), 1);
+        write_shard(&other, &plain, &[coded_episode(2, 4, &plain)]).unwrap();
+        let file = TableFile::open(&other, REPLAY_SCHEMA).unwrap();
+        assert_eq!(file.meta().get("subgoals"), None);
+        assert!(file.read(&[("subgoal", ColumnType::vector(2))]).is_err(), "no subgoal column");
+        // Episodes must match their replay: with subgoals where it records them, none elsewhere.
+        let err = write_shard(&shard_path(dir.path(), 2), &spec, &[coded_episode(3, 4, &plain)]).unwrap_err();
+        assert!(err.to_string().contains("has no subgoals"), "{err}");
+        let err = write_shard(&shard_path(dir.path(), 3), &plain, &[coded_episode(4, 4, &spec)]).unwrap_err();
+        assert!(err.to_string().contains("has subgoals"), "{err}");
+        let mut short = coded_episode(5, 4, &spec);
+        short.subgoals.as_mut().unwrap().pop();
+        let err = write_shard(&shard_path(dir.path(), 4), &spec, &[short]).unwrap_err();
+        assert!(err.to_string().contains("`subgoal` holds 7 values, expected 8"), "{err}");
+        // Shards of both kinds in one folder are refused as shapes that differ.
+        assert!(read_replay(dir.path()).is_err());
     }
 
     #[test]

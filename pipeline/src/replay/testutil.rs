@@ -108,6 +108,9 @@ pub fn coded_episode(id: u64, len: usize, spec: &ReplaySpec) -> Episode {
         desired_goal,
         actions,
         reward: (0..len).map(|t| -1.0 + (t % 3 == 0) as u8 as f32).collect(),
+        subgoals: spec.subgoals.then(|| {
+            (0..len).flat_map(|t| (0..spec.goal_dim).map(move |k| code(id, t) + 0.5 + k as f32)).collect()
+        }),
         is_success: (0..len).map(|t| t % 3 == 0).collect(),
     }
 }
