@@ -5,6 +5,7 @@
 //! `scripts/rule-ablation.sh` evaluates each variant on both splits, or the part asked for.
 //! `scripts/checkpoint-sweeps.sh` sweeps every kept checkpoint and the heatmap's nearest one.
 //! `scripts/eval-snapshot.sh` evaluates a checkpoint on a copy holding the replay it saw.
+//! `scripts/table1-point.sh` chooses the rule on validation pairs and scores it once on test draws.
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -429,4 +430,69 @@ fn a_slurm_task_requeues_itself_on_usr1_ahead_of_its_time_limit() {
     use std::os::unix::process::ExitStatusExt as _;
     assert_eq!(status.signal(), Some(libc::SIGUSR1), "{status:?}");
     assert_eq!(calls(dir, "scontrol"), 1, "no second requeue");
+}
+
+/// A stand-in `evaluate` that logs its call and prints the success line `evaluate` prints,
+/// its rate set by the rule's τ (16 best, then 38, 24; without the planner 0.02).
+const SCORED: &str = r#"#!/bin/bash
+echo "evaluate $*" >> "$CALLS"
+rate=0.02; mode=without
+case "$*" in *"--planner on"*|*"--planner both"*) mode=with; rate=0.10;; esac
+case "$*" in *planner.tau=16*) rate=0.46;; *planner.tau=38*) rate=0.44;; *planner.tau=24*) rate=0.38;; esac
+echo "success rate $mode planner: $rate over 50 episode(s) (at the last step: $rate)"
+"#;
+
+#[test]
+fn table1_point_chooses_the_rule_on_validation_and_scores_it_once_on_the_test_draws() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    stand_ins(dir, &[("evaluate", SCORED)]);
+    let run = dir.join("run");
+    let ckpt = run.join("checkpoints/ckpt-00001000");
+    std::fs::create_dir_all(&ckpt).unwrap();
+    std::fs::write(ckpt.join("trainer.json"), "{\n  \"episode\": 1000,\n  \"replay_shards\": 1\n}\n")
+        .unwrap();
+    std::fs::write(run.join("config.toml"), "env = \"antmaze-large\"\n").unwrap();
+    std::fs::create_dir_all(run.join("replay")).unwrap();
+    std::fs::write(run.join("replay/part-00000.parquet"), "0").unwrap();
+    let r = run.to_str().unwrap();
+    let (o, calls) = script_calls(dir, "table1-point.sh", &[r, "1000"], &[]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("chosen on validation: tau16s"), "{out}");
+    let snap = format!("{r}-snap-1000");
+    // Validation: every rule once on the 50 validation far pairs (pairs seed 1).
+    for rule in ["off", "tau24s", "tau16s", "tau38s-reach2.5"] {
+        let table = format!("eval-far50-validation-1000-{rule}.parquet");
+        assert!(has(&calls, &["--pairs far:50", "--pairs-seed 1", &table]), "{rule}: {calls:#?}");
+    }
+    // Test, once, with the chosen rule's flags only: the test pair ×20 and the far test pairs.
+    assert!(
+        has(
+            &calls,
+            &[&snap, "--planner both", "--episodes 20", "eval-test20-1000-tau16s.parquet", "planner.tau=16"]
+        ),
+        "{calls:#?}"
+    );
+    assert!(
+        has(&calls, &["--pairs-seed 2", "eval-far50-test-1000-tau16s.parquet", "planner.tau=16"]),
+        "{calls:#?}"
+    );
+    assert!(
+        has(&calls, &["--pairs-seed 2", "--planner off", "eval-far50-test-1000-off.parquet"]),
+        "{calls:#?}"
+    );
+    let test_calls = calls.iter().filter(|c| c.contains("--pairs-seed 2") || c.contains("test20")).count();
+    assert_eq!(test_calls, 3, "the test draws are scored once: {calls:#?}");
+    assert!(
+        !calls.iter().any(|c| c.contains("--pairs-seed 2") && c.contains("planner.tau=24")),
+        "{calls:#?}"
+    );
+    // A tie keeps the first rule listed; bad usage exits 2 and evaluates nothing.
+    let tie = "off=\ntau38s=--set planner.tau=38\nalso38=--set planner.tau=38 --set planner.stall_steps=20";
+    let (o, _) = script_calls(dir, "table1-point.sh", &[r, "1000"], &[("RULES", tie)]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("chosen on validation: tau38s"), "{:?}", o);
+    let (o, calls) = script_calls(dir, "table1-point.sh", &[r], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(calls.is_empty(), "{calls:#?}");
 }
