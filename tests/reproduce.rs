@@ -303,23 +303,30 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     files
 }
 
+/// A run folder `DIR/run` as the evaluation scripts see it: a config, the checkpoint of
+/// `episode` holding `trainer_json`, and `shards` stand-in replay shards.
+fn fake_run(dir: &Path, episode: u32, trainer_json: &str, shards: usize) -> std::path::PathBuf {
+    let run = dir.join("run");
+    let ckpt = run.join(format!("checkpoints/ckpt-{episode:08}"));
+    std::fs::create_dir_all(&ckpt).unwrap();
+    std::fs::write(ckpt.join("trainer.json"), trainer_json).unwrap();
+    std::fs::write(run.join("config.toml"), "env = \"reach2d\"\n").unwrap();
+    std::fs::create_dir_all(run.join("replay")).unwrap();
+    for i in 0..shards {
+        std::fs::write(run.join(format!("replay/part-{i:05}.parquet")), i.to_string()).unwrap();
+    }
+    run
+}
+
 #[test]
 fn eval_snapshot_evaluates_a_checkpoint_on_a_copy_with_the_replay_it_saw() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     stand_ins(dir, &[("evaluate", LOGGED)]);
-    let run = dir.join("run");
-    let ckpt = run.join("checkpoints/ckpt-00000020");
-    std::fs::create_dir_all(&ckpt).unwrap();
     let json =
         "{\n  \"episode\": 20,\n  \"env_steps\": 400,\n  \"replay_shards\": 2,\n  \"wall_s\": 1.5\n}\n";
-    std::fs::write(ckpt.join("trainer.json"), json).unwrap();
-    std::fs::write(run.join("config.toml"), "env = \"reach2d\"\n").unwrap();
-    std::fs::create_dir_all(run.join("replay")).unwrap();
     // A third shard, written after the checkpoint, must stay behind.
-    for i in 0..3 {
-        std::fs::write(run.join(format!("replay/part-{i:05}.parquet")), i.to_string()).unwrap();
-    }
+    let run = fake_run(dir, 20, json, 3);
     let (r, snap) = (run.to_str().unwrap(), dir.join("snap"));
     let s = snap.to_str().unwrap();
     let (o, calls) = script_calls(dir, "eval-snapshot.sh", &[r, "20", s, "--planner", "off"], &[]);
@@ -447,14 +454,7 @@ fn table1_point_chooses_the_rule_on_validation_and_scores_it_once_on_the_test_dr
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     stand_ins(dir, &[("evaluate", SCORED)]);
-    let run = dir.join("run");
-    let ckpt = run.join("checkpoints/ckpt-00001000");
-    std::fs::create_dir_all(&ckpt).unwrap();
-    std::fs::write(ckpt.join("trainer.json"), "{\n  \"episode\": 1000,\n  \"replay_shards\": 1\n}\n")
-        .unwrap();
-    std::fs::write(run.join("config.toml"), "env = \"antmaze-large\"\n").unwrap();
-    std::fs::create_dir_all(run.join("replay")).unwrap();
-    std::fs::write(run.join("replay/part-00000.parquet"), "0").unwrap();
+    let run = fake_run(dir, 1000, "{\n  \"episode\": 1000,\n  \"replay_shards\": 1\n}\n", 1);
     let r = run.to_str().unwrap();
     let (o, calls) = script_calls(dir, "table1-point.sh", &[r, "1000"], &[]);
     let out = String::from_utf8_lossy(&o.stdout);
