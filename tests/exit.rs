@@ -8,7 +8,7 @@
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Set only in a child run of this test binary: then its finaliser aborts, as a crashing
 /// library finaliser would.
@@ -120,22 +120,24 @@ fn stage_binaries_never_die_by_signal() {
             }
         }
     }
-    // Two cases at a time: each is a chain of short processes, mostly libtorch's start-up.
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                while let Some(&(round, config, planner, threads)) =
-                    cases.get(next.fetch_add(1, Ordering::SeqCst))
-                {
-                    run_case(tmp.path(), round, config, planner, threads);
-                    done.fetch_add(1, Ordering::SeqCst);
-                }
-            });
-        }
+    // Two cases at a time (each thread every other case): each is a chain of short processes,
+    // mostly libtorch's start-up.
+    let runs: usize = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|first| {
+                let cases = &cases;
+                let tmp = tmp.path();
+                scope.spawn(move || {
+                    let mine = cases.iter().skip(first).step_by(2);
+                    mine.map(|&(round, config, planner, threads)| {
+                        run_case(tmp, round, config, planner, threads)
+                    })
+                    .count()
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().expect("a case failed")).sum()
     });
-    let runs = done.into_inner();
     assert_eq!(runs, 18);
     // Help, and bad flags (exit 2), end the same way.
     for exe in [env!("CARGO_BIN_EXE_train"), env!("CARGO_BIN_EXE_evaluate"), env!("CARGO_BIN_EXE_ablate")] {

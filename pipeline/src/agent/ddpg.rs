@@ -559,12 +559,15 @@ impl Agent for Ddpg {
         let r = rows(&batch.reward, 1, self.device);
         let target = self.td_targets(&x_next, r);
         let critics: &[Net] = if self.twin.is_some() { &[Net::Critic, Net::Critic2] } else { &[Net::Critic] };
+        // Built once for both critics: `[s, g, a]` and, for the next-goal term, `[s, ag′, a]`.
+        let xa = Tensor::cat(&[&x, &a], 1);
+        let reached = (self.cfg.next_goal_loss > 0.0)
+            .then(|| Tensor::cat(&[&self.inputs(&batch.obs, &batch.next_achieved_goal), &a], 1));
         let one_critic = |net: Net| {
-            let q = self.head(self.update_forward(net, &Tensor::cat(&[&x, &a], 1)));
+            let q = self.head(self.update_forward(net, &xa));
             let mut loss = (q - &target).square().mean(None);
-            if self.cfg.next_goal_loss > 0.0 {
-                let reached = self.inputs(&batch.obs, &batch.next_achieved_goal);
-                let q_reached = self.head(self.update_forward(net, &Tensor::cat(&[&reached, &a], 1)));
+            if let Some(reached) = &reached {
+                let q_reached = self.head(self.update_forward(net, reached));
                 loss += q_reached.square().mean(None) * self.cfg.next_goal_loss;
             }
             loss
