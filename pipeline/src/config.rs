@@ -26,7 +26,7 @@ use std::sync::LazyLock;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
-use crate::agent::{Algo, DdpgConfig, DistanceKind, DqnConfig, LearnerConfig};
+use crate::agent::{Algo, DdpgConfig, DistanceKind, DqnConfig, HiroConfig, LearnerConfig};
 use crate::check::{Check, Interval, Invalid, at_least, in_range};
 use crate::env::{self, EnvConfig};
 use crate::error::{Error, Result};
@@ -137,6 +137,9 @@ pub struct ExperimentConfig {
     /// DQN settings (only with `algo = "dqn"`).
     #[serde(default)]
     pub dqn: Option<DqnConfig>,
+    /// HIRO settings (only with `algo = "hiro"`).
+    #[serde(default)]
+    pub hiro: Option<HiroConfig>,
     /// Hindsight relabeling.
     #[serde(default)]
     pub her: HerConfig,
@@ -154,6 +157,7 @@ fn default_seeds() -> Vec<u64> {
 
 static DEFAULT_DDPG: LazyLock<DdpgConfig> = LazyLock::new(DdpgConfig::default);
 static DEFAULT_DQN: LazyLock<DqnConfig> = LazyLock::new(DqnConfig::default);
+static DEFAULT_HIRO: LazyLock<HiroConfig> = LazyLock::new(HiroConfig::default);
 
 /// Every key a config may hold, as a TOML table with each optional value present: the
 /// reference for unknown-key checks and for finding the key behind a type error.
@@ -179,6 +183,11 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
             ..DdpgConfig::default()
         }),
         dqn: Some(DqnConfig::default()),
+        hiro: Some(HiroConfig {
+            low: DdpgConfig { relative_goal: Some(vec![0]), critic_hidden: Some(vec![1]), ..HiroConfig::low_level() },
+            high: DdpgConfig { relative_goal: Some(vec![0]), critic_hidden: Some(vec![1]), ..HiroConfig::high_level() },
+            ..HiroConfig::default()
+        }),
         her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
         planner: PlannerConfig {
@@ -336,11 +345,17 @@ impl ExperimentConfig {
         self.dqn.as_ref().unwrap_or(&DEFAULT_DQN)
     }
 
+    /// The HIRO settings: the `[hiro]` table, or the defaults when there is none.
+    pub fn hiro(&self) -> &HiroConfig {
+        self.hiro.as_ref().unwrap_or(&DEFAULT_HIRO)
+    }
+
     /// The learner `algo` names, with its settings, for [`crate::agent::build`].
     pub fn learner(&self) -> LearnerConfig<'_> {
         match self.algo {
             Algo::Ddpg => LearnerConfig::Ddpg(self.ddpg()),
             Algo::Dqn => LearnerConfig::Dqn(self.dqn()),
+            Algo::Hiro => LearnerConfig::Hiro(self.hiro()),
         }
     }
 
@@ -381,6 +396,9 @@ impl ExperimentConfig {
             Algo::Dqn => {
                 self.dqn.get_or_insert_with(DqnConfig::default);
             }
+            Algo::Hiro => {
+                self.hiro.get_or_insert_with(HiroConfig::default);
+            }
         }
         self
     }
@@ -405,7 +423,7 @@ impl ExperimentConfig {
         let made = env::make(&self.env, &self.env_config).map_err(|e| Invalid::new("env", e.to_string()))?;
         let discrete = made.spec().action.is_discrete();
         let fits = match self.algo {
-            Algo::Ddpg => !discrete,
+            Algo::Ddpg | Algo::Hiro => !discrete,
             Algo::Dqn => discrete,
         };
         if !fits {
@@ -418,11 +436,8 @@ impl ExperimentConfig {
                 ),
             ));
         }
-        let stray = match self.algo {
-            Algo::Ddpg if self.dqn.is_some() => Some(Algo::Dqn),
-            Algo::Dqn if self.ddpg.is_some() => Some(Algo::Ddpg),
-            _ => None,
-        };
+        let given = [(Algo::Ddpg, self.ddpg.is_some()), (Algo::Dqn, self.dqn.is_some()), (Algo::Hiro, self.hiro.is_some())];
+        let stray = given.iter().find(|&&(algo, is)| is && algo != self.algo).map(|&(algo, _)| algo);
         if let Some(stray) = stray {
             return Err(Invalid::new(
                 stray.name(),
@@ -435,11 +450,33 @@ impl ExperimentConfig {
         match self.algo {
             Algo::Ddpg => self.ddpg().check()?,
             Algo::Dqn => self.dqn().check()?,
+            Algo::Hiro => self.check_hiro()?,
         }
         self.her.check()?;
         self.train.check()?;
         self.planner.check()?;
         self.check_reward_meaning()
+    }
+
+    /// HIRO's table, and what does not apply to it: the planner (HIRO's high level is its
+    /// planner) and a warm start from another run's replay (which records no subgoals).
+    fn check_hiro(&self) -> Check {
+        self.hiro().check()?;
+        if self.planner.enabled {
+            return Err(Invalid::across(
+                &["planner.enabled", "algo"],
+                "`planner.enabled` = true with `algo` = \"hiro\": HIRO plans with its own high level, \
+                 and the landmark planner's settings do not apply to it; set `planner.enabled = false`",
+            ));
+        }
+        if self.train.warm_start.is_some() {
+            return Err(Invalid::across(
+                &["train.warm_start", "algo"],
+                "`train.warm_start` with `algo` = \"hiro\": HIRO trains on the subgoals its own episodes \
+                 record, which another run's replay does not have; remove it",
+            ));
+        }
+        Ok(())
     }
 
     /// Combinations that give the critic's value no meaning: the TD clamp `[−1/(1−γ), 0]` and
@@ -467,6 +504,7 @@ impl ExperimentConfig {
         let (clip, table) = match self.algo {
             Algo::Ddpg => (self.ddpg().clip_target, "ddpg"),
             Algo::Dqn => (self.dqn().clip_target, "dqn"),
+            Algo::Hiro => (self.hiro().high.clip_target, "hiro.high"),
         };
         if clip {
             let key = format!("{table}.clip_target");
@@ -478,7 +516,8 @@ impl ExperimentConfig {
                 ),
             ));
         }
-        if self.distance == DistanceKind::DiscountInverse {
+        // The conversion serves the landmark planner, which HIRO does not use.
+        if self.distance == DistanceKind::DiscountInverse && self.algo != Algo::Hiro {
             return Err(Invalid::across(
                 &["distance", "env_config.reward"],
                 "`distance` = \"discount-inverse\" with `env_config.reward` = \"dense\": the \

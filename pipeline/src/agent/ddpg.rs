@@ -461,7 +461,7 @@ impl Ddpg {
     }
 
     /// The greedy policy's actions in the unit box, `n × action_dim`.
-    fn policy_unit(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
+    pub(crate) fn policy_unit(&self, obs: &[f32], goals: &[f32]) -> Vec<f32> {
         tch::no_grad(|| tensors::to_vec(&self.actor.forward(&self.inputs(obs, goals)).tanh()))
     }
 
@@ -554,7 +554,9 @@ impl Agent for Ddpg {
         self.bf16.invalidate();
         self.schedule_lr();
         let x = self.inputs(&batch.obs, &batch.goal);
-        let x_next = self.inputs(&batch.next_obs, &batch.goal);
+        // A goal that moves with the state (HIRO's low level) is read at the next state.
+        let next_goal = if batch.next_goal.is_empty() { &batch.goal } else { &batch.next_goal };
+        let x_next = self.inputs(&batch.next_obs, next_goal);
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
         let target = self.td_targets(&x_next, r);

@@ -5,9 +5,12 @@
 //! off-policy correction relabels a stored high-level transition with the subgoal under which
 //! today's low-level policy would most likely have taken the stored actions.
 //!
-//! These are the exact parts of HIRO, kept apart from its two TD3 learners so that each can be
-//! tested against hand-computed cases (docs/DESIGN.md, "HIRO").
+//! These are the exact parts of HIRO, kept apart from its two TD3 learners ([`Hiro`], in
+//! `learner`) so that each can be tested against hand-computed cases (docs/DESIGN.md, "HIRO").
 use rand_distr::{Distribution, StandardNormal};
+
+mod learner;
+pub use learner::{Hiro, HiroConfig, HiroPolicy};
 
 use crate::error::{Error, Result};
 use crate::rng::Rng;

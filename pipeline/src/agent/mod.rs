@@ -1,13 +1,14 @@
-//! Goal-conditioned learners on tch: HER-DDPG (continuous actions) and HER-DQN (discrete),
-//! their shared pieces, and the value-to-distance conversion the planner uses. Each learner's
-//! config section (`[ddpg]`, `[dqn]`) lives beside it, with its defaults and checks.
+//! Goal-conditioned learners on tch: HER-DDPG (continuous actions), HER-DQN (discrete) and
+//! HIRO (two TD3 levels), their shared pieces, and the value-to-distance conversion the planner
+//! uses. Each learner's config section (`[ddpg]`, `[dqn]`, `[hiro]`) lives beside it, with its
+//! defaults and checks.
 use std::fmt;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use tch::{Device, Tensor, nn};
 
-use crate::env::{ActionValue, EnvSpec};
+use crate::env::{ActionValue, EnvSpec, Observation};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, Episode};
 use crate::rng::Rng;
@@ -23,6 +24,7 @@ pub mod tensors;
 
 pub use ddpg::{CriticHead, DdpgConfig};
 pub use dqn::DqnConfig;
+pub use hiro::{Hiro, HiroConfig};
 
 /// Which learner a run trains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -32,6 +34,8 @@ pub enum Algo {
     Ddpg,
     /// HER-DQN, for discrete actions.
     Dqn,
+    /// HIRO (Nachum et al. 2018), two TD3 levels, for continuous actions.
+    Hiro,
 }
 
 impl Algo {
@@ -40,6 +44,7 @@ impl Algo {
         match self {
             Algo::Ddpg => "ddpg",
             Algo::Dqn => "dqn",
+            Algo::Hiro => "hiro",
         }
     }
 }
@@ -132,12 +137,48 @@ pub struct Losses {
 /// Zen 3 core, with bit-equal values (`cargo test --bench value_chunks`, BENCHMARKS.md).
 pub const CHUNK_ROWS: usize = 1_024;
 
+/// What acts over one episode: a learner's policy with whatever it keeps from step to step
+/// (HIRO's subgoal in force). Episode policies of the one-level learners keep nothing.
+pub trait EpisodePolicy {
+    /// The action at the episode's next step, at `obs`.
+    fn act(&mut self, obs: &Observation, rng: &mut Rng) -> Result<ActionValue>;
+
+    /// The subgoal point in force at each step so far (`steps · goal_dim`), taken out, for
+    /// learners that set subgoals; `None` for the others.
+    fn take_subgoals(&mut self) -> Option<Vec<f32>> {
+        None
+    }
+}
+
+/// The episode policy of a learner that acts on each step alone.
+struct Stateless<'a, A: ?Sized> {
+    agent: &'a A,
+    explore: bool,
+}
+
+impl<A: Agent + ?Sized> EpisodePolicy for Stateless<'_, A> {
+    fn act(&mut self, obs: &Observation, rng: &mut Rng) -> Result<ActionValue> {
+        Ok(self.agent.act(&obs.obs, &obs.desired_goal, self.explore, rng)?.remove(0))
+    }
+}
+
 /// What the training loop, the planner and evaluation need from a learner.
 pub trait Agent: Send {
     /// Actions for `n` rows of observations and goals (row-major); with `explore` the
     /// exploration policy (noise, ε-random actions) is used, else the greedy one. Non-finite
     /// network outputs are an error ([`Error::Diverged`]), never an action.
     fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>>;
+
+    /// The policy for one episode towards its desired goal, exploring with `explore`: each
+    /// step's [`Agent::act`] for the one-level learners; HIRO's keeps its subgoal.
+    fn episode_policy(&self, explore: bool) -> Box<dyn EpisodePolicy + '_> {
+        Box::new(Stateless { agent: self, explore })
+    }
+
+    /// The learner as HIRO, which trains on batches it draws itself ([`Hiro::train_step`]).
+    fn as_hiro_mut(&mut self) -> Option<&mut Hiro> {
+        None
+    }
 
     /// One gradient update on a replay batch. Non-finite losses are an error
     /// ([`Error::Diverged`]) and leave the networks as they were before the update.
@@ -314,6 +355,8 @@ pub enum LearnerConfig<'a> {
     Ddpg(&'a DdpgConfig),
     /// HER-DQN with its `[dqn]` settings.
     Dqn(&'a DqnConfig),
+    /// HIRO with its `[hiro]` settings.
+    Hiro(&'a HiroConfig),
 }
 
 /// Build `learner` for an env with `spec`, discounting by `gamma`, on `device`. Network
@@ -333,6 +376,7 @@ pub fn build(
     match learner {
         LearnerConfig::Ddpg(cfg) => Ok(Box::new(ddpg::Ddpg::new(cfg, spec, gamma, device)?.seeded(seed))),
         LearnerConfig::Dqn(cfg) => Ok(Box::new(dqn::Dqn::new(cfg, spec, gamma, device)?)),
+        LearnerConfig::Hiro(cfg) => Ok(Box::new(Hiro::new(cfg, spec, gamma, device, seed)?)),
     }
 }
 

@@ -79,6 +79,10 @@ pub struct Batch {
     pub next_obs: Vec<f32>,
     /// The goal each row is conditioned on (desired or relabeled), `len · goal_dim`.
     pub goal: Vec<f32>,
+    /// The goal of each row's next state, `len · goal_dim`, where it differs from `goal`: HIRO's
+    /// low level, whose relative subgoal moves with the state (its goal transition). Empty for
+    /// HER batches, whose goal stays put within a transition.
+    pub next_goal: Vec<f32>,
     /// Reward recomputed from `next_achieved_goal` and `goal`, `len`.
     pub reward: Vec<f32>,
     /// Achieved goal before the action, `len · goal_dim`.
@@ -108,6 +112,7 @@ impl Batch {
             },
             next_obs: Vec::new(),
             goal: Vec::new(),
+            next_goal: Vec::new(),
             reward: Vec::new(),
             achieved_goal: Vec::new(),
             next_achieved_goal: Vec::new(),
@@ -136,6 +141,7 @@ impl Batch {
         }
         self.next_obs.clear();
         self.goal.clear();
+        self.next_goal.clear();
         self.reward.clear();
         self.achieved_goal.clear();
         self.next_achieved_goal.clear();

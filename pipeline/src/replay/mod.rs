@@ -107,17 +107,26 @@ impl ReplaySpec {
 
     /// Fail with [`Error::Input`] unless data of this shape can be used with `env`.
     pub fn check_env(&self, env: &EnvSpec) -> Result<()> {
-        let expected = ReplaySpec::from_env(env);
-        if *self == expected {
+        self.check_matches(&ReplaySpec::from_env(env))
+    }
+
+    /// Fail with [`Error::Input`] unless this shape is `expected` (subgoals included).
+    pub fn check_matches(&self, expected: &ReplaySpec) -> Result<()> {
+        if self == expected {
             Ok(())
         } else {
             Err(Error::input(format!(
                 "replay data ({}) does not match env `{}` ({})",
                 self.describe(),
-                env.name,
+                expected.env,
                 expected.describe()
             )))
         }
+    }
+
+    /// The same shape, recording subgoals when `subgoals`.
+    pub fn with_subgoals(self, subgoals: bool) -> Self {
+        ReplaySpec { subgoals, ..self }
     }
 
     /// A one-line description, for messages.
@@ -129,6 +138,6 @@ impl ReplaySpec {
             self.goal_dim,
             self.action.name(),
             self.action.dim()
-        )
+        ) + if self.subgoals { ", with subgoals" } else { "" }
     }
 }

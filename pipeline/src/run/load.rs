@@ -149,8 +149,16 @@ impl Learner {
         Ok(Learner { config, env, agent, progress })
     }
 
-    /// The replay the checkpoint was trained on (see [`load_replay`]).
+    /// The replay the checkpoint was trained on (see [`load_replay`]), for the landmark map:
+    /// an [`Error::Input`] for a HIRO run, which has none.
     pub fn replay(&self, run: &Path) -> Result<ReplayStore> {
+        if self.config.algo == agent::Algo::Hiro {
+            return Err(Error::input(format!(
+                "{} is a HIRO run, which plans with its own high level: landmark maps (build-map, \
+                 ablate, evaluate --maps) do not apply to it; evaluate it with `--planner off`",
+                run.display()
+            )));
+        }
         load_replay(&self.config, self.env.as_ref(), run, Some(self.progress.replay_shards))
     }
 }

@@ -10,6 +10,7 @@ use arrow::array::{BooleanArray, Float32Array, UInt8Array, UInt32Array, UInt64Ar
 
 use indicatif::ProgressBar;
 
+use crate::agent::Algo;
 use crate::config::ExperimentConfig;
 use crate::env::{GoalEnv, Mode};
 use crate::error::{Error, Result};
@@ -203,6 +204,30 @@ impl EvalOptions {
     }
 }
 
+/// HIRO has no landmark planner: evaluating it with one, with maps or with planner overrides
+/// is an [`Error::Input`] that says what to pass instead.
+fn refuse_planner_options(options: &EvalOptions) -> Result<()> {
+    let planner_keys: Vec<&str> =
+        options.overrides.iter().map(String::as_str).filter(|o| o.starts_with("planner.") || o.starts_with("distance")).collect();
+    if options.setting.settings().contains(&true) || options.maps.is_some() || !planner_keys.is_empty() {
+        return Err(Error::input(format!(
+            "this run's learner is HIRO, which plans with its own high level: the landmark planner's \
+             options do not apply (asked for: {}); evaluate it with `--planner off` and no `--maps` or \
+             `--set planner.*`",
+            [
+                options.setting.settings().contains(&true).then(|| "the planner setting on".to_string()),
+                options.maps.map(|m| format!("--maps {m}")),
+                (!planner_keys.is_empty()).then(|| format!("--set {}", planner_keys.join(" "))),
+            ]
+            .into_iter()
+            .flatten()
+            .collect::<Vec<_>>()
+            .join(", ")
+        )));
+    }
+    Ok(())
+}
+
 /// Run `episodes` test-mode episodes (default `train.eval_episodes`) of `run`'s learner (at
 /// `options.checkpoint`, the latest by default)
 /// per setting in `setting` — with `levels`, that many per setting at each of the env's goal
@@ -221,6 +246,9 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
         return Err(Error::input("--pairs sets the episodes itself: drop --episodes and --levels"));
     }
     let learner = Learner::open(run, eval_config(run, options)?, options.checkpoint)?;
+    if learner.config.algo == Algo::Hiro {
+        refuse_planner_options(options)?;
+    }
     let store = match maps {
         Some(m) if m > 0 && setting.settings().contains(&true) => Some(learner.replay(run)?),
         _ => None,
@@ -290,9 +318,8 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                         (o, Some(planned), h)
                     }
                     None => {
-                        let o = run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| {
-                            Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
-                        })?;
+                        let mut policy = agent.episode_policy(false);
+                        let o = run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| policy.act(obs, r))?;
                         (o, None, Vec::new())
                     }
                 };

@@ -12,7 +12,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use rand::Rng as _;
 
-use crate::agent::{Agent, DistanceKind, Precision, distances};
+use crate::agent::{Agent, Algo, DistanceKind, Precision, distances};
 use crate::config::{ExperimentConfig, MAX_EVAL_EPISODES};
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
@@ -193,7 +193,7 @@ impl Trainer {
     pub fn open(config: &ExperimentConfig, run: &Path, resume: bool) -> Result<Trainer> {
         crate::run::set_threads(config.train.threads);
         let env = env::make(&config.env, &config.env_config)?;
-        let spec = ReplaySpec::from_env(env.spec());
+        let spec = ReplaySpec::from_env(env.spec()).with_subgoals(config.algo == Algo::Hiro);
         let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;
         push_warm_start(&mut store, config, env.as_ref())?;
         let replay_dir = replay::replay_dir(run);
@@ -257,7 +257,7 @@ impl Trainer {
         };
         if progress.replay_shards > 0 {
             let (own_spec, episodes) = replay::read_replay(&replay_dir)?;
-            own_spec.check_env(env.spec())?;
+            own_spec.check_matches(&spec)?;
             for e in episodes {
                 store.push(e)?;
             }
@@ -410,9 +410,14 @@ impl Trainer {
                 let mut policy = planned_policy(agent, planner, PlannedActing::Explore, &mut self.timings);
                 run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy(obs, r)))
             }
-            None => run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
-                timed(&mut acting, || Ok(agent.act(&obs.obs, &obs.desired_goal, true, r)?.remove(0)))
-            }),
+            None => {
+                let mut policy = agent.episode_policy(true);
+                run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy.act(obs, r)))
+                    .map(|mut episode| {
+                        episode.subgoals = policy.take_subgoals();
+                        episode
+                    })
+            }
         }
         .map_err(|e| self.stopped(e))?;
         let planning = (self.timings.goal.0 - before.goal.0 + self.timings.step.0 - before.step.0) / 1e3;
@@ -433,17 +438,18 @@ impl Trainer {
         if self.progress.episode > self.config.train.warmup_episodes {
             let mut r = rng(self.config.train.seed, STREAM_SAMPLE | self.progress.episode);
             for _ in 0..self.config.train.updates_per_episode {
-                let t = Instant::now();
-                let batch = self.sampler.sample(
-                    &self.store,
-                    self.env.as_ref(),
-                    self.config.train.batch_size,
-                    &mut r,
-                )?;
-                self.times.sampling += secs(t);
-                let t = Instant::now();
-                let losses = self.agent.update(&batch).map_err(|e| self.stopped(e))?;
-                self.times.update += secs(t);
+                let n = self.config.train.batch_size;
+                let losses = match self.agent.as_hiro_mut() {
+                    // HIRO draws both levels' batches itself: its sampling counts as update time.
+                    Some(hiro) => timed(&mut self.times.update, || hiro.train_step(&self.store, n, &mut r)),
+                    None => {
+                        let t = Instant::now();
+                        let batch = self.sampler.sample(&self.store, self.env.as_ref(), n, &mut r)?;
+                        self.times.sampling += secs(t);
+                        timed(&mut self.times.update, || self.agent.update(&batch))
+                    }
+                }
+                .map_err(|e| self.stopped(e))?;
                 self.progress.window.critic.0 += losses.critic;
                 self.progress.window.critic.1 += 1;
                 if let Some(a) = losses.actor {
@@ -638,9 +644,8 @@ impl Trainer {
         (0..n)
             .map(|i| {
                 let mut r = eval_rng(self.config.train.seed, stream, self.progress.episode, i);
-                run_until_success(self.env.as_mut(), mode, &mut r, escape, |obs, r| {
-                    Ok(agent.act(&obs.obs, &obs.desired_goal, false, r)?.remove(0))
-                })
+                let mut policy = agent.episode_policy(false);
+                run_until_success(self.env.as_mut(), mode, &mut r, escape, |obs, r| policy.act(obs, r))
             })
             .collect::<Result<_>>()
             .map_err(|e| self.stopped(e))
