@@ -39,25 +39,31 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Probe rows for comparing learners: the first observations of a few train-mode resets.
-fn probes(name: &str) -> (Vec<f32>, Vec<f32>) {
+/// Probe states for comparing learners: the first observations of a few train-mode resets.
+fn probe_observations(name: &str) -> Vec<env::Observation> {
     let mut env = env::make(name, &Default::default()).unwrap();
-    let (mut obs, mut goals) = (Vec::new(), Vec::new());
-    for i in 0..8 {
-        let o = env.reset(Mode::Train, &mut rng(99, i));
-        obs.extend(o.obs);
-        goals.extend(o.desired_goal);
-    }
-    (obs, goals)
+    (0..8).map(|i| env.reset(Mode::Train, &mut rng(99, i))).collect()
 }
 
-fn greedy(agent: &dyn Agent, obs: &[f32], goals: &[f32]) -> Vec<landmark::env::ActionValue> {
-    agent.act(obs, goals, false, &mut rng(0, 0)).unwrap()
+/// The probes as rows of observations and desired goals.
+fn probes(name: &str) -> (Vec<f32>, Vec<f32>) {
+    let all = probe_observations(name);
+    (
+        all.iter().flat_map(|o| o.obs.clone()).collect(),
+        all.iter().flat_map(|o| o.desired_goal.clone()).collect(),
+    )
+}
+
+/// The greedy first action of an episode from each probe, through the learner's episode
+/// policy (HIRO's sets a subgoal first).
+fn greedy(agent: &dyn Agent, probes: &[env::Observation]) -> Vec<landmark::env::ActionValue> {
+    probes.iter().map(|o| agent.episode_policy(false).act(o, &mut rng(0, 0)).unwrap()).collect()
 }
 
 fn assert_same_learner(a: &dyn Agent, b: &dyn Agent, env_name: &str) {
+    let observations = probe_observations(env_name);
+    assert_eq!(greedy(a, &observations), greedy(b, &observations), "greedy actions differ");
     let (obs, goals) = probes(env_name);
-    assert_eq!(greedy(a, &obs, &goals), greedy(b, &obs, &goals), "greedy actions differ");
     assert_eq!(
         a.values(&obs, &goals, Precision::F32).unwrap(),
         b.values(&obs, &goals, Precision::F32).unwrap(),
@@ -1004,4 +1010,92 @@ fn a_run_stopped_before_its_first_checkpoint_resumes_from_zero() {
     Trainer::open(&cfg, &whole, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
     assert_eq!(metrics_of(&stopped), metrics_of(&whole));
     assert_eq!(replay_of(&stopped), replay_of(&whole));
+}
+
+/// The HIRO test instance (`tests/fixtures/hiro-plane.toml`) with `overrides`.
+fn hiro_config(overrides: &[&str]) -> ExperimentConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/hiro-plane.toml");
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    ExperimentConfig::load(&path, "quick", &o).expect("HIRO config")
+}
+
+#[test]
+fn a_resumed_hiro_run_equals_an_uninterrupted_one() {
+    // Both levels, their TD3 noise, the correction's draws and the recorded subgoals must all
+    // come back from a checkpoint and the replay.
+    let cfg = hiro_config(&[
+        "train.episodes=8",
+        "train.warmup_episodes=1",
+        "train.updates_per_episode=6",
+        "train.checkpoint_every=4",
+        "train.eval_every=4",
+        "train.eval_episodes=2",
+        "hiro.high_every=2",
+    ]);
+    assert_resume_exact(&cfg, "plane-open");
+    let tmp = tempfile::tempdir().unwrap();
+    Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let replay = replay_of(&tmp.path().join("run"));
+    assert!(replay.iter().all(|e| e.subgoals.as_ref().is_some_and(|s| s.len() == e.len() * 2)));
+}
+
+#[test]
+fn hiro_runs_refuse_what_does_not_apply_to_them() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/hiro-plane.toml");
+    let load = |sets: &[&str]| {
+        let o: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        ExperimentConfig::load(&path, "quick", &o).err().map(|e| e.to_string()).unwrap_or_default()
+    };
+    for (sets, needle) in [
+        (&["planner.enabled=true"][..], "planner.enabled"),
+        (&["hiro.low.normalize=true"][..], "hiro.low.normalize"),
+        (&["hiro.high.polyak=3"][..], "hiro.high.polyak"),
+        (&["hiro.c=0"][..], "hiro.c"),
+        (&["ddpg.hidden=[8]"][..], "[ddpg]"),
+        (&["env=grid-open"][..], "algo"),
+    ] {
+        let msg = load(sets);
+        assert!(msg.contains(needle), "{sets:?}: {msg:?}");
+    }
+    // A trained HIRO run evaluates without the planner, and refuses planner options by name.
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let cfg = hiro_config(&["train.episodes=2", "train.warmup_episodes=1", "train.updates_per_episode=2"]);
+    Trainer::open(&cfg, &run, false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
+    let off = evaluate(&run, &EvalOptions::new(PlannerSetting::Off), &ProgressBar::hidden()).unwrap();
+    assert_eq!(off.rows.len(), cfg.train.eval_episodes as usize);
+    for options in [
+        EvalOptions::new(PlannerSetting::Both),
+        EvalOptions { maps: Some(2), ..EvalOptions::new(PlannerSetting::Off) },
+    ] {
+        let msg = evaluate(&run, &options, &ProgressBar::hidden()).err().unwrap().to_string();
+        assert!(msg.contains("HIRO") && msg.contains("--planner off"), "{msg}");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_build-map"))
+        .env_clear()
+        .args(["--run", run.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("HIRO run"), "{}", stderr(&out));
+}
+
+#[test]
+fn hiro_learns_an_open_plane() {
+    let rates = two_at_a_time(&[1u64, 2], |&seed| {
+        let tmp = tempfile::tempdir().unwrap();
+        let seed = format!("train.seed={seed}");
+        let cfg = hiro_config(&[seed.as_str()]);
+        let s = Trainer::open(&cfg, &tmp.path().join("run"), false)
+            .unwrap()
+            .run(None, &ProgressBar::hidden())
+            .unwrap();
+        (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
+    });
+    eprintln!("HIRO plane-open (test, train-mode) success by seed: {rates:?}");
+    // Train mode: 50 random pairs in the 5 × 5 square within 20 steps, δ = 0.5. Untrained
+    // (100 episodes at a tenth of the updates) seeds 1–3 scored 0.00, 0.12 and 0.04; with this
+    // budget 0.64, 0.76 and 0.74 (BENCHMARKS.md, "HIRO").
+    assert!(mean(rates.iter().map(|r| r.1)) >= 0.5, "plane-open train-mode success {rates:?}");
+    assert!(rates.iter().all(|r| r.1 >= 0.4), "plane-open train-mode success {rates:?}");
 }

@@ -184,8 +184,16 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         }),
         dqn: Some(DqnConfig::default()),
         hiro: Some(HiroConfig {
-            low: DdpgConfig { relative_goal: Some(vec![0]), critic_hidden: Some(vec![1]), ..HiroConfig::low_level() },
-            high: DdpgConfig { relative_goal: Some(vec![0]), critic_hidden: Some(vec![1]), ..HiroConfig::high_level() },
+            low: DdpgConfig {
+                relative_goal: Some(vec![0]),
+                critic_hidden: Some(vec![1]),
+                ..HiroConfig::low_level()
+            },
+            high: DdpgConfig {
+                relative_goal: Some(vec![0]),
+                critic_hidden: Some(vec![1]),
+                ..HiroConfig::high_level()
+            },
             ..HiroConfig::default()
         }),
         her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
@@ -436,7 +444,11 @@ impl ExperimentConfig {
                 ),
             ));
         }
-        let given = [(Algo::Ddpg, self.ddpg.is_some()), (Algo::Dqn, self.dqn.is_some()), (Algo::Hiro, self.hiro.is_some())];
+        let given = [
+            (Algo::Ddpg, self.ddpg.is_some()),
+            (Algo::Dqn, self.dqn.is_some()),
+            (Algo::Hiro, self.hiro.is_some()),
+        ];
         let stray = given.iter().find(|&&(algo, is)| is && algo != self.algo).map(|&(algo, _)| algo);
         if let Some(stray) = stray {
             return Err(Invalid::new(

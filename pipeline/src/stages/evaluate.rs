@@ -207,8 +207,12 @@ impl EvalOptions {
 /// HIRO has no landmark planner: evaluating it with one, with maps or with planner overrides
 /// is an [`Error::Input`] that says what to pass instead.
 fn refuse_planner_options(options: &EvalOptions) -> Result<()> {
-    let planner_keys: Vec<&str> =
-        options.overrides.iter().map(String::as_str).filter(|o| o.starts_with("planner.") || o.starts_with("distance")).collect();
+    let planner_keys: Vec<&str> = options
+        .overrides
+        .iter()
+        .map(String::as_str)
+        .filter(|o| o.starts_with("planner.") || o.starts_with("distance"))
+        .collect();
     if options.setting.settings().contains(&true) || options.maps.is_some() || !planner_keys.is_empty() {
         return Err(Error::input(format!(
             "this run's learner is HIRO, which plans with its own high level: the landmark planner's \
@@ -319,7 +323,8 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                     }
                     None => {
                         let mut policy = agent.episode_policy(false);
-                        let o = run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| policy.act(obs, r))?;
+                        let o =
+                            run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| policy.act(obs, r))?;
                         (o, None, Vec::new())
                     }
                 };

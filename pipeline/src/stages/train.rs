@@ -412,11 +412,13 @@ impl Trainer {
             }
             None => {
                 let mut policy = agent.episode_policy(true);
-                run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy.act(obs, r)))
-                    .map(|mut episode| {
-                        episode.subgoals = policy.take_subgoals();
-                        episode
-                    })
+                run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
+                    timed(&mut acting, || policy.act(obs, r))
+                })
+                .map(|mut episode| {
+                    episode.subgoals = policy.take_subgoals();
+                    episode
+                })
             }
         }
         .map_err(|e| self.stopped(e))?;

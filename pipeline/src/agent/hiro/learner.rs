@@ -162,7 +162,10 @@ fn high_level_over_defaults<'de, D: Deserializer<'de>>(d: D) -> std::result::Res
 /// A level's table read over `base`: the keys given replace `base`'s, so a config that sets
 /// one key of a level keeps HIRO's values for the others (plain serde defaults would be
 /// HER-DDPG's).
-fn over_defaults<'de, D: Deserializer<'de>>(d: D, base: DdpgConfig) -> std::result::Result<DdpgConfig, D::Error> {
+fn over_defaults<'de, D: Deserializer<'de>>(
+    d: D,
+    base: DdpgConfig,
+) -> std::result::Result<DdpgConfig, D::Error> {
     let given = toml::Table::deserialize(d)?;
     let mut table = toml::Table::try_from(&base).map_err(D::Error::custom)?;
     table.extend(given);
@@ -188,7 +191,10 @@ impl Hiro {
     /// Both levels for an env with `spec` (continuous actions), freshly initialised.
     pub fn new(cfg: &HiroConfig, spec: &EnvSpec, gamma: f64, device: Device, seed: u64) -> Result<Self> {
         let ActionSpace::Continuous(action) = &spec.action else {
-            return Err(Error::input(format!("HIRO needs continuous actions; `{}` has discrete ones", spec.name)));
+            return Err(Error::input(format!(
+                "HIRO needs continuous actions; `{}` has discrete ones",
+                spec.name
+            )));
         };
         let goal_dim = spec.goal_dim();
         let subgoals = BoxSpace::uniform(goal_dim, -cfg.range, cfg.range);
@@ -235,7 +241,7 @@ impl Hiro {
     /// the goal transition `p − ag′` (HIRO eqs. 2–3 with `s + g = p`).
     pub fn low_batch(&self, store: &ReplayStore, n: usize, rng: &mut Rng) -> Result<Batch> {
         let spec = store.spec();
-        let mut b = Batch::empty(spec.obs_dim, self.goal_dim, spec.action.clone());
+        let mut b = Batch::empty(spec.obs_dim, self.goal_dim, spec.action);
         let mut actions = Vec::with_capacity(n * self.action.dim());
         for _ in 0..n {
             let (e, t) = store.sample_index(rng);
@@ -271,7 +277,8 @@ impl Hiro {
             let ep = store.episode(e);
             let t0 = t / c * c;
             let t1 = (t0 + c).min(ep.len());
-            let stored: Vec<f32> = subgoal_point(ep, t0)?.iter().zip(ep.achieved_goal(t0)).map(|(p, a)| p - a).collect();
+            let stored: Vec<f32> =
+                subgoal_point(ep, t0)?.iter().zip(ep.achieved_goal(t0)).map(|(p, a)| p - a).collect();
             let proposal = match self.cfg.correction {
                 true => self.corrected(ep, t0, t1, &stored, rng)?,
                 false => stored,
@@ -291,7 +298,14 @@ impl Hiro {
     /// The correction's choice for segment `[t0, t1)` of `ep` whose stored relative subgoal is
     /// `stored`: the candidate under which today's low level most likely took the stored
     /// actions (compared in the unit box of the action bounds).
-    fn corrected(&self, ep: &Episode, t0: usize, t1: usize, stored: &[f32], rng: &mut Rng) -> Result<Vec<f32>> {
+    fn corrected(
+        &self,
+        ep: &Episode,
+        t0: usize,
+        t1: usize,
+        stored: &[f32],
+        rng: &mut Rng,
+    ) -> Result<Vec<f32>> {
         let (od, gd) = (ep.obs_dim, ep.goal_dim);
         let range = vec![self.cfg.range; gd];
         let (first, last) = (ep.achieved_goal(t0), ep.achieved_goal(t1));
@@ -370,7 +384,8 @@ impl EpisodePolicy for HiroPolicy<'_> {
     fn act(&mut self, obs: &Observation, rng: &mut Rng) -> Result<ActionValue> {
         let ag = &obs.achieved_goal;
         if self.t.is_multiple_of(u64::from(self.hiro.cfg.c)) {
-            let ActionValue::Continuous(g) = self.hiro.high.act(&obs.obs, &obs.desired_goal, self.explore, rng)?.remove(0)
+            let ActionValue::Continuous(g) =
+                self.hiro.high.act(&obs.obs, &obs.desired_goal, self.explore, rng)?.remove(0)
             else {
                 unreachable!("the high level's action box is continuous")
             };
@@ -480,7 +495,7 @@ mod tests {
         store
     }
 
-    const POINTS: [[f32; 2]; 5] = [[3.0, 0.0], [3.0, 0.0], [2.0, 3.0], [2.0, 3.0], [4.0, 4.0]];
+    const POINTS: [[f32; 2]; 5] = [[3.0, 0.0], [2.0, 0.0], [2.0, 3.0], [2.0, 3.0], [4.0, 4.0]];
 
     #[test]
     fn low_level_rows_carry_the_subgoal_by_the_goal_transition() {
@@ -506,9 +521,9 @@ mod tests {
             assert_eq!(&a[2 * i..2 * i + 2], &[0.1 * t as f32, -0.2]);
         }
         assert_eq!(seen.len(), 5, "every transition is drawn: {seen:?}");
-        // At t = 1 the point (3, 0) is reached at the next state: reward 0.
+        // At t = 1 the point (2, 0) is reached at the next state: reward 0, nothing left.
         let at1 = (0..b.len()).find(|&i| b.t[i] == 1).unwrap();
-        assert_eq!((b.reward[at1], &b.next_goal[2 * at1..2 * at1 + 2]), (0.0, &[1.0f32, 0.0][..]));
+        assert_eq!((b.reward[at1], &b.next_goal[2 * at1..2 * at1 + 2]), (0.0, &[0.0f32, 0.0][..]));
     }
 
     #[test]
@@ -599,7 +614,8 @@ mod tests {
         assert_eq!(cfg.low, DdpgConfig { hidden: vec![32], ..HiroConfig::low_level() });
         assert_eq!(cfg.high, HiroConfig::high_level());
         assert!(toml::from_str::<HiroConfig>("[low]\nhiddn = [32]\n").is_err(), "unknown keys are refused");
-        let normalized = HiroConfig { low: DdpgConfig { normalize: true, ..HiroConfig::low_level() }, ..cfg.clone() };
+        let normalized =
+            HiroConfig { low: DdpgConfig { normalize: true, ..HiroConfig::low_level() }, ..cfg.clone() };
         assert_eq!(normalized.check().unwrap_err().keys, vec!["hiro.low.normalize"]);
         let bad = HiroConfig { high: DdpgConfig { polyak: 2.0, ..HiroConfig::high_level() }, ..cfg };
         let err = bad.check().unwrap_err();
