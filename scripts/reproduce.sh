@@ -43,7 +43,8 @@ bin="${CARGO_TARGET_DIR:-target}/debug"
 root=${RUNS:-runs/$profile}
 report_dir=${REPORT:-report/$profile}
 
-# name | config | seeds (quick and smoke) | HER baseline too | extra step
+# name | config | seeds (quick and smoke) | HER baseline too (`her`), or a hierarchical learner
+# that has no landmark planner (`hier`: trained and evaluated without it) | extra step
 # The quick seeds keep the whole profile near an hour on 2 cores; the paper profile uses the
 # config's own seed list (1 2 3).
 experiments=(
@@ -58,6 +59,9 @@ experiments=(
   "fetch-push|fetch-push|1|her|"
   "antmaze-large|antmaze-large|1||"
   "antmaze-large-dense|antmaze-large-dense|1||"
+  "antmaze-large-hiro|antmaze-large-hiro|1|hier|"
+  "antmaze-large-hiro-dense|antmaze-large-hiro-dense|1|hier|"
+  "antmaze-large-hac|antmaze-large-hac|1|hier|"
   "antmaze-levels|antmaze-levels|1||levels"
   "antmaze-fps|antmaze-fps|1||samplers"
   "reach2d-heatmap|reach2d-heatmap|1||heatmap"
@@ -81,7 +85,9 @@ for entry in "${experiments[@]}"; do
   seeds=$quick_seeds
   [ "$profile" = paper ] && seeds="1 2 3"
   for seed in $seeds; do
-    queue+=("$name|$config|$seed|$extra|on")
+    main=on
+    [ "$her" = hier ] && main=off
+    queue+=("$name|$config|$seed|$extra|$main")
     [ "$her" = her ] && queue+=("$name-her|$config|$seed||off")
   done
 done

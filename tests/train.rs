@@ -57,7 +57,7 @@ fn probes(name: &str) -> (Vec<f32>, Vec<f32>) {
 /// The greedy first action of an episode from each probe, through the learner's episode
 /// policy (HIRO's sets a subgoal first).
 fn greedy(agent: &dyn Agent, probes: &[env::Observation]) -> Vec<landmark::env::ActionValue> {
-    probes.iter().map(|o| agent.episode_policy(false).act(o, &mut rng(0, 0)).unwrap()).collect()
+    probes.iter().map(|o| agent.episode_policy(false, 0).act(o, &mut rng(0, 0)).unwrap()).collect()
 }
 
 fn assert_same_learner(a: &dyn Agent, b: &dyn Agent, env_name: &str) {
@@ -1012,26 +1012,47 @@ fn a_run_stopped_before_its_first_checkpoint_resumes_from_zero() {
     assert_eq!(replay_of(&stopped), replay_of(&whole));
 }
 
+/// `tests/fixtures/NAME.toml` with `overrides`, or the error it is refused with.
+fn fixture_config(name: &str, overrides: &[&str]) -> landmark::error::Result<ExperimentConfig> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../tests/fixtures/{name}.toml"));
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    ExperimentConfig::load(&path, "quick", &o)
+}
+
 /// The HIRO test instance (`tests/fixtures/hiro-plane.toml`) with `overrides`.
 fn hiro_config(overrides: &[&str]) -> ExperimentConfig {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/hiro-plane.toml");
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    ExperimentConfig::load(&path, "quick", &o).expect("HIRO config")
+    fixture_config("hiro-plane", overrides).expect("HIRO config")
 }
+
+/// Test-mode and train-mode success of `fixture` trained whole with each of `seeds`, two at a time.
+fn fixture_rates(fixture: &str, seeds: &[u64]) -> Vec<(f64, f64)> {
+    two_at_a_time(seeds, |&seed| {
+        let tmp = tempfile::tempdir().unwrap();
+        let seed = format!("train.seed={seed}");
+        let cfg = fixture_config(fixture, &[seed.as_str()]).unwrap();
+        let s = Trainer::open(&cfg, &tmp.path().join("run"), false)
+            .unwrap()
+            .run(None, &ProgressBar::hidden())
+            .unwrap();
+        (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
+    })
+}
+
+/// A short hierarchical run for the resume tests: 8 episodes, checkpoints every 4.
+const SHORT_HIERARCHICAL: &[&str] = &[
+    "train.episodes=8",
+    "train.warmup_episodes=1",
+    "train.updates_per_episode=6",
+    "train.checkpoint_every=4",
+    "train.eval_every=4",
+    "train.eval_episodes=2",
+];
 
 #[test]
 fn a_resumed_hiro_run_equals_an_uninterrupted_one() {
     // Both levels, their TD3 noise, the correction's draws and the recorded subgoals must all
     // come back from a checkpoint and the replay.
-    let cfg = hiro_config(&[
-        "train.episodes=8",
-        "train.warmup_episodes=1",
-        "train.updates_per_episode=6",
-        "train.checkpoint_every=4",
-        "train.eval_every=4",
-        "train.eval_episodes=2",
-        "hiro.high_every=2",
-    ]);
+    let cfg = hiro_config(&[SHORT_HIERARCHICAL, &["hiro.high_every=2"]].concat());
     assert_resume_exact(&cfg, "plane-open");
     let tmp = tempfile::tempdir().unwrap();
     Trainer::open(&cfg, &tmp.path().join("run"), false).unwrap().run(None, &ProgressBar::hidden()).unwrap();
@@ -1041,11 +1062,8 @@ fn a_resumed_hiro_run_equals_an_uninterrupted_one() {
 
 #[test]
 fn hiro_runs_refuse_what_does_not_apply_to_them() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/hiro-plane.toml");
-    let load = |sets: &[&str]| {
-        let o: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        ExperimentConfig::load(&path, "quick", &o).err().map(|e| e.to_string()).unwrap_or_default()
-    };
+    let load =
+        |sets: &[&str]| fixture_config("hiro-plane", sets).err().map(|e| e.to_string()).unwrap_or_default();
     for (sets, needle) in [
         (&["planner.enabled=true"][..], "planner.enabled"),
         (&["hiro.low.normalize=true"][..], "hiro.low.normalize"),
@@ -1082,20 +1100,30 @@ fn hiro_runs_refuse_what_does_not_apply_to_them() {
 
 #[test]
 fn hiro_learns_an_open_plane() {
-    let rates = two_at_a_time(&[1u64, 2], |&seed| {
-        let tmp = tempfile::tempdir().unwrap();
-        let seed = format!("train.seed={seed}");
-        let cfg = hiro_config(&[seed.as_str()]);
-        let s = Trainer::open(&cfg, &tmp.path().join("run"), false)
-            .unwrap()
-            .run(None, &ProgressBar::hidden())
-            .unwrap();
-        (s.success_rate.expect("evaluated"), s.success_rate_train_mode.expect("evaluated"))
-    });
+    let rates = fixture_rates("hiro-plane", &[1, 2]);
     eprintln!("HIRO plane-open (test, train-mode) success by seed: {rates:?}");
     // Train mode: 50 random pairs in the 5 × 5 square within 20 steps, δ = 0.5. Untrained
     // (100 episodes at a tenth of the updates) seeds 1–3 scored 0.00, 0.12 and 0.04; with this
-    // budget 0.64, 0.76 and 0.74 (BENCHMARKS.md, "HIRO").
+    // budget 0.64, 0.76 and 0.74 (BENCHMARKS.md, "HIRO and HAC").
     assert!(mean(rates.iter().map(|r| r.1)) >= 0.5, "plane-open train-mode success {rates:?}");
     assert!(rates.iter().all(|r| r.1 >= 0.4), "plane-open train-mode success {rates:?}");
+}
+
+#[test]
+fn a_resumed_hac_run_equals_an_uninterrupted_one() {
+    let cfg = fixture_config("hac-plane", SHORT_HIERARCHICAL).unwrap();
+    assert_resume_exact(&cfg, "plane-open");
+    let msg = fixture_config("hac-plane", &["planner.enabled=true"]).err().unwrap().to_string();
+    assert!(msg.contains("planner.enabled") && msg.contains("HAC"), "{msg}");
+}
+
+#[test]
+fn hac_learns_an_open_plane() {
+    // Seeds 5–6: the high level's action penalty was chosen on seeds 1–4.
+    let rates = fixture_rates("hac-plane", &[5, 6]);
+    eprintln!("HAC plane-open (test, train-mode) success by seed: {rates:?}");
+    // Train mode: 50 random pairs. Untrained: 0.02; seeds 5–8 trained, under MKL's default
+    // path and MKL_CBWR=AVX2: 0.94–1.00 (BENCHMARKS.md, "HIRO and HAC").
+    assert!(mean(rates.iter().map(|r| r.1)) >= 0.8, "plane-open train-mode success {rates:?}");
+    assert!(rates.iter().all(|r| r.1 >= 0.7), "plane-open train-mode success {rates:?}");
 }

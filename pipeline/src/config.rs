@@ -26,7 +26,7 @@ use std::sync::LazyLock;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
-use crate::agent::{Algo, DdpgConfig, DistanceKind, DqnConfig, HiroConfig, LearnerConfig};
+use crate::agent::{Algo, DdpgConfig, DistanceKind, DqnConfig, HacConfig, HiroConfig, LearnerConfig};
 use crate::check::{Check, Interval, Invalid, at_least, in_range};
 use crate::env::{self, EnvConfig};
 use crate::error::{Error, Result};
@@ -140,6 +140,9 @@ pub struct ExperimentConfig {
     /// HIRO settings (only with `algo = "hiro"`).
     #[serde(default)]
     pub hiro: Option<HiroConfig>,
+    /// HAC settings (only with `algo = "hac"`).
+    #[serde(default)]
+    pub hac: Option<HacConfig>,
     /// Hindsight relabeling.
     #[serde(default)]
     pub her: HerConfig,
@@ -158,6 +161,7 @@ fn default_seeds() -> Vec<u64> {
 static DEFAULT_DDPG: LazyLock<DdpgConfig> = LazyLock::new(DdpgConfig::default);
 static DEFAULT_DQN: LazyLock<DqnConfig> = LazyLock::new(DqnConfig::default);
 static DEFAULT_HIRO: LazyLock<HiroConfig> = LazyLock::new(HiroConfig::default);
+static DEFAULT_HAC: LazyLock<HacConfig> = LazyLock::new(HacConfig::default);
 
 /// Every key a config may hold, as a TOML table with each optional value present: the
 /// reference for unknown-key checks and for finding the key behind a type error.
@@ -195,6 +199,20 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
                 ..HiroConfig::high_level()
             },
             ..HiroConfig::default()
+        }),
+        hac: Some(HacConfig {
+            low: DdpgConfig {
+                relative_goal: Some(vec![0]),
+                critic_hidden: Some(vec![1]),
+                ..HacConfig::level()
+            },
+            high: DdpgConfig {
+                relative_goal: Some(vec![0]),
+                critic_hidden: Some(vec![1]),
+                ..HacConfig::high_level()
+            },
+            subgoal_delta: Some(1.0),
+            ..HacConfig::default()
         }),
         her: HerConfig { reward_delta: Some(1.0), ..HerConfig::default() },
         train: TrainConfig { warm_start: Some(String::new()), ..TrainConfig::default() },
@@ -358,12 +376,18 @@ impl ExperimentConfig {
         self.hiro.as_ref().unwrap_or(&DEFAULT_HIRO)
     }
 
+    /// The HAC settings: the `[hac]` table, or the defaults when there is none.
+    pub fn hac(&self) -> &HacConfig {
+        self.hac.as_ref().unwrap_or(&DEFAULT_HAC)
+    }
+
     /// The learner `algo` names, with its settings, for [`crate::agent::build`].
     pub fn learner(&self) -> LearnerConfig<'_> {
         match self.algo {
             Algo::Ddpg => LearnerConfig::Ddpg(self.ddpg()),
             Algo::Dqn => LearnerConfig::Dqn(self.dqn()),
             Algo::Hiro => LearnerConfig::Hiro(self.hiro()),
+            Algo::Hac => LearnerConfig::Hac(self.hac()),
         }
     }
 
@@ -407,6 +431,9 @@ impl ExperimentConfig {
             Algo::Hiro => {
                 self.hiro.get_or_insert_with(HiroConfig::default);
             }
+            Algo::Hac => {
+                self.hac.get_or_insert_with(HacConfig::default);
+            }
         }
         self
     }
@@ -431,7 +458,7 @@ impl ExperimentConfig {
         let made = env::make(&self.env, &self.env_config).map_err(|e| Invalid::new("env", e.to_string()))?;
         let discrete = made.spec().action.is_discrete();
         let fits = match self.algo {
-            Algo::Ddpg | Algo::Hiro => !discrete,
+            Algo::Ddpg | Algo::Hiro | Algo::Hac => !discrete,
             Algo::Dqn => discrete,
         };
         if !fits {
@@ -448,6 +475,7 @@ impl ExperimentConfig {
             (Algo::Ddpg, self.ddpg.is_some()),
             (Algo::Dqn, self.dqn.is_some()),
             (Algo::Hiro, self.hiro.is_some()),
+            (Algo::Hac, self.hac.is_some()),
         ];
         let stray = given.iter().find(|&&(algo, is)| is && algo != self.algo).map(|&(algo, _)| algo);
         if let Some(stray) = stray {
@@ -462,7 +490,14 @@ impl ExperimentConfig {
         match self.algo {
             Algo::Ddpg => self.ddpg().check()?,
             Algo::Dqn => self.dqn().check()?,
-            Algo::Hiro => self.check_hiro()?,
+            Algo::Hiro => {
+                self.hiro().check()?;
+                self.check_hierarchical()?
+            }
+            Algo::Hac => {
+                self.hac().check(self.train.gamma)?;
+                self.check_hierarchical()?
+            }
         }
         self.her.check()?;
         self.train.check()?;
@@ -470,22 +505,28 @@ impl ExperimentConfig {
         self.check_reward_meaning()
     }
 
-    /// HIRO's table, and what does not apply to it: the planner (HIRO's high level is its
-    /// planner) and a warm start from another run's replay (which records no subgoals).
-    fn check_hiro(&self) -> Check {
-        self.hiro().check()?;
+    /// What does not apply to a hierarchical learner (HIRO, HAC): the landmark planner (its
+    /// high level is its planner) and a warm start from another run's replay (which records no
+    /// subgoals).
+    fn check_hierarchical(&self) -> Check {
+        let algo = self.algo;
         if self.planner.enabled {
             return Err(Invalid::across(
                 &["planner.enabled", "algo"],
-                "`planner.enabled` = true with `algo` = \"hiro\": HIRO plans with its own high level, \
-                 and the landmark planner's settings do not apply to it; set `planner.enabled = false`",
+                format!(
+                    "`planner.enabled` = true with `algo` = \"{algo}\": {} plans with its own high level, \
+                     and the landmark planner's settings do not apply to it; set `planner.enabled = false`",
+                    algo.name().to_uppercase()
+                ),
             ));
         }
         if self.train.warm_start.is_some() {
             return Err(Invalid::across(
                 &["train.warm_start", "algo"],
-                "`train.warm_start` with `algo` = \"hiro\": HIRO trains on the subgoals its own episodes \
-                 record, which another run's replay does not have; remove it",
+                format!(
+                    "`train.warm_start` with `algo` = \"{algo}\": it trains on the subgoals its own \
+                     episodes record, which another run's replay does not have; remove it"
+                ),
             ));
         }
         Ok(())
@@ -517,6 +558,8 @@ impl ExperimentConfig {
             Algo::Ddpg => (self.ddpg().clip_target, "ddpg"),
             Algo::Dqn => (self.dqn().clip_target, "dqn"),
             Algo::Hiro => (self.hiro().high.clip_target, "hiro.high"),
+            // HAC's rewards are its own (0, −1 and the testing penalty), not the env's.
+            Algo::Hac => (false, "hac"),
         };
         if clip {
             let key = format!("{table}.clip_target");
@@ -529,7 +572,7 @@ impl ExperimentConfig {
             ));
         }
         // The conversion serves the landmark planner, which HIRO does not use.
-        if self.distance == DistanceKind::DiscountInverse && self.algo != Algo::Hiro {
+        if self.distance == DistanceKind::DiscountInverse && !self.algo.is_hierarchical() {
             return Err(Invalid::across(
                 &["distance", "env_config.reward"],
                 "`distance` = \"discount-inverse\" with `env_config.reward` = \"dense\": the \
@@ -1401,7 +1444,8 @@ episodes = 30
             // Smoke budgets are seconds: a few short episodes, few updates, a tiny map.
             let smoke = ExperimentConfig::load(path, "smoke", &[]).unwrap();
             assert!(smoke.train.episodes <= 4 && smoke.train.updates_per_episode <= 4, "{}", path.display());
-            assert!(smoke.planner.landmarks <= 8 && smoke.planner.eval_maps == 1, "{}", path.display());
+            let tiny_map = smoke.planner.landmarks <= 8 && smoke.planner.eval_maps == 1;
+            assert!(!smoke.planner.enabled || tiny_map, "{}", path.display());
             quick.save_resolved(dir.path()).unwrap();
             assert_eq!(ExperimentConfig::load_resolved(dir.path()).unwrap(), quick, "{}", path.display());
         }

@@ -468,7 +468,7 @@ impl Ddpg {
     /// The TD targets `r + γ·Q′(s′, π′(s′, g) [+ noise], g)` of a batch whose next inputs are
     /// `x_next`: `Q′` the target critic, or the smaller of the two target critics' values with
     /// `twin_critics`; the noise is TD3's target policy smoothing, with `target_noise`.
-    fn td_targets(&self, x_next: &Tensor, r: Tensor) -> Tensor {
+    fn td_targets(&self, x_next: &Tensor, r: Tensor, continues: Option<&Tensor>) -> Tensor {
         tch::no_grad(|| {
             let mut a_next = self.update_forward(Net::ActorTarget, x_next).tanh();
             if self.cfg.target_noise > 0.0 {
@@ -486,6 +486,9 @@ impl Ddpg {
             let mut q_next = self.head(self.update_forward(Net::CriticTarget, &xa));
             if self.twin.is_some() {
                 q_next = q_next.minimum(&self.head(self.update_forward(Net::Critic2Target, &xa)));
+            }
+            if let Some(c) = continues {
+                q_next *= c;
             }
             td_target(r, q_next, self.gamma, self.cfg.clip_target)
         })
@@ -559,7 +562,8 @@ impl Agent for Ddpg {
         let x_next = self.inputs(&batch.next_obs, next_goal);
         let a = rows(&self.env_to_unit(actions), self.action_dim, self.device);
         let r = rows(&batch.reward, 1, self.device);
-        let target = self.td_targets(&x_next, r);
+        let continues = (!batch.continues.is_empty()).then(|| rows(&batch.continues, 1, self.device));
+        let target = self.td_targets(&x_next, r, continues.as_ref());
         let critics: &[Net] = if self.twin.is_some() { &[Net::Critic, Net::Critic2] } else { &[Net::Critic] };
         // Built once for both critics: `[s, g, a]` and, for the next-goal term, `[s, ag′, a]`.
         let xa = Tensor::cat(&[&x, &a], 1);
@@ -869,7 +873,45 @@ mod tests {
     /// The TD targets of `batch` for `agent` as [`Ddpg::update`] computes them.
     fn targets_of(agent: &Ddpg, batch: &Batch) -> Vec<f32> {
         let x_next = agent.inputs(&batch.next_obs, &batch.goal);
-        tensors::to_vec(&agent.td_targets(&x_next, rows(&batch.reward, 1, agent.device)))
+        tensors::to_vec(&agent.td_targets(&x_next, rows(&batch.reward, 1, agent.device), None))
+    }
+
+    #[test]
+    fn rows_that_end_their_task_target_their_reward_and_a_moving_goal_is_read_at_the_next_state() {
+        let (spec, batch) = reach2d_batch();
+        let cfg = DdpgConfig { clip_target: false, ..DdpgConfig::default() };
+        let agent = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let n = batch.len();
+        let plain = targets_of(&agent, &batch);
+        // Every other row ends its task: its target is its reward; the others keep theirs.
+        let ends: Vec<f32> = (0..n).map(|i| (i % 2) as f32).collect();
+        let x_next = agent.inputs(&batch.next_obs, &batch.goal);
+        let r = rows(&batch.reward, 1, agent.device);
+        let masked = tensors::to_vec(&agent.td_targets(&x_next, r, Some(&rows(&ends, 1, agent.device))));
+        for i in 0..n {
+            let want = if i % 2 == 0 { batch.reward[i] } else { plain[i] };
+            assert_eq!(masked[i], want, "row {i}");
+        }
+        // A batch's `next_goal` replaces its goal at the next state only: the loss equals that
+        // of a batch whose goal is the next goal throughout exactly when the two goals agree.
+        let mut moved = batch.clone();
+        moved.next_goal = batch.goal.iter().map(|g| g + 1.0).collect();
+        let twins = || {
+            let dir = tempfile::tempdir().unwrap();
+            let a = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+            a.save(dir.path()).unwrap();
+            let mut b = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+            b.load(dir.path()).unwrap();
+            (a, b)
+        };
+        let (mut a, mut b) = twins();
+        assert_eq!(a.update(&batch).unwrap(), b.update(&batch).unwrap(), "the control: equal learners");
+        let (mut a, mut b) = twins();
+        assert_ne!(
+            a.update(&batch).unwrap().critic,
+            b.update(&moved).unwrap().critic,
+            "the next goal reaches the target"
+        );
     }
 
     #[test]
@@ -911,11 +953,13 @@ mod tests {
     #[test]
     fn target_smoothing_noise_is_seeded_by_the_update_count_and_off_at_zero() {
         let (spec, batch) = reach2d_batch();
-        let plain = Ddpg::new(&DdpgConfig::default(), &spec, 0.98, Device::Cpu).unwrap();
-        let mut noisy =
-            Ddpg::new(&DdpgConfig { target_noise: 0.2, ..DdpgConfig::default() }, &spec, 0.98, Device::Cpu)
-                .unwrap()
-                .seeded(7);
+        // Unclamped: the clamp to [−1/(1−γ), 0] would hide the noise wherever the untrained
+        // critic's targets are positive.
+        let cfg = DdpgConfig { clip_target: false, ..DdpgConfig::default() };
+        let plain = Ddpg::new(&cfg, &spec, 0.98, Device::Cpu).unwrap();
+        let mut noisy = Ddpg::new(&DdpgConfig { target_noise: 0.2, ..cfg.clone() }, &spec, 0.98, Device::Cpu)
+            .unwrap()
+            .seeded(7);
         copy_weights(&mut noisy, &plain);
         let (a, b) = (targets_of(&noisy, &batch), targets_of(&noisy, &batch));
         assert_eq!(a, b, "the same seed and update count draw the same noise");

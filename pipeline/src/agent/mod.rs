@@ -16,14 +16,17 @@ use crate::rng::Rng;
 pub mod adam;
 pub mod ddpg;
 pub mod dqn;
+pub mod hac;
 pub mod hiro;
 pub mod mkl;
 pub mod mlp;
 pub mod normalizer;
+mod subgoals;
 pub mod tensors;
 
 pub use ddpg::{CriticHead, DdpgConfig};
 pub use dqn::DqnConfig;
+pub use hac::{Hac, HacConfig};
 pub use hiro::{Hiro, HiroConfig};
 
 /// Which learner a run trains.
@@ -36,6 +39,8 @@ pub enum Algo {
     Dqn,
     /// HIRO (Nachum et al. 2018), two TD3 levels, for continuous actions.
     Hiro,
+    /// HAC (Levy et al. 2019), two DDPG levels with hindsight, for continuous actions.
+    Hac,
 }
 
 impl Algo {
@@ -45,7 +50,14 @@ impl Algo {
             Algo::Ddpg => "ddpg",
             Algo::Dqn => "dqn",
             Algo::Hiro => "hiro",
+            Algo::Hac => "hac",
         }
+    }
+
+    /// Whether the learner sets its own subgoals (HIRO, HAC): no landmark planner then, and the
+    /// replay records the subgoal of every step.
+    pub fn is_hierarchical(self) -> bool {
+        matches!(self, Algo::Hiro | Algo::Hac)
     }
 }
 
@@ -150,6 +162,13 @@ pub trait EpisodePolicy {
     }
 }
 
+/// A learner that draws its own batches from a replay with subgoals (HIRO's and HAC's levels).
+pub trait OwnBatches {
+    /// One training step on batches of `n` rows drawn from `store` with `rng`; the lowest
+    /// level's losses.
+    fn train_step(&mut self, store: &crate::replay::ReplayStore, n: usize, rng: &mut Rng) -> Result<Losses>;
+}
+
 /// The episode policy of a learner that acts on each step alone.
 struct Stateless<'a, A: ?Sized> {
     agent: &'a A,
@@ -169,14 +188,17 @@ pub trait Agent: Send {
     /// network outputs are an error ([`Error::Diverged`]), never an action.
     fn act(&self, obs: &[f32], goals: &[f32], explore: bool, rng: &mut Rng) -> Result<Vec<ActionValue>>;
 
-    /// The policy for one episode towards its desired goal, exploring with `explore`: each
-    /// step's [`Agent::act`] for the one-level learners; HIRO's keeps its subgoal.
-    fn episode_policy(&self, explore: bool) -> Box<dyn EpisodePolicy + '_> {
+    /// The policy for training episode (or evaluation episode) `episode` towards its desired
+    /// goal, exploring with `explore`: each step's [`Agent::act`] for the one-level learners;
+    /// the hierarchical ones keep their subgoal (HAC also draws its subgoal tests from the
+    /// episode number, so that its batches can tell which segments were tested).
+    fn episode_policy(&self, explore: bool, episode: u64) -> Box<dyn EpisodePolicy + '_> {
+        let _ = episode;
         Box::new(Stateless { agent: self, explore })
     }
 
-    /// The learner as HIRO, which trains on batches it draws itself ([`Hiro::train_step`]).
-    fn as_hiro_mut(&mut self) -> Option<&mut Hiro> {
+    /// The learner as one that trains on batches it draws itself (HIRO, HAC), if it is one.
+    fn own_batches(&mut self) -> Option<&mut dyn OwnBatches> {
         None
     }
 
@@ -357,6 +379,8 @@ pub enum LearnerConfig<'a> {
     Dqn(&'a DqnConfig),
     /// HIRO with its `[hiro]` settings.
     Hiro(&'a HiroConfig),
+    /// HAC with its `[hac]` settings.
+    Hac(&'a HacConfig),
 }
 
 /// Build `learner` for an env with `spec`, discounting by `gamma`, on `device`. Network
@@ -377,6 +401,7 @@ pub fn build(
         LearnerConfig::Ddpg(cfg) => Ok(Box::new(ddpg::Ddpg::new(cfg, spec, gamma, device)?.seeded(seed))),
         LearnerConfig::Dqn(cfg) => Ok(Box::new(dqn::Dqn::new(cfg, spec, gamma, device)?)),
         LearnerConfig::Hiro(cfg) => Ok(Box::new(Hiro::new(cfg, spec, gamma, device, seed)?)),
+        LearnerConfig::Hac(cfg) => Ok(Box::new(Hac::new(cfg, spec, gamma, device, seed)?)),
     }
 }
 

@@ -83,6 +83,10 @@ pub struct Batch {
     /// low level, whose relative subgoal moves with the state (its goal transition). Empty for
     /// HER batches, whose goal stays put within a transition.
     pub next_goal: Vec<f32>,
+    /// Whether each row's next-state value counts in its TD target (1) or the row ends its
+    /// task (0: HAC's reached subgoals and subgoal-testing penalties), `len`. Empty for HER
+    /// batches, whose every row bootstraps.
+    pub continues: Vec<f32>,
     /// Reward recomputed from `next_achieved_goal` and `goal`, `len`.
     pub reward: Vec<f32>,
     /// Achieved goal before the action, `len · goal_dim`.
@@ -113,6 +117,7 @@ impl Batch {
             next_obs: Vec::new(),
             goal: Vec::new(),
             next_goal: Vec::new(),
+            continues: Vec::new(),
             reward: Vec::new(),
             achieved_goal: Vec::new(),
             next_achieved_goal: Vec::new(),
@@ -142,6 +147,7 @@ impl Batch {
         self.next_obs.clear();
         self.goal.clear();
         self.next_goal.clear();
+        self.continues.clear();
         self.reward.clear();
         self.achieved_goal.clear();
         self.next_achieved_goal.clear();

@@ -150,13 +150,14 @@ impl Learner {
     }
 
     /// The replay the checkpoint was trained on (see [`load_replay`]), for the landmark map:
-    /// an [`Error::Input`] for a HIRO run, which has none.
+    /// an [`Error::Input`] for a HIRO or HAC run, which has none.
     pub fn replay(&self, run: &Path) -> Result<ReplayStore> {
-        if self.config.algo == agent::Algo::Hiro {
+        if self.config.algo.is_hierarchical() {
             return Err(Error::input(format!(
-                "{} is a HIRO run, which plans with its own high level: landmark maps (build-map, \
+                "{} is a {} run, which plans with its own high level: landmark maps (build-map, \
                  ablate, evaluate --maps) do not apply to it; evaluate it with `--planner off`",
-                run.display()
+                run.display(),
+                self.config.algo.name().to_uppercase()
             )));
         }
         load_replay(&self.config, self.env.as_ref(), run, Some(self.progress.replay_shards))

@@ -204,9 +204,9 @@ impl EvalOptions {
     }
 }
 
-/// HIRO has no landmark planner: evaluating it with one, with maps or with planner overrides
+/// HIRO and HAC have no landmark planner: evaluating it with one, with maps or with planner overrides
 /// is an [`Error::Input`] that says what to pass instead.
-fn refuse_planner_options(options: &EvalOptions) -> Result<()> {
+fn refuse_planner_options(options: &EvalOptions, algo: Algo) -> Result<()> {
     let planner_keys: Vec<&str> = options
         .overrides
         .iter()
@@ -215,11 +215,16 @@ fn refuse_planner_options(options: &EvalOptions) -> Result<()> {
         .collect();
     if options.setting.settings().contains(&true) || options.maps.is_some() || !planner_keys.is_empty() {
         return Err(Error::input(format!(
-            "this run's learner is HIRO, which plans with its own high level: the landmark planner's \
+            "this run's learner is {}, which plans with its own high level: the landmark planner's \
              options do not apply (asked for: {}); evaluate it with `--planner off` and no `--maps` or \
              `--set planner.*`",
+            algo.name().to_uppercase(),
             [
-                options.setting.settings().contains(&true).then(|| "the planner setting on".to_string()),
+                options
+                    .setting
+                    .settings()
+                    .contains(&true)
+                    .then(|| "`--planner on` or `both`, the default".to_string()),
                 options.maps.map(|m| format!("--maps {m}")),
                 (!planner_keys.is_empty()).then(|| format!("--set {}", planner_keys.join(" "))),
             ]
@@ -250,8 +255,8 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
         return Err(Error::input("--pairs sets the episodes itself: drop --episodes and --levels"));
     }
     let learner = Learner::open(run, eval_config(run, options)?, options.checkpoint)?;
-    if learner.config.algo == Algo::Hiro {
-        refuse_planner_options(options)?;
+    if learner.config.algo.is_hierarchical() {
+        refuse_planner_options(options, learner.config.algo)?;
     }
     let store = match maps {
         Some(m) if m > 0 && setting.settings().contains(&true) => Some(learner.replay(run)?),
@@ -322,7 +327,7 @@ pub fn evaluate(run: &Path, options: &EvalOptions, bar: &ProgressBar) -> Result<
                         (o, Some(planned), h)
                     }
                     None => {
-                        let mut policy = agent.episode_policy(false);
+                        let mut policy = agent.episode_policy(false, i);
                         let o =
                             run_to_horizon(env.as_mut(), obs, &mut r, escape, |obs, r| policy.act(obs, r))?;
                         (o, None, Vec::new())

@@ -12,7 +12,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use rand::Rng as _;
 
-use crate::agent::{Agent, Algo, DistanceKind, Precision, distances};
+use crate::agent::{Agent, DistanceKind, Precision, distances};
 use crate::config::{ExperimentConfig, MAX_EVAL_EPISODES};
 use crate::env::{self, GoalEnv, Mode};
 use crate::error::{Error, Result};
@@ -193,7 +193,7 @@ impl Trainer {
     pub fn open(config: &ExperimentConfig, run: &Path, resume: bool) -> Result<Trainer> {
         crate::run::set_threads(config.train.threads);
         let env = env::make(&config.env, &config.env_config)?;
-        let spec = ReplaySpec::from_env(env.spec()).with_subgoals(config.algo == Algo::Hiro);
+        let spec = ReplaySpec::from_env(env.spec()).with_subgoals(config.algo.is_hierarchical());
         let mut store = ReplayStore::new(spec.clone(), config.train.replay_capacity)?;
         push_warm_start(&mut store, config, env.as_ref())?;
         let replay_dir = replay::replay_dir(run);
@@ -411,7 +411,7 @@ impl Trainer {
                 run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| timed(&mut acting, || policy(obs, r)))
             }
             None => {
-                let mut policy = agent.episode_policy(true);
+                let mut policy = agent.episode_policy(true, id);
                 run_episode(env_ptr, Mode::Train, id, &mut r, |obs, r| {
                     timed(&mut acting, || policy.act(obs, r))
                 })
@@ -441,9 +441,9 @@ impl Trainer {
             let mut r = rng(self.config.train.seed, STREAM_SAMPLE | self.progress.episode);
             for _ in 0..self.config.train.updates_per_episode {
                 let n = self.config.train.batch_size;
-                let losses = match self.agent.as_hiro_mut() {
-                    // HIRO draws both levels' batches itself: its sampling counts as update time.
-                    Some(hiro) => timed(&mut self.times.update, || hiro.train_step(&self.store, n, &mut r)),
+                let losses = match self.agent.own_batches() {
+                    // HIRO and HAC draw their levels' batches themselves: that counts as update time.
+                    Some(own) => timed(&mut self.times.update, || own.train_step(&self.store, n, &mut r)),
                     None => {
                         let t = Instant::now();
                         let batch = self.sampler.sample(&self.store, self.env.as_ref(), n, &mut r)?;
@@ -646,7 +646,7 @@ impl Trainer {
         (0..n)
             .map(|i| {
                 let mut r = eval_rng(self.config.train.seed, stream, self.progress.episode, i);
-                let mut policy = agent.episode_policy(false);
+                let mut policy = agent.episode_policy(false, i);
                 run_until_success(self.env.as_mut(), mode, &mut r, escape, |obs, r| policy.act(obs, r))
             })
             .collect::<Result<_>>()

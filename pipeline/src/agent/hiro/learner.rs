@@ -2,15 +2,15 @@
 //! goal space every `c` steps, a low-level TD3 steering to it, the batches each level trains on
 //! (rebuilt from the replay's episodes and their recorded subgoals), and the per-episode policy
 //! that acts with both (docs/DESIGN.md, "HIRO").
-use std::path::Path;
-
-use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 use tch::Device;
 
 use super::{Segment, best_candidate, correction_candidates, goal_transition, intrinsic_reward};
 use crate::agent::ddpg::{Ddpg, DdpgConfig};
-use crate::agent::{Agent, EpisodePolicy, Losses, Precision, finite};
+use crate::agent::subgoals::{
+    TwoLevels, check_level, continuous, level_over_defaults, push_origin, subgoal_point,
+};
+use crate::agent::{Agent, EpisodePolicy, Losses, OwnBatches, finite};
 use crate::check::{Check, Interval, Invalid, at_least, in_range};
 use crate::env::{ActionSpace, ActionValue, BoxSpace, EnvSpec, Observation};
 use crate::error::{Error, Result};
@@ -118,28 +118,8 @@ impl HiroConfig {
         in_range("hiro.high_reward_scale", self.high_reward_scale, Interval::NonNegative)?;
         at_least("hiro.high_every", self.high_every.into(), 1)?;
         in_range("hiro.correction_sigma", self.correction_sigma, Interval::NonNegative)?;
-        for (level, cfg) in [("low", &self.low), ("high", &self.high)] {
-            cfg.check().map_err(|e| Invalid {
-                keys: e.keys.iter().map(|k| k.replacen("ddpg.", &format!("hiro.{level}."), 1)).collect(),
-                message: e.message.replace("`ddpg.", &format!("`hiro.{level}.")),
-            })?;
-            if cfg.normalize {
-                return Err(Invalid::new(
-                    &format!("hiro.{level}.normalize"),
-                    format!(
-                        "`hiro.{level}.normalize` = true: HIRO's levels train on raw inputs (the low \
-                         level's goal is a subgoal, not the episode's), so input statistics are not kept; \
-                         set it to false"
-                    ),
-                ));
-            }
-            if cfg.relative_goal.is_some() {
-                return Err(Invalid::new(
-                    &format!("hiro.{level}.relative_goal"),
-                    format!("`hiro.{level}.relative_goal`: HIRO's subgoals are relative already; remove it"),
-                ));
-            }
-        }
+        check_level("hiro.low", &self.low)?;
+        check_level("hiro.high", &self.high)?;
         if self.low.clip_target {
             return Err(Invalid::new(
                 "hiro.low.clip_target",
@@ -152,24 +132,11 @@ impl HiroConfig {
 }
 
 fn low_level_over_defaults<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<DdpgConfig, D::Error> {
-    over_defaults(d, HiroConfig::low_level())
+    level_over_defaults(d, HiroConfig::low_level())
 }
 
 fn high_level_over_defaults<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<DdpgConfig, D::Error> {
-    over_defaults(d, HiroConfig::high_level())
-}
-
-/// A level's table read over `base`: the keys given replace `base`'s, so a config that sets
-/// one key of a level keeps HIRO's values for the others (plain serde defaults would be
-/// HER-DDPG's).
-fn over_defaults<'de, D: Deserializer<'de>>(
-    d: D,
-    base: DdpgConfig,
-) -> std::result::Result<DdpgConfig, D::Error> {
-    let given = toml::Table::deserialize(d)?;
-    let mut table = toml::Table::try_from(&base).map_err(D::Error::custom)?;
-    table.extend(given);
-    table.try_into().map_err(D::Error::custom)
+    level_over_defaults(d, HiroConfig::high_level())
 }
 
 /// HIRO's two levels.
@@ -342,35 +309,6 @@ impl Hiro {
     }
 }
 
-/// The absolute subgoal point recorded at transition `t` of `ep`.
-fn subgoal_point(ep: &Episode, t: usize) -> Result<&[f32]> {
-    let Some(s) = &ep.subgoals else {
-        return Err(Error::input(format!(
-            "episode {} has no recorded subgoals: HIRO trains only on replays of HIRO runs",
-            ep.id
-        )));
-    };
-    Ok(&s[t * ep.goal_dim..(t + 1) * ep.goal_dim])
-}
-
-/// The continuous action of transition `t`.
-fn continuous(ep: &Episode, t: usize) -> Result<&[f32]> {
-    match ep.action(t) {
-        crate::env::Action::Continuous(a) => Ok(a),
-        crate::env::Action::Discrete(_) => Err(Error::input("HIRO needs continuous actions")),
-    }
-}
-
-/// A row's origin, `ep` at step `t`, and its achieved goals there and at `next`.
-fn push_origin(b: &mut Batch, ep: &Episode, t: usize, next: usize) {
-    b.achieved_goal.extend_from_slice(ep.achieved_goal(t));
-    b.next_achieved_goal.extend_from_slice(ep.achieved_goal(next));
-    b.episode.push(ep.id);
-    b.t.push(t as u32);
-    b.relabeled.push(false);
-    b.future.push(None);
-}
-
 /// HIRO acting over one episode: the subgoal point in force and the step within the segment.
 pub struct HiroPolicy<'a> {
     hiro: &'a Hiro,
@@ -403,50 +341,29 @@ impl EpisodePolicy for HiroPolicy<'_> {
     }
 }
 
-impl Agent for Hiro {
-    fn act(&self, _obs: &[f32], _goals: &[f32], _explore: bool, _rng: &mut Rng) -> Result<Vec<ActionValue>> {
-        Err(Error::input(
-            "HIRO acts per episode (a subgoal holds for `hiro.c` steps): use `Agent::episode_policy`",
-        ))
+impl TwoLevels for Hiro {
+    const NAME: &'static str = "HIRO";
+
+    fn levels(&self) -> (&Ddpg, &Ddpg) {
+        (&self.low, &self.high)
     }
 
-    fn episode_policy(&self, explore: bool) -> Box<dyn EpisodePolicy + '_> {
+    fn levels_mut(&mut self) -> (&mut Ddpg, &mut Ddpg) {
+        (&mut self.low, &mut self.high)
+    }
+
+    fn two_level_policy(&self, explore: bool, _episode: u64) -> Box<dyn EpisodePolicy + '_> {
         Box::new(self.policy(explore))
     }
 
-    fn update(&mut self, _batch: &Batch) -> Result<Losses> {
-        Err(Error::input("HIRO draws its own batches from the replay: use `Hiro::train_step`"))
-    }
-
-    fn observe(&mut self, _episode: &Episode) {}
-
-    /// The high level's `Q(s, π_hi(s, g), g)`.
-    fn values(&self, obs: &[f32], goals: &[f32], precision: Precision) -> Result<Vec<f32>> {
-        self.high.values(obs, goals, precision)
-    }
-
-    fn gamma(&self) -> f64 {
-        self.high.gamma()
-    }
-
-    fn save(&self, dir: &Path) -> Result<()> {
-        for (name, level) in [("low", &self.low), ("high", &self.high)] {
-            let sub = dir.join(name);
-            std::fs::create_dir_all(&sub).map_err(|e| Error::io(&sub, e))?;
-            level.save(&sub)?;
-        }
-        Ok(())
-    }
-
-    fn load(&mut self, dir: &Path) -> Result<()> {
-        self.low.load(&dir.join("low"))?;
-        self.high.load(&dir.join("high"))?;
+    fn loaded(&mut self) {
         self.low_updates = self.low.updates();
-        Ok(())
     }
+}
 
-    fn as_hiro_mut(&mut self) -> Option<&mut Hiro> {
-        Some(self)
+impl OwnBatches for Hiro {
+    fn train_step(&mut self, store: &ReplayStore, n: usize, rng: &mut Rng) -> Result<Losses> {
+        Hiro::train_step(self, store, n, rng)
     }
 }
 
