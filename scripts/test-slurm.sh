@@ -55,12 +55,15 @@ t0=$SECONDS
 RUNS=$work/local/runs REPORT=$work/local/report ENGINE=local JOBS=2 bash scripts/reproduce.sh smoke > "$work/local.log" 2>&1 \
   || { tail -20 "$work/local.log"; fail "the local smoke reproduce failed"; }
 local_s=$((SECONDS - t0))
+# Every experiment's smoke runs, as the local engine counted them.
+total=$(sed -n 's/^reproduce: \([0-9]*\) runs, .*/\1/p' "$work/local.log")
+[ -n "$total" ] || { tail -20 "$work/local.log"; fail "the local smoke reproduce printed no run count"; }
 
 export RUNS=$work/slurm/runs REPORT=$work/slurm/report ENGINE=slurm
 victim=$RUNS/antmaze-complex/seed-1
 t0=$SECONDS
 bash scripts/reproduce.sh smoke > "$work/submit.log" 2>&1 || { cat "$work/submit.log"; fail "submitting failed"; }
-grep -q "30 of 30 run(s) submitted" "$work/submit.log" || { cat "$work/submit.log"; fail "not every run was submitted"; }
+grep -q "$total of $total run(s) submitted" "$work/submit.log" || { cat "$work/submit.log"; fail "not every run was submitted"; }
 # Catch the victim's train after its first checkpoint and kill it, as a node failure would.
 killed=no
 for _ in $(seq 1200); do
@@ -76,12 +79,12 @@ done
 drain 600
 slurm_s=$((SECONDS - t0))
 report_log=$(ls "$RUNS"/.slurm/landmark-smoke-report-*.out)
-grep -q "1 of 30 run(s) not finished" "$report_log" || { cat "$report_log"; fail "the report job did not list the killed run"; }
+grep -q "1 of $total run(s) not finished" "$report_log" || { cat "$report_log"; fail "the report job did not list the killed run"; }
 grep -q "$victim" "$report_log" || fail "the report job did not name $victim"
 [ -f "$victim/eval.parquet" ] && fail "the killed run finished anyway"
 
 bash scripts/reproduce.sh smoke > "$work/resubmit.log" 2>&1 || { cat "$work/resubmit.log"; fail "re-submitting failed"; }
-grep -q "1 of 30 run(s) submitted (29 already finished)" "$work/resubmit.log" \
+grep -q "1 of $total run(s) submitted ($((total - 1)) already finished)" "$work/resubmit.log" \
   || { cat "$work/resubmit.log"; fail "re-submission did not pick exactly the unfinished run"; }
 drain 300
 [ -f "$victim/eval.parquet" ] || { tail -20 "$victim/log.txt"; fail "the re-submitted run did not complete"; }
@@ -97,7 +100,7 @@ sbatch --parsable --array=1-$n --cpus-per-task=1 --output=/dev/null --wrap true 
 drain 120
 t1=$(date +%s.%N)
 per_task=$(awk -v a="$t0" -v b="$t1" -v c="$(nproc)" -v n=$n 'BEGIN {print (b - a) * c / n}')
-printf 'test-slurm: smoke profile (30 runs) local %d s, Slurm %d s (first submission to an empty queue); %.2f s of Slurm overhead per task (%d no-op tasks); Slurm %s\n' \
-  "$local_s" "$slurm_s" "$per_task" "$n" "$(sbatch --version | cut -d' ' -f2)"
+printf 'test-slurm: smoke profile (%d runs) local %d s, Slurm %d s (first submission to an empty queue); %.2f s of Slurm overhead per task (%d no-op tasks); Slurm %s\n' \
+  "$total" "$local_s" "$slurm_s" "$per_task" "$n" "$(sbatch --version | cut -d' ' -f2)"
 echo "test-slurm: ok"
 echo "test result: ok. 1 passed; 0 failed; 0 skipped (the Slurm engine)"
