@@ -851,20 +851,31 @@ fn large_antmaze(
     Ok(())
 }
 
+/// Table 1's hierarchical baselines as this repo trains them: label and experiment.
+const TABLE1_BASELINES: [(&str, &str); 3] = [
+    ("This repo, HIRO sparse", "antmaze-large-hiro"),
+    ("This repo, HIRO dense", "antmaze-large-hiro-dense"),
+    ("This repo, HAC sparse", "antmaze-large-hac"),
+];
+
 /// The Large AntMaze table's rows of ours: the sparse and dense experiments, each followed by
-/// its setting variants among the experiments run (a dense run is not a sparse variant).
+/// its setting variants among the experiments run (a dense run is not a sparse variant, nor is
+/// a baseline or its variants), then the HIRO and HAC baselines.
 fn large_antmaze_rows(names: &[&str]) -> Vec<(String, String)> {
     const DENSE: &str = "antmaze-large-dense";
+    let baseline = |name: &str| TABLE1_BASELINES.iter().any(|(_, b)| is_variant_of(name, b));
     let mut rows = Vec::new();
     for (label, base) in [("This repo, sparse", "antmaze-large"), ("This repo, dense", DENSE)] {
         rows.push((label.to_string(), base.to_string()));
         for &name in names {
-            let variant = name != base && is_variant_of(name, base) && !name.ends_with("-her");
+            let variant =
+                name != base && is_variant_of(name, base) && !name.ends_with("-her") && !baseline(name);
             if variant && (base == DENSE || !is_variant_of(name, DENSE)) {
                 rows.push((format!("{label}, variant"), name.to_string()));
             }
         }
     }
+    rows.extend(TABLE1_BASELINES.iter().map(|(l, n)| (l.to_string(), n.to_string())));
     rows
 }
 
@@ -1973,6 +1984,9 @@ mod tests {
             "antmaze-large-dense-t2",
             "antmaze-large-l2-0",
             "antmaze-large-l2-0-her",
+            "antmaze-large-hiro",
+            "antmaze-large-hiro-dense",
+            "antmaze-large-hac-h20",
         ];
         let rows = large_antmaze_rows(&names);
         let got: Vec<(&str, &str)> = rows.iter().map(|(l, n)| (l.as_str(), n.as_str())).collect();
@@ -1983,6 +1997,9 @@ mod tests {
                 ("This repo, sparse, variant", "antmaze-large-l2-0"),
                 ("This repo, dense", "antmaze-large-dense"),
                 ("This repo, dense, variant", "antmaze-large-dense-t2"),
+                ("This repo, HIRO sparse", "antmaze-large-hiro"),
+                ("This repo, HIRO dense", "antmaze-large-hiro-dense"),
+                ("This repo, HAC sparse", "antmaze-large-hac"),
             ]
         );
     }
