@@ -10,7 +10,9 @@
 #    (SNAP/eval-test20-EPISODE-RULE.parquet), and the far test pairs (pairs seed 2) with it and
 #    without it (rule-sweep.sh RUN EPISODE test RULE off).
 # Everything lands in the snapshot RUN-snap-EPISODE that rule-sweep.sh makes; the last line says
-# which rule was chosen and its scores.
+# which rule was chosen and its scores. A HIRO or HAC run (`algo` "hiro" or "hac" in its
+# config.toml) has no planner rule to choose: it is scored once on the same test draws without
+# the planner (the far test pairs, then the test pair 20 times, `...-off.parquet`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fail() { echo "table1-point: $*" >&2; exit 2; }
@@ -26,6 +28,13 @@ if [ -n "${RULES:-}" ]; then mapfile -t rules <<< "$RULES"; else rules=("${defau
 maps=${MAPS:-5}
 snap="$run-snap-$episode"
 bin="${CARGO_TARGET_DIR:-target}/debug"
+
+if grep -qE '^algo *= *"(hiro|hac)"' "$run/config.toml" 2>/dev/null; then
+  bash scripts/rule-sweep.sh "$run" "$episode" test "off=" | sed 's/^/far test pairs, /'
+  "$bin/evaluate" --run "$snap" --checkpoint "$episode" --threads 1 --planner off --episodes 20 \
+    --out "eval-test20-$episode-off.parquet" | grep -v '^wrote' | sed 's/^/test pair, off: /'
+  exit 0
+fi
 
 sweep=$(bash scripts/rule-sweep.sh "$run" "$episode" validation "${rules[@]}")
 echo "$sweep"

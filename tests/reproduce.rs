@@ -499,3 +499,27 @@ fn table1_point_chooses_the_rule_on_validation_and_scores_it_once_on_the_test_dr
     assert_eq!(o.status.code(), Some(2));
     assert!(calls.is_empty(), "{calls:#?}");
 }
+
+#[test]
+fn table1_point_scores_a_hierarchical_run_once_without_the_planner() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    stand_ins(dir, &[("evaluate", SCORED)]);
+    let run = fake_run(dir, 1000, "{\n  \"episode\": 1000,\n  \"replay_shards\": 1\n}\n", 1);
+    std::fs::write(run.join("config.toml"), "env = \"antmaze-large\"\nalgo = \"hiro\"\n").unwrap();
+    let r = run.to_str().unwrap();
+    let (o, calls) = script_calls(dir, "table1-point.sh", &[r, "1000"], &[]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Past the snapshot's check: the far test pairs and the test pair ×20, both without the
+    // planner, and nothing on validation pairs, with maps or with a planner setting.
+    let scored: Vec<&String> = calls.iter().filter(|c| !c.contains("eval-snapshot-check")).collect();
+    assert_eq!(scored.len(), 2, "{calls:#?}");
+    assert!(
+        has(&calls, &["--pairs-seed 2", "--planner off", "eval-far50-test-1000-off.parquet"]),
+        "{calls:#?}"
+    );
+    assert!(has(&calls, &["--planner off", "--episodes 20", "eval-test20-1000-off.parquet"]), "{calls:#?}");
+    assert!(!calls.iter().any(|c| c.contains("--maps") || c.contains("--pairs-seed 1")), "{calls:#?}");
+    assert!(out.contains("test pair, off: success rate without planner"), "{out}");
+}
