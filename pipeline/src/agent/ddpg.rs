@@ -975,12 +975,16 @@ mod tests {
     fn the_actor_steps_on_every_policy_delay_th_update() {
         let (spec, batch) = reach2d_batch();
         let mut agent = Ddpg::new(&td3(DdpgConfig::default()), &spec, 0.98, Device::Cpu).unwrap();
-        let (obs, goals) = (&batch.obs[..spec.obs_dim() * 8], &batch.goal[..spec.goal_dim() * 8]);
+        // The actor's weights, not its outputs: outputs can differ in their last bits when
+        // another test changes libtorch's thread count in between.
+        let weights = |a: &Ddpg| -> Vec<f32> {
+            a.actor_vs.trainable_variables().iter().flat_map(|t| tensors::to_vec(&t)).collect()
+        };
         let mut stepped = Vec::new();
         for _ in 0..5 {
-            let before = agent.policy_unit(obs, goals);
+            let before = weights(&agent);
             let losses = agent.update(&batch).unwrap();
-            let moved = agent.policy_unit(obs, goals) != before;
+            let moved = weights(&agent) != before;
             assert_eq!(losses.actor.is_some(), moved, "an actor loss exactly when the actor moved");
             stepped.push(moved);
         }

@@ -412,7 +412,9 @@ mod tests {
         store
     }
 
-    const POINTS: [[f32; 2]; 5] = [[3.0, 0.0], [2.0, 0.0], [2.0, 3.0], [2.0, 3.0], [4.0, 4.0]];
+    /// Subgoal points, each within the ±2.5 box of the state where its segment starts (as the
+    /// high level's actions are).
+    const POINTS: [[f32; 2]; 5] = [[2.5, 0.0], [2.0, 0.0], [2.0, 2.5], [2.0, 2.5], [4.0, 4.0]];
 
     #[test]
     fn low_level_rows_carry_the_subgoal_by_the_goal_transition() {
