@@ -978,7 +978,7 @@ mod tests {
         // The actor's weights, not its outputs: outputs can differ in their last bits when
         // another test changes libtorch's thread count in between.
         let weights = |a: &Ddpg| -> Vec<f32> {
-            a.actor_vs.trainable_variables().iter().flat_map(|t| tensors::to_vec(&t)).collect()
+            a.actor_vs.trainable_variables().iter().flat_map(tensors::to_vec).collect()
         };
         let mut stepped = Vec::new();
         for _ in 0..5 {
