@@ -87,7 +87,7 @@ pub struct ReplaySpec {
     /// The action layout.
     pub action: ActionKind,
     /// Whether each transition records the subgoal in force, the absolute point in the goal
-    /// space that a hierarchical agent's low level was steering to (HIRO runs; off for every
+    /// space that a hierarchical agent's low level was steering to (HIRO and HAC runs; off for every
     /// other agent, whose shards have no such column).
     #[serde(default)]
     pub subgoals: bool,
