@@ -437,7 +437,7 @@ impl Ddpg {
     }
 
     /// Env action → the actor's unit box `[−1, 1]`.
-    fn env_to_unit(&self, actions: &[f32]) -> Vec<f32> {
+    pub(crate) fn env_to_unit(&self, actions: &[f32]) -> Vec<f32> {
         let d = self.action_dim;
         actions
             .iter()

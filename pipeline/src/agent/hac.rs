@@ -17,12 +17,12 @@ use tch::Device;
 
 use crate::agent::ddpg::{Ddpg, DdpgConfig};
 use crate::agent::subgoals::{
-    TwoLevels, check_level, continuous, level_over_defaults, push_origin, subgoal_point,
+    TwoLevels, check_level, continuous, level_over_defaults, push_origin, subgoal_point, two_levels,
 };
 use crate::agent::{Agent, EpisodePolicy, Losses, OwnBatches};
 use crate::check::{Check, Interval, Invalid, at_least, in_range};
-use crate::env::{ActionSpace, ActionValue, BoxSpace, EnvSpec, Observation};
-use crate::error::{Error, Result};
+use crate::env::{ActionValue, EnvSpec, Observation};
+use crate::error::Result;
 use crate::replay::{ActionKind, Batch, BatchActions, Episode, ReplayStore};
 use crate::rng::{Rng, rng};
 
@@ -184,21 +184,14 @@ impl Hac {
     /// Both levels for an env with `spec` (continuous actions), freshly initialised; `seed` is
     /// the run's, from which the subgoal tests are drawn.
     pub fn new(cfg: &HacConfig, spec: &EnvSpec, gamma: f64, device: Device, seed: u64) -> Result<Self> {
-        if !matches!(spec.action, ActionSpace::Continuous(_)) {
-            return Err(Error::input(format!(
-                "HAC needs continuous actions; `{}` has discrete ones",
-                spec.name
-            )));
-        }
-        let goal_dim = spec.goal_dim();
-        let subgoals = BoxSpace::uniform(goal_dim, -cfg.range, cfg.range);
-        let low_spec = EnvSpec { goal: subgoals.clone(), ..spec.clone() };
-        let high_spec = EnvSpec { action: ActionSpace::Continuous(subgoals), ..spec.clone() };
+        let levels = (&cfg.low, &cfg.high);
+        let (low, high) =
+            two_levels("HAC", levels, cfg.range, spec, gamma, device, (seed, seed ^ HIGH_SEED))?;
         Ok(Hac {
             cfg: cfg.clone(),
-            low: Ddpg::new(&cfg.low, &low_spec, gamma, device)?.seeded(seed),
-            high: Ddpg::new(&cfg.high, &high_spec, gamma, device)?.seeded(seed ^ HIGH_SEED),
-            goal_dim,
+            low,
+            high,
+            goal_dim: spec.goal_dim(),
             subgoal_delta: cfg.subgoal_delta.unwrap_or(spec.delta),
             delta: spec.delta,
             seed,

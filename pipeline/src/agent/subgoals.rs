@@ -5,11 +5,12 @@ use std::path::Path;
 
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
+use tch::Device;
 
 use crate::agent::ddpg::{Ddpg, DdpgConfig};
 use crate::agent::{Agent, EpisodePolicy, Losses, OwnBatches, Precision};
 use crate::check::{Check, Invalid};
-use crate::env::{Action, ActionValue};
+use crate::env::{Action, ActionSpace, ActionValue, BoxSpace, EnvSpec};
 use crate::error::{Error, Result};
 use crate::replay::{Batch, Episode};
 use crate::rng::Rng;
@@ -80,6 +81,34 @@ pub(crate) fn check_level(table: &str, cfg: &DdpgConfig) -> Check {
     Ok(())
 }
 
+/// The low and high level of a two-level learner for an env with `spec` (continuous actions;
+/// `name` says which learner refused otherwise): the low level's goal is a relative subgoal in
+/// `±range` per goal coordinate, and the high level's action is one. `seeds` are the levels'
+/// target-noise seeds.
+pub(crate) fn two_levels(
+    name: &str,
+    (low, high): (&DdpgConfig, &DdpgConfig),
+    range: f32,
+    spec: &EnvSpec,
+    gamma: f64,
+    device: Device,
+    seeds: (u64, u64),
+) -> Result<(Ddpg, Ddpg)> {
+    if !matches!(spec.action, ActionSpace::Continuous(_)) {
+        return Err(Error::input(format!(
+            "{name} needs continuous actions; `{}` has discrete ones",
+            spec.name
+        )));
+    }
+    let subgoals = BoxSpace::uniform(spec.goal_dim(), -range, range);
+    let low_spec = EnvSpec { goal: subgoals.clone(), ..spec.clone() };
+    let high_spec = EnvSpec { action: ActionSpace::Continuous(subgoals), ..spec.clone() };
+    Ok((
+        Ddpg::new(low, &low_spec, gamma, device)?.seeded(seeds.0),
+        Ddpg::new(high, &high_spec, gamma, device)?.seeded(seeds.1),
+    ))
+}
+
 /// A two-level learner (HIRO, HAC): its levels and its episode policy. Every such learner is
 /// an [`Agent`] through them: it acts per episode only, draws its own batches, reports the high
 /// level's values and saves both levels.
@@ -95,9 +124,6 @@ pub trait TwoLevels: OwnBatches + Send {
 
     /// The policy of one episode.
     fn two_level_policy(&self, explore: bool, episode: u64) -> Box<dyn EpisodePolicy + '_>;
-
-    /// Called after both levels were loaded from a checkpoint.
-    fn loaded(&mut self) {}
 }
 
 impl<T: TwoLevels> Agent for T {
@@ -144,9 +170,7 @@ impl<T: TwoLevels> Agent for T {
     fn load(&mut self, dir: &Path) -> Result<()> {
         let (low, high) = self.levels_mut();
         low.load(&dir.join("low"))?;
-        high.load(&dir.join("high"))?;
-        self.loaded();
-        Ok(())
+        high.load(&dir.join("high"))
     }
 
     fn own_batches(&mut self) -> Option<&mut dyn OwnBatches> {

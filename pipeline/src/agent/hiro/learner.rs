@@ -8,11 +8,11 @@ use tch::Device;
 use super::{Segment, best_candidate, correction_candidates, goal_transition, intrinsic_reward};
 use crate::agent::ddpg::{Ddpg, DdpgConfig};
 use crate::agent::subgoals::{
-    TwoLevels, check_level, continuous, level_over_defaults, push_origin, subgoal_point,
+    TwoLevels, check_level, continuous, level_over_defaults, push_origin, subgoal_point, two_levels,
 };
 use crate::agent::{Agent, EpisodePolicy, Losses, OwnBatches, finite};
 use crate::check::{Check, Interval, Invalid, at_least, in_range};
-use crate::env::{ActionSpace, ActionValue, BoxSpace, EnvSpec, Observation};
+use crate::env::{ActionValue, EnvSpec, Observation};
 use crate::error::{Error, Result};
 use crate::replay::{ActionKind, Actions, Batch, BatchActions, Episode, ReplayStore};
 use crate::rng::Rng;
@@ -145,10 +145,6 @@ pub struct Hiro {
     low: Ddpg,
     high: Ddpg,
     goal_dim: usize,
-    /// The low level's action bounds, to compare actions in the unit box.
-    action: BoxSpace,
-    /// Low-level updates so far (the high level counts its own).
-    low_updates: u64,
 }
 
 /// Offset between the two levels' target-noise seeds, so they draw different noise.
@@ -157,30 +153,10 @@ const HIGH_SEED: u64 = 0x4849_524f;
 impl Hiro {
     /// Both levels for an env with `spec` (continuous actions), freshly initialised.
     pub fn new(cfg: &HiroConfig, spec: &EnvSpec, gamma: f64, device: Device, seed: u64) -> Result<Self> {
-        let ActionSpace::Continuous(action) = &spec.action else {
-            return Err(Error::input(format!(
-                "HIRO needs continuous actions; `{}` has discrete ones",
-                spec.name
-            )));
-        };
-        let goal_dim = spec.goal_dim();
-        let subgoals = BoxSpace::uniform(goal_dim, -cfg.range, cfg.range);
-        // The low level's goal is the relative subgoal; the high level's action is one.
-        let low_spec = EnvSpec { goal: subgoals.clone(), ..spec.clone() };
-        let high_spec = EnvSpec { action: ActionSpace::Continuous(subgoals), ..spec.clone() };
-        Ok(Hiro {
-            cfg: cfg.clone(),
-            low: Ddpg::new(&cfg.low, &low_spec, gamma, device)?.seeded(seed),
-            high: Ddpg::new(&cfg.high, &high_spec, gamma, device)?.seeded(seed ^ HIGH_SEED),
-            goal_dim,
-            action: action.clone(),
-            low_updates: 0,
-        })
-    }
-
-    /// The low level (tests read its actions).
-    pub fn low(&self) -> &Ddpg {
-        &self.low
+        let levels = (&cfg.low, &cfg.high);
+        let (low, high) =
+            two_levels("HIRO", levels, cfg.range, spec, gamma, device, (seed, seed ^ HIGH_SEED))?;
+        Ok(Hiro { cfg: cfg.clone(), low, high, goal_dim: spec.goal_dim() })
     }
 
     /// The policy of one episode: the high level's subgoal every `c` steps, the low level's
@@ -195,8 +171,7 @@ impl Hiro {
     pub fn train_step(&mut self, store: &ReplayStore, n: usize, rng: &mut Rng) -> Result<Losses> {
         let batch = self.low_batch(store, n, rng)?;
         let losses = self.low.update(&batch)?;
-        self.low_updates += 1;
-        if self.low_updates.is_multiple_of(u64::from(self.cfg.high_every)) {
+        if self.low.updates().is_multiple_of(u64::from(self.cfg.high_every)) {
             let batch = self.high_batch(store, n, rng)?;
             self.high.update(&batch)?;
         }
@@ -209,7 +184,7 @@ impl Hiro {
     pub fn low_batch(&self, store: &ReplayStore, n: usize, rng: &mut Rng) -> Result<Batch> {
         let spec = store.spec();
         let mut b = Batch::empty(spec.obs_dim, self.goal_dim, spec.action);
-        let mut actions = Vec::with_capacity(n * self.action.dim());
+        let mut actions = Vec::with_capacity(n * spec.action.dim());
         for _ in 0..n {
             let (e, t) = store.sample_index(rng);
             let ep = store.episode(e);
@@ -279,11 +254,11 @@ impl Hiro {
         let draws = self.cfg.correction_draws as usize;
         let mut candidates =
             correction_candidates(stored, first, last, &range, draws, self.cfg.correction_sigma as f32, rng);
-        let ad = self.action.dim();
         let Actions::Continuous(taken) = &ep.actions else {
             return Err(Error::input("HIRO needs continuous actions"));
         };
-        let actions = self.to_unit(&taken[t0 * ad..t1 * ad]);
+        let ad = taken.len() / ep.len();
+        let actions = self.low.env_to_unit(&taken[t0 * ad..t1 * ad]);
         let segment = Segment {
             obs: &ep.obs[t0 * od..t1 * od],
             achieved: &ep.achieved_goal[t0 * gd..t1 * gd],
@@ -293,19 +268,6 @@ impl Hiro {
             finite(self.low.policy_unit(obs, goals), "HIRO's low-level actor")
         })?;
         Ok(candidates.swap_remove(best))
-    }
-
-    /// Actions in the low level's bounds → the unit box, where the correction compares them.
-    fn to_unit(&self, actions: &[f32]) -> Vec<f32> {
-        let d = self.action.dim();
-        actions
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let (lo, hi) = (self.action.low[i % d], self.action.high[i % d]);
-                2.0 * (a - lo) / (hi - lo) - 1.0
-            })
-            .collect()
     }
 }
 
@@ -354,10 +316,6 @@ impl TwoLevels for Hiro {
 
     fn two_level_policy(&self, explore: bool, _episode: u64) -> Box<dyn EpisodePolicy + '_> {
         Box::new(self.policy(explore))
-    }
-
-    fn loaded(&mut self) {
-        self.low_updates = self.low.updates();
     }
 }
 
