@@ -22,7 +22,7 @@
 //!    steps `k′` in order — a forward substitution of `b² / 2` per column, 16 columns a
 //!    vector. Only the values are needed (the hops come in phase 4).
 //! 4. Every entry of the matrix then takes the block's steps in order against the snapshots
-//!    and its column's pivot values: `n² · b` work in register tiles of `TILE` rows ×
+//!    and its column's pivot values: `n² · b` work in register tiles of `T` rows (32 under AVX-512, 8 otherwise) ×
 //!    `COLS` columns that stay in registers for the whole block (a min-plus rank-1 update per
 //!    step, as a matrix-multiply kernel does it), over row panels whose snapshots stay in L2.
 //!
@@ -44,11 +44,17 @@ pub const NO_HOP: u32 = u32::MAX;
 /// Steps per block: 64 steps of snapshots (distance and hop) for 512 rows are 256 KiB.
 pub const BLOCK: usize = 64;
 
-/// Rows of one register tile: two 16-lane AVX-512 vectors of distances and two of hops.
-const TILE: usize = 32;
+/// Rows of one register tile under AVX-512: two 16-lane vectors of distances and two of hops
+/// per column, so a tile's `COLS × T` of each take 16 of the 32 vector registers.
+const TILE_AVX512: usize = 32;
+
+/// Rows of one register tile under AVX2 (one 8-lane vector per column: 8 of its 16 registers;
+/// 32 rows spilled and ran at half the speed on a first-generation Zen, BENCHMARKS.md) and the
+/// baseline (two 4-lane vectors).
+const TILE_NARROW: usize = 8;
 
 /// Columns the tile kernel relaxes together, so that each snapshot load serves this many
-/// columns: `COLS × TILE` distances and hops stay in registers (16 of the 32 AVX-512 ones).
+/// columns: `COLS × T` distances and hops stay in registers for a tile of `T` rows.
 /// [`relax_tiles`] is written out for exactly four.
 const COLS: usize = 4;
 
@@ -104,51 +110,58 @@ impl Isa {
 
 /// `fn $name(isa, args…)`: `$body(args…)` compiled for `isa` (the AVX variants are the same
 /// code built with wider vectors, called only after `floyd_warshall_with` asserted the CPU
-/// has them).
+/// has them); `fn $name<T>` passes the tile height `T` on.
 macro_rules! for_each_isa {
-    (fn $name:ident => $body:ident($($arg:ident: $ty:ty),* $(,)?)) => {
+    (fn $name:ident $(<$t:ident>)? => $body:ident($($arg:ident: $ty:ty),* $(,)?)) => {
         #[allow(clippy::too_many_arguments)]
-        fn $name(isa: Isa, $($arg: $ty),*) {
+        fn $name<$(const $t: usize)?>(isa: Isa, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f")]
             #[allow(clippy::too_many_arguments)]
-            fn avx512($($arg: $ty),*) {
-                $body($($arg),*)
+            fn avx512<$(const $t: usize)?>($($arg: $ty),*) {
+                $body$(::<$t>)?($($arg),*)
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2")]
             #[allow(clippy::too_many_arguments)]
-            fn avx2($($arg: $ty),*) {
-                $body($($arg),*)
+            fn avx2<$(const $t: usize)?>($($arg: $ty),*) {
+                $body$(::<$t>)?($($arg),*)
             }
             match isa {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: the CPU has AVX-512F (asserted by `floyd_warshall_with`).
-                Isa::Avx512 => unsafe { avx512($($arg),*) },
+                Isa::Avx512 => unsafe { avx512$(::<$t>)?($($arg),*) },
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: as above, AVX2.
-                Isa::Avx2 => unsafe { avx2($($arg),*) },
-                _ => $body($($arg),*),
+                Isa::Avx2 => unsafe { avx2$(::<$t>)?($($arg),*) },
+                _ => $body$(::<$t>)?($($arg),*),
             }
         }
     };
 }
 
-for_each_isa!(fn snapshot_tiles_isa => snapshot_tiles(
+for_each_isa!(fn snapshot_tiles_isa<T> => snapshot_tiles(
     work: &Work, q0: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32],
 ));
 for_each_isa!(fn pivot_columns_isa => pivot_columns(
     work: &Work, j0: usize, kb: usize, b: usize, cols: &[f32], out: &mut [f32],
 ));
-for_each_isa!(fn relax_columns_isa => relax_columns(
+for_each_isa!(fn relax_columns_isa<T> => relax_columns(
     d: &mut [f32], h: &mut [u32], s: &[f32], sd: &[f32], sh: &[u32], m: usize, b: usize,
 ));
 
 /// Distances and next hops of all pairs of `w` (`(source, destination)`, zero diagonal, no
-/// NaN, no negative cycle): blocks of [`BLOCK`] steps, the
+/// NaN, no negative cycle): blocks of [`BLOCK`] steps (fewer on small graphs), the
 /// CPU's best kernels, the current rayon pool.
 pub fn floyd_warshall(w: &Mat<f32>) -> (Mat<f32>, Mat<u32>) {
-    floyd_warshall_with(w, BLOCK, Isa::best())
+    floyd_warshall_with(w, block_for(w.nrows()), Isa::best())
+}
+
+/// Steps per block for `n` nodes: [`BLOCK`], or fewer on small graphs, where phases 1–3 (about
+/// `b³ + n · b²` a block against phase 4's `n² · b`) would cost as much as the relaxation itself
+/// (at `n = 100`, `b = 64`: 1.05× of it; `b = 16`: 0.19×).
+fn block_for(n: usize) -> usize {
+    (n / 8).next_power_of_two().clamp(16, BLOCK)
 }
 
 /// [`floyd_warshall`] with a chosen block size (≥ 1) and instruction set; every choice gives
@@ -156,16 +169,24 @@ pub fn floyd_warshall(w: &Mat<f32>) -> (Mat<f32>, Mat<u32>) {
 pub fn floyd_warshall_with(w: &Mat<f32>, block: usize, isa: Isa) -> (Mat<f32>, Mat<u32>) {
     assert!(block >= 1, "a block holds at least one step");
     assert!(isa <= Isa::best(), "{isa:?} is not available on this CPU");
+    match isa {
+        Isa::Avx512 => close::<TILE_AVX512>(w, block, isa),
+        Isa::Avx2 | Isa::Baseline => close::<TILE_NARROW>(w, block, isa),
+    }
+}
+
+/// [`floyd_warshall_with`] in register tiles of `T` rows.
+fn close<const T: usize>(w: &Mat<f32>, block: usize, isa: Isa) -> (Mat<f32>, Mat<u32>) {
     let n = w.nrows();
-    let mut work = Work::new(w);
+    let mut work = Work::new(w, T);
     let par = n >= PARALLEL_MIN_NODES && rayon::current_num_threads() > 1;
     let mut blk = Block::new(work.m, n, block);
     for kb in (0..n).step_by(block) {
         let ke = (kb + block).min(n);
         blk.diagonal(&work, kb, ke);
-        blk.snapshots(&work, isa, par);
+        blk.snapshots::<T>(&work, isa, par);
         blk.pivots(&work, isa, par);
-        blk.relax(&mut work, isa, par);
+        blk.relax::<T>(&mut work, isa, par);
     }
     work.into_mats()
 }
@@ -180,9 +201,9 @@ struct Work {
 }
 
 impl Work {
-    fn new(w: &Mat<f32>) -> Work {
+    fn new(w: &Mat<f32>, tile: usize) -> Work {
         let n = w.nrows();
-        let m = n.div_ceil(TILE) * TILE;
+        let m = n.div_ceil(tile) * tile;
         let hops = initial_hops(w);
         let mut d = vec![INF; n * m];
         let mut h = vec![NO_HOP; n * m];
@@ -211,8 +232,8 @@ struct Block {
     rows: Vec<f32>,
     /// `cols[t · b + u]`: `D[kb + t][kb + u]` at step `kb + u`, for `u < t` (phase 1).
     cols: Vec<f32>,
-    /// Snapshots, tile by tile: row `i`'s value at step `kb + t` is at
-    /// `(i / TILE) · b · TILE + t · TILE + i % TILE`, so the kernel reads them in order (and
+    /// Snapshots, tile by tile (`T` rows): row `i`'s value at step `kb + t` is at
+    /// `(i / T) · b · T + t · T + i % T`, so the kernel reads them in order (and
     /// 4,000-byte strides between steps would alias in L1) (phase 2).
     snap_d: Vec<f32>,
     snap_h: Vec<u32>,
@@ -271,13 +292,13 @@ impl Block {
     }
 
     /// Phase 2: every row tile's snapshots.
-    fn snapshots(&mut self, work: &Work, isa: Isa, par: bool) {
+    fn snapshots<const T: usize>(&mut self, work: &Work, isa: Isa, par: bool) {
         let (m, kb, b) = (self.m, self.kb, self.b);
         let rows = &self.rows;
-        let len = b * TILE;
+        let len = b * T;
         let (sd, sh) = (&mut self.snap_d[..m * b], &mut self.snap_h[..m * b]);
         let tiles = |q0: usize, sd: &mut [f32], sh: &mut [u32]| {
-            snapshot_tiles_isa(isa, work, q0, kb, b, rows, sd, sh)
+            snapshot_tiles_isa::<T>(isa, work, q0, kb, b, rows, sd, sh)
         };
         if par {
             let chunk = PARALLEL_MIN_TILES * len;
@@ -305,11 +326,12 @@ impl Block {
     }
 
     /// Phase 4: the block's steps on every entry.
-    fn relax(&self, work: &mut Work, isa: Isa, par: bool) {
+    fn relax<const T: usize>(&self, work: &mut Work, isa: Isa, par: bool) {
         let (m, b) = (self.m, self.b);
         let (sd, sh) = (&self.snap_d[..m * b], &self.snap_h[..m * b]);
         let pivots = &self.pivots[..self.n * b];
-        let columns = |d: &mut [f32], h: &mut [u32], s: &[f32]| relax_columns_isa(isa, d, h, s, sd, sh, m, b);
+        let columns =
+            |d: &mut [f32], h: &mut [u32], s: &[f32]| relax_columns_isa::<T>(isa, d, h, s, sd, sh, m, b);
         if par {
             let cols = PARALLEL_MIN_COLUMNS;
             work.d
@@ -325,10 +347,18 @@ impl Block {
 
 /// Phase 2 for the row tiles from `q0` on whose snapshots `sd`, `sh` hold.
 #[inline(always)]
-fn snapshot_tiles(work: &Work, q0: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32]) {
-    let len = b * TILE;
+fn snapshot_tiles<const T: usize>(
+    work: &Work,
+    q0: usize,
+    kb: usize,
+    b: usize,
+    rows: &[f32],
+    sd: &mut [f32],
+    sh: &mut [u32],
+) {
+    let len = b * T;
     for (dq, (sd, sh)) in sd.chunks_exact_mut(len).zip(sh.chunks_exact_mut(len)).enumerate() {
-        snapshot_tile(work, (q0 + dq) * TILE, kb, b, rows, sd, sh);
+        snapshot_tile::<T>(work, (q0 + dq) * T, kb, b, rows, sd, sh);
     }
 }
 
@@ -369,42 +399,58 @@ fn pivot_columns(work: &Work, j0: usize, kb: usize, b: usize, cols: &[f32], out:
     }
 }
 
-/// Phase 2 for the tile of rows `r..r + TILE`: column `kb + t` at step `kb + t` for each `t`,
+/// Phase 2 for the tile of rows `r..r + T`: column `kb + t` at step `kb + t` for each `t`,
 /// from its initial value and the earlier steps' snapshots (`sd`, `sh`, written here).
 #[inline(always)]
-fn snapshot_tile(work: &Work, r: usize, kb: usize, b: usize, rows: &[f32], sd: &mut [f32], sh: &mut [u32]) {
+fn snapshot_tile<const T: usize>(
+    work: &Work,
+    r: usize,
+    kb: usize,
+    b: usize,
+    rows: &[f32],
+    sd: &mut [f32],
+    sh: &mut [u32],
+) {
     let m = work.m;
     for t in 0..b {
         let at = (kb + t) * m + r;
-        let mut vd: [f32; TILE] = work.d[at..at + TILE].try_into().expect("a tile");
-        let mut vh: [u32; TILE] = work.h[at..at + TILE].try_into().expect("a tile");
-        let (done_d, rest_d) = sd.split_at_mut(t * TILE);
-        let (done_h, rest_h) = sh.split_at_mut(t * TILE);
-        for (u, (pd, ph)) in done_d.chunks_exact(TILE).zip(done_h.chunks_exact(TILE)).enumerate() {
+        let mut vd: [f32; T] = work.d[at..at + T].try_into().expect("a tile");
+        let mut vh: [u32; T] = work.h[at..at + T].try_into().expect("a tile");
+        let (done_d, rest_d) = sd.split_at_mut(t * T);
+        let (done_h, rest_h) = sh.split_at_mut(t * T);
+        for (u, (pd, ph)) in done_d.chunks_exact(T).zip(done_h.chunks_exact(T)).enumerate() {
             let (pd, ph) = (pd.try_into().expect("a tile"), ph.try_into().expect("a tile"));
             relax_lanes(&mut vd, &mut vh, pd, ph, rows[u * b + t]);
         }
-        rest_d[..TILE].copy_from_slice(&vd);
-        rest_h[..TILE].copy_from_slice(&vh);
+        rest_d[..T].copy_from_slice(&vd);
+        rest_h[..T].copy_from_slice(&vh);
     }
 }
 
 /// Phase 4 on a run of whole columns (`d`, `h`: column-major, `m` rows each; `s`: their pivot
 /// values, `b` per column): a row panel at a time, four columns at a time in register tiles.
 #[inline(always)]
-fn relax_columns(d: &mut [f32], h: &mut [u32], s: &[f32], sd: &[f32], sh: &[u32], m: usize, b: usize) {
-    let len = b * TILE;
+fn relax_columns<const T: usize>(
+    d: &mut [f32],
+    h: &mut [u32],
+    s: &[f32],
+    sd: &[f32],
+    sh: &[u32],
+    m: usize,
+    b: usize,
+) {
+    let len = b * T;
     for p0 in (0..m).step_by(ROW_PANEL) {
         let p1 = (p0 + ROW_PANEL).min(m);
         for ((dg, hg), sg) in d.chunks_mut(COLS * m).zip(h.chunks_mut(COLS * m)).zip(s.chunks(COLS * b)) {
-            for r in (p0..p1).step_by(TILE) {
-                let q = r / TILE;
+            for r in (p0..p1).step_by(T) {
+                let q = r / T;
                 let (tsd, tsh) = (&sd[q * len..(q + 1) * len], &sh[q * len..(q + 1) * len]);
                 if sg.len() == COLS * b {
-                    relax_tiles(dg, hg, m, r, tsd, tsh, sg, b);
+                    relax_tiles::<T>(dg, hg, m, r, tsd, tsh, sg, b);
                 } else {
                     for ((dj, hj), sj) in dg.chunks_mut(m).zip(hg.chunks_mut(m)).zip(sg.chunks(b)) {
-                        relax_tile(&mut dj[r..r + TILE], &mut hj[r..r + TILE], tsd, tsh, sj);
+                        relax_tile::<T>(&mut dj[r..r + T], &mut hj[r..r + T], tsd, tsh, sj);
                     }
                 }
             }
@@ -412,14 +458,14 @@ fn relax_columns(d: &mut [f32], h: &mut [u32], s: &[f32], sd: &[f32], sh: &[u32]
     }
 }
 
-/// Rows `r..r + TILE` of `COLS` columns (`d`, `h`: `m` rows each) through every step of the
+/// Rows `r..r + T` of `COLS` columns (`d`, `h`: `m` rows each) through every step of the
 /// block, held in registers: `d[c][i] ← min(d[c][i], sd[t][i] + s[c][t])`, hops alike, with
 /// `sd`, `sh` the tile's snapshots and `s` the columns' pivot values (`b` per column). `s = +∞`
 /// needs no skip (the sum stays `+∞`, which never wins). One local array per column (not an
 /// array of them), so that LLVM keeps each in registers.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn relax_tiles(
+fn relax_tiles<const T: usize>(
     d: &mut [f32],
     h: &mut [u32],
     m: usize,
@@ -429,16 +475,16 @@ fn relax_tiles(
     s: &[f32],
     b: usize,
 ) {
-    let tile = |c: usize| -> ([f32; TILE], [u32; TILE]) {
+    let tile = |c: usize| -> ([f32; T], [u32; T]) {
         let at = c * m + r;
-        (d[at..at + TILE].try_into().expect("a tile"), h[at..at + TILE].try_into().expect("a tile"))
+        (d[at..at + T].try_into().expect("a tile"), h[at..at + T].try_into().expect("a tile"))
     };
     let ((mut d0, mut h0), (mut d1, mut h1), (mut d2, mut h2), (mut d3, mut h3)) =
         (tile(0), tile(1), tile(2), tile(3));
     let (s0, s1, s2, s3) = (&s[..b], &s[b..2 * b], &s[2 * b..3 * b], &s[3 * b..4 * b]);
-    let snaps = sd.chunks_exact(TILE).zip(sh.chunks_exact(TILE));
+    let snaps = sd.chunks_exact(T).zip(sh.chunks_exact(T));
     for (((((sd, sh), &a0), &a1), &a2), &a3) in snaps.zip(s0).zip(s1).zip(s2).zip(s3) {
-        let (sd, sh): (&[f32; TILE], &[u32; TILE]) =
+        let (sd, sh): (&[f32; T], &[u32; T]) =
             (sd.try_into().expect("a tile"), sh.try_into().expect("a tile"));
         relax_lanes(&mut d0, &mut h0, sd, sh, a0);
         relax_lanes(&mut d1, &mut h1, sd, sh, a1);
@@ -447,17 +493,17 @@ fn relax_tiles(
     }
     for (c, (dt, ht)) in [(d0, h0), (d1, h1), (d2, h2), (d3, h3)].iter().enumerate() {
         let at = c * m + r;
-        d[at..at + TILE].copy_from_slice(dt);
-        h[at..at + TILE].copy_from_slice(ht);
+        d[at..at + T].copy_from_slice(dt);
+        h[at..at + T].copy_from_slice(ht);
     }
 }
 
 /// [`relax_tiles`] for one column's tile (the columns left over from fours).
 #[inline(always)]
-fn relax_tile(d: &mut [f32], h: &mut [u32], sd: &[f32], sh: &[u32], s: &[f32]) {
-    let mut dt: [f32; TILE] = (&*d).try_into().expect("a tile");
-    let mut ht: [u32; TILE] = (&*h).try_into().expect("a tile");
-    for ((sd, sh), &a) in sd.chunks_exact(TILE).zip(sh.chunks_exact(TILE)).zip(s) {
+fn relax_tile<const T: usize>(d: &mut [f32], h: &mut [u32], sd: &[f32], sh: &[u32], s: &[f32]) {
+    let mut dt: [f32; T] = (&*d).try_into().expect("a tile");
+    let mut ht: [u32; T] = (&*h).try_into().expect("a tile");
+    for ((sd, sh), &a) in sd.chunks_exact(T).zip(sh.chunks_exact(T)).zip(s) {
         relax_lanes(&mut dt, &mut ht, sd.try_into().expect("a tile"), sh.try_into().expect("a tile"), a);
     }
     d.copy_from_slice(&dt);
@@ -467,8 +513,8 @@ fn relax_tile(d: &mut [f32], h: &mut [u32], sd: &[f32], sh: &[u32], s: &[f32]) {
 /// One step on one tile: `d[i] ← min(d[i], sd[i] + s)`, `k`'s hop where that is strictly
 /// shorter (strict, so zero-weight cycles never replace a hop).
 #[inline(always)]
-fn relax_lanes(d: &mut [f32; TILE], h: &mut [u32; TILE], sd: &[f32; TILE], sh: &[u32; TILE], s: f32) {
-    for i in 0..TILE {
+fn relax_lanes<const T: usize>(d: &mut [f32; T], h: &mut [u32; T], sd: &[f32; T], sh: &[u32; T], s: f32) {
+    for i in 0..T {
         let x = sd[i] + s;
         // An all-ones mask where the path through k wins: LLVM vectorises these bit selects,
         // while `if better { sh[i] } else { h[i] }` stays scalar.
