@@ -124,9 +124,16 @@ fn main() {
     let mut previous = map.kept.clone();
     for e in 1..=episodes {
         trainer.run(Some(1), &bar).expect("a training episode");
-        let est =
-            landmark_estimates(trainer.agent(), map.k, &map.obs, &map.goals, config.distance, cfg.precision)
-                .expect("the landmarks' distances");
+        let est = landmark_estimates(
+            trainer.agent(),
+            map.k,
+            &map.obs,
+            &map.goals,
+            config.distance,
+            cfg.precision,
+            None,
+        )
+        .expect("the landmarks' distances");
         let (kept, paths) = connect(&est, cfg).expect("the graph");
         println!(
             "| {e} | {:.2}% | {:.2}% | {:.2}% | {:.2}% |",

@@ -219,6 +219,7 @@ static TEMPLATE: LazyLock<Table> = LazyLock::new(|| {
         planner: PlannerConfig {
             reach_radius: Some(1.0),
             direct_within: Some(1.0),
+            max_edge_length: Some(1.0),
             ..PlannerConfig::default()
         },
     };
@@ -1120,6 +1121,7 @@ episodes = 30
                 "planner.reach_radius=2.5".into(),
                 "planner.direct_within=10".into(),
                 "planner.mix=\"step\"".into(),
+                "planner.max_edge_length=3".into(),
             ],
         )
         .unwrap();
@@ -1131,6 +1133,7 @@ episodes = 30
         assert_eq!((d.lr_halve_every, d.grad_clip), (600_000, 0.8));
         assert_eq!((c.planner.reach_radius, c.planner.direct_within), (Some(2.5), Some(10.0)));
         assert_eq!(c.planner.mix, crate::map::PlanMix::Step);
+        assert_eq!(c.planner.max_edge_length, Some(3.0));
         // Saved and read back, they stay.
         let dir = tempfile::tempdir().unwrap();
         c.save_resolved(dir.path()).unwrap();
@@ -1141,6 +1144,12 @@ episodes = 30
             &["planner.reach_radius=-1".into()],
         );
         assert!(bad.unwrap_err().to_string().contains("planner.reach_radius"));
+        let bad = ExperimentConfig::load(
+            &experiment("antmaze-large"),
+            "paper",
+            &["planner.max_edge_length=0".into()],
+        );
+        assert!(bad.unwrap_err().to_string().contains("planner.max_edge_length"));
     }
 
     #[test]

@@ -108,6 +108,16 @@ pub struct PlannerConfig {
     pub subgoal_temperature: f64,
     /// Training episodes between map rebuilds.
     pub refresh_every: u64,
+    /// Addition: landmark pairs whose achieved goals lie farther apart than this (goal units,
+    /// the env's goal metric) are not evaluated and never become edges. A distance counts the
+    /// steps until the achieved goal is within the reward's radius δ of the goal, so an edge
+    /// within τ spans at most τ × the largest goal displacement of one step + δ: set to that,
+    /// it drops only edges the critic rates within τ that no agent could travel in τ steps,
+    /// and the refresh evaluates only the pairs that can be edges (PointMaze, τ = 4 steps at
+    /// ≤ 0.2 units a step and δ = 2.5: 3.3 units, 10% of the pairs of OGBench's large maze).
+    /// Unset: every pair.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_edge_length: Option<f64>,
     /// Maps a planned evaluation spreads its test episodes over, each built afresh from the
     /// replay (the authors rebuild the map for every test episode): success then averages over
     /// landmark draws instead of hanging on one map.
@@ -173,6 +183,7 @@ impl Default for PlannerConfig {
             subgoal: SubgoalKind::Argmin,
             subgoal_temperature: 1.0,
             refresh_every: 1,
+            max_edge_length: None,
             eval_maps: 10,
             replan_stuck: true,
             stall_steps: 0,
@@ -201,6 +212,7 @@ impl PlannerConfig {
                 stall_steps: 0,
                 follow_route: false,
                 nearest_fallback: false,
+                max_edge_length: None,
                 ..self.clone()
             },
         }
@@ -226,6 +238,9 @@ impl PlannerConfig {
         }
         if let Some(d) = self.direct_within {
             in_range("planner.direct_within", d, Interval::NonNegative)?;
+        }
+        if let Some(r) = self.max_edge_length {
+            in_range("planner.max_edge_length", r, Interval::Positive)?;
         }
         if self.rule == PlannerRule::Ours && self.min_edge > self.tau {
             // Edges are raised to `min_edge` before the τ clip (`planner::connect`).

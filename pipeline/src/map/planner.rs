@@ -58,8 +58,9 @@ pub fn shortest_path_method(cfg: &PlannerConfig) -> ShortestPath {
 
 /// Build the map of `agent` over the states in `store`: draw `cfg.candidates` transitions
 /// uniformly, pick `cfg.landmarks` of them (FPS on achieved goals under the env's goal
-/// `metric`, or uniformly), estimate all pairwise distances in one batched call, clip at τ and
-/// solve all-pairs shortest paths.
+/// `metric`, or uniformly), estimate all pairwise distances in one batched call (only the pairs
+/// within `max_edge_length` under `metric`, where that is set), clip at τ and solve all-pairs
+/// shortest paths.
 pub fn build_map(
     store: &ReplayStore,
     agent: &dyn Agent,
@@ -96,14 +97,17 @@ pub fn build_map(
     };
     let (obs, goals) = (rows(&cand_obs, od), rows(&cand_goal, gd));
     let sources = picked.iter().map(|&i| cand_src[i]).collect();
-    let estimates = landmark_estimates(agent, k, &obs, &goals, kind, cfg.precision)?;
+    let near = cfg.effective().max_edge_length.map(|r| (metric, r as f32));
+    let estimates = landmark_estimates(agent, k, &obs, &goals, kind, cfg.precision, near)?;
     let (kept, paths) = connect(&estimates, cfg)?;
     Ok(LandmarkMap { k, obs_dim: od, goal_dim: gd, obs, goals, sources, estimates, kept, paths })
 }
 
 /// The network's distance estimates `d(l_i, l_j)` between `k` landmarks given by their
-/// observations (`k · obs_dim` values) and achieved goals (`k · goal_dim`): one batched call of
-/// `k²` rows, row `i·k + j` landmark `i`'s observation with landmark `j`'s goal.
+/// observations (`k · obs_dim` values) and achieved goals (`k · goal_dim`): one batched call,
+/// row by row (landmark `i`'s observation with landmark `j`'s goal, `j` fastest). With
+/// `near = Some((metric, r))` only the pairs whose goals lie within `r` under `metric` are
+/// evaluated; the others are +∞, no edge.
 pub fn landmark_estimates(
     agent: &dyn Agent,
     k: usize,
@@ -111,19 +115,26 @@ pub fn landmark_estimates(
     goals: &[f32],
     kind: DistanceKind,
     precision: Precision,
+    near: Option<(&GoalMetric, f32)>,
 ) -> Result<Weights> {
     let od = obs.len() / k.max(1);
     let gd = goals.len() / k.max(1);
-    let mut pair_obs = Vec::with_capacity(k * k * od);
-    let mut pair_goal = Vec::with_capacity(k * k * gd);
-    for i in 0..k {
-        for _ in 0..k {
-            pair_obs.extend_from_slice(&obs[i * od..(i + 1) * od]);
-        }
-        pair_goal.extend_from_slice(goals);
+    let goal = |i: usize| &goals[i * gd..(i + 1) * gd];
+    let within = |i: usize, j: usize| near.is_none_or(|(m, r)| m.distance(goal(i), goal(j)) <= r);
+    let pairs: Vec<(usize, usize)> =
+        (0..k).flat_map(|i| (0..k).map(move |j| (i, j))).filter(|&(i, j)| within(i, j)).collect();
+    let mut pair_obs = Vec::with_capacity(pairs.len() * od);
+    let mut pair_goal = Vec::with_capacity(pairs.len() * gd);
+    for &(i, j) in &pairs {
+        pair_obs.extend_from_slice(&obs[i * od..(i + 1) * od]);
+        pair_goal.extend_from_slice(goal(j));
     }
     let d = distances(agent, &pair_obs, &pair_goal, kind, precision)?;
-    Weights::from_row_major(k, &d)
+    let mut all = vec![f32::INFINITY; k * k];
+    for (&(i, j), x) in pairs.iter().zip(d) {
+        all[i * k + j] = x;
+    }
+    Weights::from_row_major(k, &all)
 }
 
 /// The graph a planner trusts from landmark distance `estimates`: edges raised to `min_edge`,
@@ -744,6 +755,8 @@ pub(crate) mod tests {
         let paper = euclidean_planner(map.clone(), &paper_cfg, 0.1);
         let c = paper.config();
         assert_eq!((c.min_edge, c.best_incoming, c.replan_stuck), (0.0, false, false));
+        let long = PlannerConfig { max_edge_length: Some(3.0), ..paper_cfg.clone() };
+        assert_eq!(long.effective().max_edge_length, None);
         assert!(!c.follow_route && !c.nearest_fallback);
         let mut ours = euclidean_planner(map, &ours, 0.1);
         let mut paper = paper;
@@ -762,6 +775,86 @@ pub(crate) mod tests {
         assert!(paper.to_goal().iter().all(|d| d.is_infinite()));
         assert_eq!(plan(&paper, &agent, [2.0, 0.0]), vec![2.0, 6.0]);
         assert_eq!(plan(&ours, &agent, [2.0, 0.0]), vec![2.0, 2.0]);
+    }
+
+    /// 60 landmarks spread over a 10 × 10 square (fixed draw).
+    fn scattered(k: usize) -> Vec<f32> {
+        let mut r = crate::rng::rng(5, 0);
+        (0..2 * k).map(|_| r.random_range(0.0f32..10.0)).collect()
+    }
+
+    /// The Euclidean distance, except that the critic rates the far corners (0, 0)–(10, 10)
+    /// region pairs `x + y < 4` to `x + y > 16` at 1: a wormhole no agent can travel.
+    fn wormholed(a: &[f32], b: &[f32]) -> f32 {
+        if a[0] + a[1] < 4.0 && b[0] + b[1] > 16.0 { 1.0 } else { euclidean(a, b) }
+    }
+
+    #[test]
+    fn a_maximum_edge_length_evaluates_only_the_near_pairs() {
+        let (k, r) = (60, 3.0f32);
+        let points = scattered(k);
+        let agent = KnownDistance(wormholed);
+        let at = |i: usize| &points[2 * i..2 * i + 2];
+        let all = landmark_estimates(&agent, k, &points, &points, DistanceKind::NegV, Precision::F32, None)
+            .unwrap();
+        let metric = GoalMetric::euclidean();
+        let near = landmark_estimates(
+            &agent,
+            k,
+            &points,
+            &points,
+            DistanceKind::NegV,
+            Precision::F32,
+            Some((&metric, r)),
+        )
+        .unwrap();
+        let (mut kept, mut wormholes) = (0, 0);
+        for i in 0..k {
+            for j in 0..k {
+                if euclidean(at(i), at(j)) <= r {
+                    assert_eq!(near.get(i, j).to_bits(), all.get(i, j).to_bits(), "({i}, {j})");
+                    kept += 1;
+                } else {
+                    assert_eq!(
+                        near.get(i, j),
+                        f32::INFINITY,
+                        "({i}, {j}) is {} apart",
+                        euclidean(at(i), at(j))
+                    );
+                    wormholes += usize::from(all.get(i, j) == 1.0);
+                }
+            }
+        }
+        // Both kinds occur in this draw: pairs dropped, and wormholes among them.
+        assert!(kept > k && kept < k * k / 2, "{kept} of {} pairs near", k * k);
+        assert!(wormholes > 0, "the draw has no wormhole pair");
+    }
+
+    #[test]
+    fn a_maximum_edge_length_no_agent_can_exceed_leaves_the_graph_as_it_was() {
+        // Distances are Euclidean (one unit a step), so no pair farther apart than τ is ever
+        // within τ: pruning at r = τ must give the same graph and the same routes, bit for bit.
+        let (k, tau) = (60, 2.5);
+        let points = scattered(k);
+        let agent = KnownDistance(euclidean);
+        let cfg = PlannerConfig { tau, best_incoming: false, ..PlannerConfig::default() };
+        let metric = GoalMetric::euclidean();
+        let graph = |near| {
+            let est =
+                landmark_estimates(&agent, k, &points, &points, DistanceKind::NegV, Precision::F32, near)
+                    .unwrap();
+            connect(&est, &cfg).unwrap()
+        };
+        let ((kept_all, paths_all), (kept_near, paths_near)) =
+            (graph(None), graph(Some((&metric, tau as f32))));
+        for i in 0..k {
+            for j in 0..k {
+                assert_eq!(kept_near.get(i, j).to_bits(), kept_all.get(i, j).to_bits(), "edge ({i}, {j})");
+                assert_eq!(paths_near.distance(i, j).to_bits(), paths_all.distance(i, j).to_bits());
+                assert_eq!(paths_near.next_hops()[(i, j)], paths_all.next_hops()[(i, j)]);
+            }
+        }
+        assert!((0..k).any(|j| paths_all.distance(0, j).is_finite() && j != 0), "a connected map");
     }
 
     #[test]
